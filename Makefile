@@ -1,0 +1,48 @@
+# quadsim: `make report` runs the main job, `make test` runs every test. Both set up what they need.
+SHELL := /bin/bash
+PY ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.stamp-install
+SYSSTAMP := .venv/.stamp-sysdeps
+# Debian packages: check_urdf (URDF test), cmocka (C tests), clang (fuzzing), the Cortex-M4F toolchain.
+SYS_PKGS := liburdfdom-tools libcmocka-dev clang libclang-rt-14-dev gcc-arm-none-eabi libnewlib-arm-none-eabi cmake
+SYS_PROBE := command -v check_urdf && command -v clang && command -v arm-none-eabi-gcc && command -v cmake \
+	&& test -f /usr/include/cmocka.h && test -d /usr/lib/arm-none-eabi/newlib
+
+.PHONY: all setup sysdeps report test test-python firmware firmware-test firmware-arm fuzz urdf check clean
+
+all: test
+
+$(BIN)/python:
+	$(PY) -m venv $(VENV)
+	$(BIN)/pip install -q --upgrade pip
+
+$(STAMP): $(BIN)/python setup.cfg pyproject.toml
+	$(BIN)/pip install -q -e '.[test,cluster]'
+	touch $@
+
+$(SYSSTAMP): | $(BIN)/python
+	@if ! ( $(SYS_PROBE) ) >/dev/null 2>&1; then \
+	  echo "installing system packages: $(SYS_PKGS)"; \
+	  if [ "$$(id -u)" != 0 ]; then SUDO=sudo; fi; \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $(SYS_PKGS) >/dev/null; \
+	fi
+	touch $@
+
+setup: $(STAMP) $(SYSSTAMP)
+
+sysdeps: $(SYSSTAMP)
+
+urdf: setup
+	$(BIN)/quadsim urdf
+
+report: setup
+	$(BIN)/quadsim robot
+	$(BIN)/quadsim urdf --check
+
+test: setup
+	$(BIN)/python -m pytest -q
+
+clean:
+	rm -rf firmware/build firmware/build-arm .pytest_cache

@@ -1,0 +1,1 @@
+"""Balance, slip and tipping analysis of quadsim episode logs (pure numpy/scipy, no pybullet)."""

@@ -1,0 +1,37 @@
+"""Atomic writes and the --check mode shared by every generator."""
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+
+def write_atomic(path: str | Path, data: str | bytes) -> None:
+    """Write ``data`` to ``path`` via a temporary file in the same folder and a rename.
+
+    A reader never sees a half-written file; on any error the old file is left as it was.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    raw = data.encode() if isinstance(data, str) else data
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(raw)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def is_stale(path: str | Path, expected: str | bytes) -> bool:
+    """True when ``path`` is missing or its bytes differ from ``expected``."""
+    path = Path(path)
+    raw = expected.encode() if isinstance(expected, str) else expected
+    try:
+        return path.read_bytes() != raw
+    except FileNotFoundError:
+        return True
