@@ -1,0 +1,399 @@
+"""The thesis' WalkScript (SPEC section 5), ported to Python: a FIFO of actions stepped at 50 Hz.
+
+Pure Python/numpy, no pybullet. Frame: thesis body frame (X right, Y up, Z forward), millimetres,
+origin at the body centre; a positive turn angle is a left turn (counter-clockwise seen from above,
+positive URDF yaw). Legs are indexed RF=0, RB=1, LF=2, LB=3. This module is the reference that the C
+port (firmware/src/walkscript.c) follows operation by operation; it is complete.
+
+Actions:
+- a leg step: one foot moves to a target, along a line (straight walk) or along an arc about the body
+  centre (turn), lifted by the parabola y = -belly + (1 - (2t - 1)^2) * lift;
+- a body move: all four feet move by the opposite of the body's motion (a translation in the body's
+  ground plane and a rotation about the body centre), feet stay down.
+Each action lasts 1 / speed seconds.
+"""
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+import yaml
+
+from .errors import InputError
+from .robot import LEG_NAMES, REPO_ROOT
+
+DEFAULT_GAIT_FILE = REPO_ROOT / "gaits" / "default.yaml"
+BODY = 4  # action target meaning "the whole body"
+IDLE = -1
+RF, RB, LF, LB = 0, 1, 2, 3
+# An action ends when its progress is within this of 1, so float32 (C) and float64 agree on the tick.
+_PROGRESS_EPS = 1e-4
+
+
+@dataclass(frozen=True)
+class GaitParams:
+    """WalkScript parameters (SPEC section 5). Lengths mm (thesis frame), angles rad."""
+
+    speed_steps_per_s: float = 2.0
+    max_turn_at_once_rad: float = math.pi / 4
+    belly_y_mm: float = 45.0
+    leg_lift_mm: float = 20.0
+    leg_x_pos_mm: float = 85.0
+    leg_z_retracted_mm: float = 60.0
+    leg_stretch_half_mm: float = 25.0
+    right_balanced: bool = True
+    body_shift_mm: float = 0.0
+    turn_leg_order: tuple = (RB, RF, LF, LB)
+
+    def to_dict(self) -> dict:
+        """YAML-style dict (degrees for the turn, leg names for the order)."""
+        d = asdict(self)
+        d["max_turn_at_once_deg"] = math.degrees(d.pop("max_turn_at_once_rad"))
+        d["turn_leg_order"] = [LEG_NAMES[i] for i in self.turn_leg_order]
+        return d
+
+    @property
+    def step_time_s(self) -> float:
+        return 1.0 / self.speed_steps_per_s
+
+    @property
+    def leg_z_nominal_mm(self) -> float:
+        """Front feet's forward distance in the home stance (back feet mirrored)."""
+        return self.leg_z_retracted_mm + self.leg_stretch_half_mm
+
+
+# YAML key -> (lower bound, upper bound); bounds keep the parameters physically meaningful.
+PARAM_BOUNDS: dict[str, tuple[float, float]] = {
+    "speed_steps_per_s": (0.1, 10.0),
+    "max_turn_at_once_deg": (1.0, 45.0),
+    "belly_y_mm": (25.0, 90.0),
+    "leg_lift_mm": (0.0, 50.0),
+    "leg_x_pos_mm": (40.0, 140.0),
+    "leg_z_retracted_mm": (0.0, 120.0),
+    "leg_stretch_half_mm": (1.0, 50.0),
+    "body_shift_mm": (0.0, 60.0),
+}
+BOOL_KEYS = ("right_balanced",)
+PARAM_KEYS = tuple(PARAM_BOUNDS) + BOOL_KEYS + ("turn_leg_order",)
+
+
+def _check_value(source: str, field: str, key: str, value: Any):
+    """Validate one YAML value; returns it converted (float, bool or tuple of leg indices)."""
+    if key in PARAM_BOUNDS:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise InputError(source, field, f"must be a number, got {value!r}")
+        v = float(value)
+        lo, hi = PARAM_BOUNDS[key]
+        if not math.isfinite(v) or not lo <= v <= hi:
+            raise InputError(source, field, f"{v} is outside its bounds [{lo}, {hi}]")
+        return v
+    if key in BOOL_KEYS:
+        if not isinstance(value, bool):
+            raise InputError(source, field, f"must be true or false, got {value!r}")
+        return value
+    if key == "turn_leg_order":
+        names = [str(x).lower() for x in value] if isinstance(value, (list, tuple)) else None
+        if names is None or sorted(names) != sorted(LEG_NAMES):
+            raise InputError(source, field, f"must list each of {list(LEG_NAMES)} once, got {value!r}")
+        return tuple(LEG_NAMES.index(n) for n in names)
+    raise InputError(source, field, f"unknown parameter; expected one of {sorted(PARAM_KEYS)}")
+
+
+def params_from_mapping(data: Mapping, source: str, base: GaitParams | None = None,
+                        require_all: bool = False, prefix: str = "") -> GaitParams:
+    """GaitParams from a YAML mapping of parameter overrides over ``base`` (defaults if None)."""
+    if not isinstance(data, Mapping):
+        raise InputError(source, prefix or "(top level)", "must be a mapping of gait parameters")
+    values = {}
+    for key, value in data.items():
+        field = f"{prefix}{key}"
+        values[str(key)] = _check_value(source, field, str(key), value)
+    if require_all:
+        missing = [k for k in PARAM_KEYS if k not in values]
+        if missing:
+            raise InputError(source, f"{prefix}{missing[0]}", "missing")
+    kw = {}
+    for k, v in values.items():
+        if k == "max_turn_at_once_deg":
+            kw["max_turn_at_once_rad"] = math.radians(v)
+        else:
+            kw[k] = v
+    base = base or GaitParams()
+    return GaitParams(**{**asdict(base), **kw, "turn_leg_order": kw.get("turn_leg_order", base.turn_leg_order)})
+
+
+def load_gait_params(path: str | Path = DEFAULT_GAIT_FILE) -> GaitParams:
+    """Load a complete gait parameter file; raises InputError naming the file and key."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise InputError(str(path), "(file)", f"cannot read: {exc.strerror or exc}") from None
+    except yaml.YAMLError as exc:
+        raise InputError(str(path), "(file)", f"invalid YAML: {getattr(exc, 'problem', exc)}") from None
+    return params_from_mapping(data, str(path), require_all=True)
+
+
+def home_stance(p: GaitParams) -> np.ndarray:
+    """Feet (4, 3) mm of the square home stance, body frame, order RF RB LF LB."""
+    x, z, y = p.leg_x_pos_mm, p.leg_z_nominal_mm, -p.belly_y_mm
+    return np.array([[x, y, z], [x, y, -z], [-x, y, z], [-x, y, -z]], dtype=float)
+
+
+def rotate_ground(p: np.ndarray, angle_rad: float) -> np.ndarray:
+    """Rotate points (..., 3) about the body's vertical axis by a left-turn angle (thesis frame).
+
+    A left turn (counter-clockwise from above) takes the front (+Z) towards the left (-X).
+    """
+    c, s = math.cos(angle_rad), math.sin(angle_rad)
+    out = np.array(p, dtype=float, copy=True)
+    out[..., 0] = p[..., 0] * c - p[..., 2] * s
+    out[..., 2] = p[..., 0] * s + p[..., 2] * c
+    return out
+
+
+@dataclass(frozen=True)
+class QuadAction:
+    """One gait step. ``who``: leg index 0..3 or BODY.
+
+    Leg step: ``target`` (3,) foot target; ``turn_rad`` != 0 moves it on an arc about ``centre_xz``
+    by that angle (the target is then the arc's end), else on a line.
+    Body move: ``target`` (4, 3) feet after the move, ``turn_rad`` the body's rotation.
+    ``kind`` is a label for reports: "step", "reposition", "shift", "body".
+    """
+
+    who: int
+    target: tuple
+    turn_rad: float = 0.0
+    kind: str = "step"
+    centre_xz: tuple = (0.0, 0.0)  # centre of a leg's arc, body frame (moves with a body shift)
+
+
+def _incentre_xz(tri: np.ndarray) -> np.ndarray:
+    """Incentre (X, Z) of a triangle of points (3, 3); the point of largest stability margin."""
+    a = np.hypot(*(tri[1, [0, 2]] - tri[2, [0, 2]]))
+    b = np.hypot(*(tri[0, [0, 2]] - tri[2, [0, 2]]))
+    c = np.hypot(*(tri[0, [0, 2]] - tri[1, [0, 2]]))
+    w = a + b + c
+    if w <= 0.0:
+        return tri[0, [0, 2]].copy()
+    return (a * tri[0, [0, 2]] + b * tri[1, [0, 2]] + c * tri[2, [0, 2]]) / w
+
+
+class WalkScript:
+    """The gait controller. Call :meth:`update` at the control rate (dt = 0.02 s).
+
+    ``feet_mm`` (4, 3) holds the current foot targets in the body frame; ``moving`` is the stepping
+    leg (0..3), BODY or IDLE; ``step_index`` counts the actions started (-1 before the first);
+    ``action.kind`` says what the current action is for.
+    """
+
+    def __init__(self, params: GaitParams):
+        self.params = params
+        self.home_mm = home_stance(params)
+        self.feet_mm = self.home_mm.copy()
+        self.script: deque[QuadAction] = deque()
+        self.action: QuadAction | None = None
+        self.prev_action: QuadAction | None = None
+        self.time_s = 0.0
+        self.running = False
+        self.step_index = -1
+        self._start_feet = self.feet_mm.copy()
+        self._body_T = np.zeros(2)
+        # The planner works on where the feet will be once every queued action is done: the actual
+        # feet (body frame), the nominal feet (as if the body had not been shifted) and that shift.
+        self._plan_feet = self.feet_mm.copy()
+        self._plan_nominal = self.feet_mm.copy()
+        self._plan_shift_xz = np.zeros(2)
+
+    # ---- public interface of the thesis' WalkScript ---------------------------------------------
+    @property
+    def moving(self) -> int:
+        return self.action.who if (self.running and self.action is not None) else IDLE
+
+    @property
+    def planned_stance(self) -> np.ndarray:
+        """(4,) bool: the feet the controller keeps on the ground now."""
+        m = self.moving
+        s = np.ones(4, dtype=bool)
+        if 0 <= m < 4:
+            s[m] = False
+        return s
+
+    @property
+    def idle(self) -> bool:
+        return not self.running and not self.script
+
+    def clear(self) -> None:
+        """Drop every queued action; the current one finishes, and planning restarts from its end."""
+        self.script.clear()
+        end = self._end_feet(self.action, self._start_feet) if self.running else self.feet_mm.copy()
+        self._plan_feet = end.copy()
+        self._plan_nominal = end.copy()
+        self._plan_shift_xz = np.zeros(2)
+
+    def add_walk_straight(self, distance_dm: float) -> None:
+        """Queue a creep walk of ``distance_dm`` decimetres forward (negative: backward)."""
+        d_mm = float(distance_dm) * 100.0
+        if not math.isfinite(d_mm):
+            raise ValueError("distance must be finite")
+        if abs(d_mm) < 1e-9:
+            return
+        p = self.params
+        n = math.ceil(abs(d_mm) / (2.0 * p.leg_stretch_half_mm) - 1e-9)
+        unit = abs(d_mm) / (2.0 * n)
+        sign = 1.0 if d_mm > 0 else -1.0
+        # The trailing leg of a side steps first: back legs walking forward, front legs walking back.
+        order = (RB, RF, LB, LF) if sign > 0 else (RF, RB, LF, LB)
+        if not self.params.right_balanced:
+            order = order[2:] + order[:2]
+        # Creep start (thesis fig. 15): the first side's feet one unit behind, the others at home.
+        start = self.home_mm.copy()
+        for leg in order[:2]:
+            start[leg, 2] -= sign * unit
+        self._reposition(start)
+        for _ in range(n):
+            for side in (order[:2], order[2:]):
+                for leg in side:
+                    tgt = self._plan_nominal[leg].copy()
+                    tgt[2] += 2.0 * sign * unit
+                    self._add_leg_step(leg, tgt, 0.0)
+                after = self._plan_nominal.copy()
+                after[:, 2] -= sign * unit
+                self._add_body(after, 0.0)
+
+    def add_turn(self, angle_rad: float) -> None:
+        """Queue a turn in place by ``angle_rad`` (positive = left), at most max_turn_at_once per cycle."""
+        angle = float(angle_rad)
+        if not math.isfinite(angle):
+            raise ValueError("angle must be finite")
+        if abs(angle) < 1e-12:
+            return
+        p = self.params
+        n = math.ceil(abs(angle) / p.max_turn_at_once_rad - 1e-9)
+        phi = angle / n
+        self._reposition(self.home_mm)
+        for _ in range(n):
+            for leg in p.turn_leg_order:
+                self._add_leg_step(leg, rotate_ground(self._plan_nominal[leg], phi), phi)
+            self._add_body(self.home_mm.copy(), phi)
+
+    def update(self, dt: float) -> None:
+        """Advance by ``dt`` seconds (50 Hz in the firmware: dt = 0.02)."""
+        if not self.running:
+            if not self.script:
+                return
+            self._start(self.script.popleft())
+        self.time_s += dt
+        s = min(self.time_s * self.params.speed_steps_per_s, 1.0)
+        if s >= 1.0 - _PROGRESS_EPS:
+            self.feet_mm = self._end_feet(self.action, self._start_feet)
+            self.prev_action = self.action
+            if self.script:
+                self._start(self.script.popleft())
+            else:
+                self.running = False
+        else:
+            self.feet_mm = self._pose(self.action, s)
+
+    # ---- planning ------------------------------------------------------------------------------
+    def _append(self, action: QuadAction) -> None:
+        self.script.append(action)
+        self._plan_feet = self._end_feet(action, self._plan_feet)
+
+    def _add_leg_step(self, leg: int, nominal_target: np.ndarray, turn_rad: float, kind: str = "step") -> None:
+        p = self.params
+        if p.body_shift_mm > 0.0:
+            # Classic creep fix: move the CoM towards the incentre of the next support triangle first.
+            c = _incentre_xz(np.delete(self._plan_feet, leg, axis=0))
+            dist = math.hypot(c[0], c[1])
+            if dist > 1e-9:
+                delta = c * min(1.0, p.body_shift_mm / dist)
+                after = self._plan_feet.copy()
+                after[:, 0] -= delta[0]
+                after[:, 2] -= delta[1]
+                self._plan_shift_xz = self._plan_shift_xz + delta
+                self._append(QuadAction(who=BODY, target=_tup(after), kind="shift"))
+        sx, sz = self._plan_shift_xz
+        t = np.array(nominal_target, dtype=float)
+        t[0] -= sx
+        t[2] -= sz
+        self._append(QuadAction(who=leg, target=tuple(t), turn_rad=turn_rad, kind=kind,
+                                centre_xz=(-sx, -sz)))
+        self._plan_nominal[leg] = nominal_target
+
+    def _add_body(self, nominal_after: np.ndarray, turn_rad: float) -> None:
+        """A body move that ends with the feet at ``nominal_after`` and any body shift undone."""
+        self._plan_shift_xz = np.zeros(2)
+        self._plan_nominal = np.array(nominal_after, dtype=float)
+        self._append(QuadAction(who=BODY, target=_tup(nominal_after), turn_rad=turn_rad, kind="body"))
+
+    def _reposition(self, stance: np.ndarray) -> None:
+        """Step every foot that is not at ``stance`` there, one at a time, back legs first."""
+        for leg in (RB, LB, RF, LF):
+            if np.max(np.abs(self._plan_nominal[leg] - stance[leg])) > 1e-6:
+                self._add_leg_step(leg, stance[leg].copy(), 0.0, "reposition")
+
+    # ---- execution -----------------------------------------------------------------------------
+    def _start(self, action: QuadAction) -> None:
+        self.action = action
+        self._start_feet = self.feet_mm.copy()
+        if action.who == BODY:
+            self._body_T = _body_translation(action, self._start_feet)
+        self.time_s = 0.0
+        self.running = True
+        self.step_index += 1
+
+    def _end_feet(self, action: QuadAction, start: np.ndarray) -> np.ndarray:
+        if action.who == BODY:
+            return _body_pose(action, start, _body_translation(action, start), 1.0)
+        out = start.copy()
+        out[action.who] = np.asarray(action.target, dtype=float)
+        return out
+
+    def _pose(self, action: QuadAction, s: float) -> np.ndarray:
+        """Feet (4, 3) at progress s in [0, 1) of ``action``."""
+        start = self._start_feet
+        if action.who == BODY:
+            return _body_pose(action, start, self._body_T, s)
+        feet = start.copy()
+        p0 = start[action.who]
+        p1 = np.asarray(action.target, dtype=float)
+        if action.turn_rad != 0.0:
+            # On the circle about the turn centre (a straight line would pass close to the leg's root).
+            cx, cz = action.centre_xz
+            rel0 = np.array([p0[0] - cx, p0[1], p0[2] - cz])
+            foot = rotate_ground(rel0, action.turn_rad * s)
+            r0 = math.hypot(rel0[0], rel0[2])
+            r1 = math.hypot(p1[0] - cx, p1[2] - cz)
+            k = (r0 + (r1 - r0) * s) / r0 if r0 > 1e-9 else 1.0
+            foot[0] = foot[0] * k + cx
+            foot[2] = foot[2] * k + cz
+        else:
+            foot = p0 + (p1 - p0) * s
+        foot[1] = p0[1] + (p1[1] - p0[1]) * s + (1.0 - (2.0 * s - 1.0) ** 2) * self.params.leg_lift_mm
+        feet[action.who] = foot
+        return feet
+
+
+def _tup(a: np.ndarray) -> tuple:
+    return tuple(tuple(float(v) for v in row) for row in np.asarray(a, dtype=float))
+
+
+def _body_translation(action: QuadAction, start: np.ndarray) -> np.ndarray:
+    """Body translation (X, Z) mm, in the starting body frame, that takes the feet to the target."""
+    target = rotate_ground(np.asarray(action.target, dtype=float), action.turn_rad)
+    d = start - target
+    return np.array([d[:, 0].mean(), d[:, 2].mean()])
+
+
+def _body_pose(action: QuadAction, start: np.ndarray, T: np.ndarray, s: float) -> np.ndarray:
+    """Feet after the body has moved by s*T and turned by s*turn: p = R(-s turn)(p0 - s T)."""
+    moved = start.copy()
+    moved[:, 0] -= s * T[0]
+    moved[:, 2] -= s * T[1]
+    return rotate_ground(moved, -action.turn_rad * s)

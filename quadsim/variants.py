@@ -1,0 +1,45 @@
+"""Named gait variants: parameter overrides over the default gait file (a tagged registry)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+
+from .errors import InputError
+from .gait import DEFAULT_GAIT_FILE, GaitParams, load_gait_params, params_from_mapping
+from .robot import REPO_ROOT
+
+VARIANTS_FILE = REPO_ROOT / "gaits" / "variants.yaml"
+
+
+def load_variants(path: str | Path = VARIANTS_FILE) -> dict[str, dict]:
+    """Variant name -> {"description": str, "params": {overrides}} from a variants YAML file."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise InputError(str(path), "(file)", f"cannot read: {exc.strerror or exc}") from None
+    except yaml.YAMLError as exc:
+        raise InputError(str(path), "(file)", f"invalid YAML: {getattr(exc, 'problem', exc)}") from None
+    if not isinstance(data, dict) or not isinstance(data.get("variants"), dict):
+        raise InputError(str(path), "variants", "must be a mapping of variant names")
+    out = {}
+    base = load_gait_params(DEFAULT_GAIT_FILE)
+    for name, spec in data["variants"].items():
+        if not isinstance(spec, dict):
+            raise InputError(str(path), f"variants.{name}", "must be a mapping")
+        params = spec.get("params", {}) or {}
+        params_from_mapping(params, str(path), base=base, prefix=f"variants.{name}.params.")
+        out[str(name)] = {"description": str(spec.get("description", "")), "params": dict(params)}
+    return out
+
+
+def resolve_params(variant: str = "thesis", params_file: str | Path | None = None,
+                   variants_file: str | Path = VARIANTS_FILE) -> GaitParams:
+    """Gait parameters: the defaults (or ``params_file``) with the named variant's overrides on top."""
+    base = load_gait_params(params_file or DEFAULT_GAIT_FILE)
+    variants = load_variants(variants_file)
+    if variant not in variants:
+        raise InputError(str(variants_file), "variant", f"unknown variant {variant!r}; known: {sorted(variants)}")
+    return params_from_mapping(variants[variant]["params"], str(variants_file), base=base,
+                               prefix=f"variants.{variant}.params.")
