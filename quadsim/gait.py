@@ -201,6 +201,7 @@ class WalkScript:
         self.prev_action: QuadAction | None = None
         self.time_s = 0.0
         self.running = False
+        self._action_done = False
         self.step_index = -1
         self._start_feet = self.feet_mm.copy()
         self._body_T = np.zeros(2)
@@ -226,12 +227,13 @@ class WalkScript:
 
     @property
     def idle(self) -> bool:
-        return not self.running and not self.script
+        """Nothing queued and the current action (if any) has finished."""
+        return not self.script and (not self.running or self._action_done)
 
     def clear(self) -> None:
         """Drop every queued action; the current one finishes, and planning restarts from its end."""
         self.script.clear()
-        end = self._end_feet(self.action, self._start_feet) if self.running else self.feet_mm.copy()
+        end = self._end_feet(self.action, self._start_feet) if self.running and not self._action_done else self.feet_mm.copy()
         self._plan_feet = end.copy()
         self._plan_nominal = end.copy()
         self._plan_shift_xz = np.zeros(2)
@@ -283,9 +285,14 @@ class WalkScript:
             self._add_body(self.home_mm.copy(), phi)
 
     def update(self, dt: float) -> None:
-        """Advance by ``dt`` seconds (50 Hz in the firmware: dt = 0.02)."""
-        if not self.running:
+        """Advance by ``dt`` seconds (50 Hz in the firmware: dt = 0.02).
+
+        An action that completes stays current for that tick (so ``moving`` names it); the next
+        one starts on the following update.
+        """
+        if not self.running or self._action_done:
             if not self.script:
+                self.running = False
                 return
             self._start(self.script.popleft())
         self.time_s += dt
@@ -293,10 +300,7 @@ class WalkScript:
         if s >= 1.0 - _PROGRESS_EPS:
             self.feet_mm = self._end_feet(self.action, self._start_feet)
             self.prev_action = self.action
-            if self.script:
-                self._start(self.script.popleft())
-            else:
-                self.running = False
+            self._action_done = True
         else:
             self.feet_mm = self._pose(self.action, s)
 
@@ -346,6 +350,7 @@ class WalkScript:
             self._body_T = _body_translation(action, self._start_feet)
         self.time_s = 0.0
         self.running = True
+        self._action_done = False
         self.step_index += 1
 
     def _end_feet(self, action: QuadAction, start: np.ndarray) -> np.ndarray:

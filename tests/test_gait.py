@@ -1,0 +1,187 @@
+"""The WalkScript port, without physics: step structure, step height, arcs, FIFO, parameter file."""
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from quadsim import gait as g
+from quadsim.errors import InputError
+from quadsim.gait import BODY, IDLE, GaitParams, WalkScript, home_stance, load_gait_params
+
+DT = 0.02
+
+
+def run(ws, max_ticks=100_000):
+    """Step to idle; returns per-tick (moving, step_index, kind, feet)."""
+    rows = []
+    for _ in range(max_ticks):
+        if ws.idle:
+            break
+        ws.update(DT)
+        rows.append((ws.moving, ws.step_index, ws.action.kind, ws.feet_mm.copy()))
+    assert ws.idle
+    return rows
+
+
+def actions(ws):
+    return [(a.who, a.kind) for a in ws.script]
+
+
+def test_default_file_is_the_dataclass_default():
+    assert load_gait_params() == GaitParams()
+
+
+def test_creep_is_six_steps_per_cycle_in_thesis_order():
+    ws = WalkScript(GaitParams())
+    ws.add_walk_straight(1.0)  # 100 mm = 2 cycles of 2 x 25 mm
+    acts = actions(ws)
+    reposition = [a for a in acts if a[1] == "reposition"]
+    cycle = [a for a in acts if a[1] != "reposition"]
+    assert [w for w, _ in reposition] == [g.RB, g.RF]
+    assert [w for w, _ in cycle] == [g.RB, g.RF, BODY, g.LB, g.LF, BODY] * 2
+
+
+def test_creep_body_displacement_exact():
+    """Two body moves of one unit each per cycle: the body travels the distance asked."""
+    p = GaitParams()
+    ws = WalkScript(p)
+    ws.add_walk_straight(0.5)  # one cycle, unit 25 mm
+    total = 0.0
+    last = ws.feet_mm.copy()
+    for moving, idx, kind, feet in run(ws):
+        if moving == BODY or (kind == "body"):
+            total += float(np.mean(last[:, 2] - feet[:, 2]))
+        last = feet
+    assert total == pytest.approx(50.0, abs=1e-9)
+
+
+def test_turn_is_five_steps_per_cycle_at_most_45_deg():
+    ws = WalkScript(GaitParams())
+    ws.add_turn(math.radians(100))  # 3 cycles of 33.3 deg
+    acts = actions(ws)
+    assert acts == [(g.RB, "step"), (g.RF, "step"), (g.LF, "step"), (g.LB, "step"), (BODY, "body")] * 3
+    phis = [a.turn_rad for a in ws.script]
+    assert all(v == pytest.approx(math.radians(100) / 3) for v in phis)
+
+
+def test_turn_feet_move_on_circles_and_end_on_the_square():
+    p = GaitParams()
+    ws = WalkScript(p)
+    ws.add_turn(math.radians(45))
+    r0 = np.hypot(ws.feet_mm[:, 0], ws.feet_mm[:, 2])
+    for moving, idx, kind, feet in run(ws):
+        r = np.hypot(feet[:, 0], feet[:, 2])
+        np.testing.assert_allclose(r, r0, atol=1e-9)
+    np.testing.assert_allclose(ws.feet_mm, home_stance(p), atol=1e-9)
+
+
+def test_left_turn_moves_front_feet_left():
+    ws = WalkScript(GaitParams())
+    ws.add_turn(math.radians(45))
+    rf0 = ws.feet_mm[g.RF].copy()
+    for moving, idx, kind, feet in run(ws):
+        if moving == g.RF:
+            last = feet[g.RF]
+    # RF (front right) rotates counter-clockwise from above: towards the front centre line
+    assert last[0] < rf0[0] and last[2] > rf0[2]
+    assert last[0] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_step_height_is_the_thesis_parabola():
+    p = GaitParams()
+    ws = WalkScript(p)
+    ws.add_turn(math.radians(45))
+    heights = [feet[g.RB, 1] for moving, idx, kind, feet in run(ws) if moving == g.RB]
+    n = round(p.step_time_s / DT)
+    t = np.arange(1, n) / n
+    expected = -p.belly_y_mm + (1 - (2 * t - 1) ** 2) * p.leg_lift_mm
+    np.testing.assert_allclose(heights[: n - 1], expected, atol=1e-9)
+    assert max(heights) == pytest.approx(expected.max(), abs=1e-9) and max(heights) <= -p.belly_y_mm + p.leg_lift_mm
+
+
+def test_planned_stance_and_idle():
+    ws = WalkScript(GaitParams())
+    assert ws.moving == IDLE and ws.idle and ws.planned_stance.all()
+    ws.add_turn(0.3)
+    ws.update(DT)
+    assert ws.moving == g.RB and list(ws.planned_stance) == [True, False, True, True]
+
+
+def test_clear_drops_queue_but_finishes_current_action():
+    ws = WalkScript(GaitParams())
+    ws.add_turn(math.radians(90))
+    for _ in range(5):
+        ws.update(DT)
+    ws.clear()
+    assert not ws.script
+    rows = run(ws)
+    assert {r[0] for r in rows} == {g.RB}
+    # and planning continues from where the feet are
+    ws.add_turn(math.radians(10))
+    assert ws.script[0].kind == "reposition" and ws.script[0].who == g.RB
+
+
+def test_turn_then_walk_repositions():
+    ws = WalkScript(GaitParams())
+    ws.add_walk_straight(0.5)
+    ws.add_turn(math.radians(30))
+    kinds = [(a.who, a.kind) for a in ws.script]
+    assert kinds.count((g.RB, "reposition")) == 2  # into the creep start, then back to the square
+    run(ws)
+    np.testing.assert_allclose(ws.feet_mm, home_stance(ws.params), atol=1e-9)
+
+
+def test_body_shift_moves_com_into_the_next_triangle():
+    p = GaitParams(body_shift_mm=20.0)
+    ws = WalkScript(p)
+    ws.add_turn(math.radians(20))
+    first = ws.script[0]
+    assert first.who == BODY and first.kind == "shift"
+    feet = np.asarray(first.target)
+    tri = np.delete(feet, g.RB, axis=0)[:, [0, 2]]
+    # the body centre (origin) is now strictly inside the triangle of RF, LF, LB
+    def side(a, b, c):
+        return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+    o = np.zeros(2)
+    s = [side(tri[i], tri[(i + 1) % 3], o) for i in range(3)]
+    assert all(v > 0 for v in s) or all(v < 0 for v in s)
+    run(ws)
+    np.testing.assert_allclose(ws.feet_mm, home_stance(p), atol=1e-9)
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf])
+def test_non_finite_commands_rejected(bad):
+    ws = WalkScript(GaitParams())
+    with pytest.raises(ValueError):
+        ws.add_turn(bad)
+    with pytest.raises(ValueError):
+        ws.add_walk_straight(bad)
+    assert not ws.script
+
+
+def _write(tmp_path, **changes):
+    d = yaml.safe_load(g.DEFAULT_GAIT_FILE.read_text())
+    for k, v in changes.items():
+        if v is KeyError:
+            del d[k]
+        else:
+            d[k] = v
+    f = tmp_path / "gait.yaml"
+    f.write_text(yaml.safe_dump(d))
+    return f
+
+
+@pytest.mark.parametrize("key,value,problem", [
+    ("belly_y_mm", 500.0, "outside its bounds"),
+    ("belly_y_mm", "high", "must be a number"),
+    ("speed_steps_per_s", KeyError, "missing"),
+    ("right_balanced", 1, "true or false"),
+    ("turn_leg_order", ["rb", "rb", "lf", "lb"], "each of"),
+    ("wobble", 3, "unknown parameter"),
+])
+def test_bad_gait_file(tmp_path, key, value, problem):
+    f = _write(tmp_path, **{key: value})
+    with pytest.raises(InputError) as exc:
+        load_gait_params(f)
+    assert str(exc.value).startswith(f"{f}: {key}: ") and problem in str(exc.value)
