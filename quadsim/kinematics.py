@@ -18,6 +18,7 @@ LegLike = Union[LegGeometry, str]
 _REACH_RTOL = 1e-12
 # Servo limit check tolerance (rad): a theta exactly on a limit stays valid after rounding.
 _LIMIT_TOL = 1e-9
+_TWO_PI = 2.0 * np.pi
 
 
 class UnreachableError(ValueError):
@@ -43,7 +44,7 @@ def _finite(x, what: str) -> np.ndarray:
 
 def wrap_angle(x):
     """Wrap angles (rad) into [-pi, pi)."""
-    return (np.asarray(x, dtype=float) + np.pi) % (2.0 * np.pi) - np.pi
+    return _wrap(np.asarray(x, dtype=float))
 
 
 def servo_from_joint(leg: LegLike, theta) -> np.ndarray:
@@ -72,20 +73,6 @@ def forward(leg: LegLike, theta) -> np.ndarray:
     return np.stack([px, py, pz], axis=-1)
 
 
-def _sincos_roots(A, B, D):
-    """Both roots of A sin t + B cos t = D, and whether they are real.
-
-    Returns (t_plus, t_minus, real); t_plus = atan2(AD + Br, BD - Ar).
-    """
-    rho2 = A * A + B * B
-    r2 = rho2 - D * D
-    real = r2 >= -_REACH_RTOL * np.maximum(rho2, 1.0)
-    r = np.sqrt(np.where(real, np.maximum(r2, 0.0), 0.0))
-    t_plus = np.arctan2(A * D + B * r, B * D - A * r)
-    t_minus = np.arctan2(A * D - B * r, B * D + A * r)
-    return t_plus, t_minus, real
-
-
 def inverse(leg: LegLike, p):
     """Every IK solution for foot targets p (..., 3), mm, thesis frame.
 
@@ -93,31 +80,58 @@ def inverse(leg: LegLike, p):
     Index 0/1: knee up/down for the theta1 root that points the leg towards the target; 2/3: the
     same for the other theta1 root. An invalid solution (not real, or a servo out of its limits)
     holds zeros, never NaN.
+
+    Each A sin t + B cos t = D is solved as t = atan2(AD +- Br, BD -+ Ar), r = sqrt(A^2 + B^2 - D^2);
+    sines and cosines of the roots are taken from that algebraic form, so no trig is recomputed.
     """
     g = _leg(leg)
     p = _finite(p, "target")
     dx, dy, dz = g.mount_mm
-    px, py, pz = p[..., 0], p[..., 1], p[..., 2]
+    d1, d2, d3, d3x = g.d1_mm, g.d2_mm, g.d3_mm, g.d3x_mm
     # theta1: A = dz - pz, B = px - dx, D = d3x (SPEC errata of thesis eq. 2).
-    t1_towards, t1_away, real1 = _sincos_roots(dz - pz, px - dx, np.full_like(px, g.d3x_mm))
-    h = dy - py
-    thetas, valids = [], []
-    for t1 in (t1_towards, t1_away):
-        # l without the thesis' division by S1, which is singular at theta1 = 0 or pi.
-        l = np.sin(t1) * (px - dx) + np.cos(t1) * (pz - dz) - g.d1_mm
-        e = (l * l + g.d2_mm**2 + h * h - g.d3_mm**2) / (2.0 * g.d2_mm)
-        t2_down, t2_up, real2 = _sincos_roots(h, l, e)
-        for t2 in (t2_up, t2_down):
-            t23 = np.arctan2(h - np.sin(t2) * g.d2_mm, l - np.cos(t2) * g.d2_mm)
-            th = np.stack([t1, t2, t23 - t2], axis=-1)
-            q = wrap_angle(th - g.alpha_arr)
-            inside = np.all(
-                (q >= g.lower_arr - _LIMIT_TOL) & (q <= g.upper_arr + _LIMIT_TOL), axis=-1
-            )
-            ok = real1 & real2 & inside
-            thetas.append(np.where(ok[..., None], q + g.alpha_arr, 0.0))
-            valids.append(ok)
-    return np.stack(thetas, axis=-2), np.stack(valids, axis=-1)
+    A = dz - p[..., 2]
+    B = p[..., 0] - dx
+    rho2 = A * A + B * B
+    r2 = rho2 - d3x * d3x
+    real1 = r2 >= -_REACH_RTOL * np.maximum(rho2, 1.0)
+    r1 = np.sqrt(np.maximum(r2, 0.0))
+    h = dy - p[..., 1]
+    h2 = h * h
+    alpha, lo, hi = g.alpha, g.lower, g.upper
+    # Component-major buffers: every write below is contiguous; the result is returned as a view.
+    theta = np.empty((4, 3) + p.shape[:-1])
+    valid = np.empty((4,) + p.shape[:-1], dtype=bool)
+    for k, sign1 in enumerate((1.0, -1.0)):
+        # The + root points the leg towards the target: along the leg, the target lies at +r1.
+        t1 = np.arctan2(A * d3x + sign1 * B * r1, B * d3x - sign1 * A * r1)
+        q1 = _wrap(t1 - alpha[0])
+        ok1 = real1 & (q1 >= lo[0] - _LIMIT_TOL) & (q1 <= hi[0] + _LIMIT_TOL)
+        # l = S1 (px - dx) + C1 (pz - dz) - d1 = +-r1 - d1, without the thesis' division by S1.
+        l = sign1 * r1 - d1
+        e = (l * l + d2 * d2 + h2 - d3 * d3) / (2.0 * d2)
+        rho2b = h2 + l * l
+        r2b = rho2b - e * e
+        ok1 &= r2b >= -_REACH_RTOL * np.maximum(rho2b, 1.0)
+        rb = np.sqrt(np.maximum(r2b, 0.0))
+        inv = 1.0 / np.where(rho2b > 0.0, rho2b, 1.0)
+        for j, sign2 in enumerate((-1.0, 1.0)):  # the - root keeps the knee up
+            i = 2 * k + j
+            s2 = (h * e + sign2 * l * rb) * inv
+            c2 = (l * e - sign2 * h * rb) * inv
+            t2 = np.arctan2(s2, c2)
+            q2 = _wrap(t2 - alpha[1])
+            q3 = _wrap(np.arctan2(h - s2 * d2, l - c2 * d2) - t2 - alpha[2])
+            ok = ok1 & (q2 >= lo[1] - _LIMIT_TOL) & (q2 <= hi[1] + _LIMIT_TOL)
+            ok &= (q3 >= lo[2] - _LIMIT_TOL) & (q3 <= hi[2] + _LIMIT_TOL)
+            valid[i] = ok
+            for c, qc in enumerate((q1, q2, q3)):
+                theta[i, c] = np.where(ok, qc + alpha[c], 0.0)
+    return np.moveaxis(theta, (0, 1), (-2, -1)), np.moveaxis(valid, 0, -1)
+
+
+def _wrap(x):
+    """Wrap into [-pi, pi) (floor is much faster than fmod on large arrays)."""
+    return x - _TWO_PI * np.floor((x + np.pi) / _TWO_PI)
 
 
 def solve(leg: LegLike, p, knee: str = "up") -> np.ndarray:
