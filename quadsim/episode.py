@@ -1,0 +1,351 @@
+"""One simulated episode: spawn, settle, walk or turn, settle, and the :class:`EpisodeLog` of it.
+
+Control runs at 50 Hz (dt = 0.02 s: the controller's update, inverse kinematics, one servo frame),
+physics at ``physics_hz`` (default :data:`quadsim.sim.DEFAULT_PHYSICS_HZ`). The log samples at the
+end of every control tick, from the spawn on: ``meta['command_tick']`` is the first tick after the
+command was queued (the settling before it is part of the log, marked idle).
+
+Same inputs -> the same log, bit for bit: a fresh pybullet client per episode, fixed solver settings,
+and a seeded numpy Generator for anything random.
+
+``scenario`` (dict, all keys optional; the batch runner draws them):
+
+    friction               floor lateral friction (the ``friction`` argument wins if both are given)
+    mass_scale             every link's mass and inertia times this
+    com_offset_mm          (3,) base_link CoM shift, thesis frame (X right, Y up, Z forward), mm
+    assembly_error_rad     (4, 3) true assembly error per servo: joint = commanded + error
+    torque_scale           servo stall torque times this
+    backlash_deg           servo backlash (overrides the robot file's)
+    floor_bump_height_mm   > 0: a heightfield floor with smooth random bumps up to this height
+    floor_seed             seed of the bumps (default: the episode seed)
+"""
+from __future__ import annotations
+
+import importlib
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import kinematics
+from .episode_log import ARRAY_FIELDS, EpisodeLog
+from .errors import InputError
+from .fileio import write_atomic
+from .gait import WalkScript
+from .robot import DEFAULT_ROBOT_FILE, default_robot, load_robot
+from .servo import ServoBank, ServoParams
+from .sim import DEFAULT_PHYSICS_HZ, FloorSpec, Sim, quat_to_rpy
+from .variants import resolve_params
+
+CONTROL_HZ = 50.0
+CONTROL_DT_S = 1.0 / CONTROL_HZ
+SETTLE_BEFORE_S = 0.8   # servos holding the home stance before the command
+SETTLE_AFTER_S = 0.5    # after the controller is idle
+MAX_EPISODE_S = 600.0
+DEFAULT_AMOUNT = {"turn": 90.0, "straight": 1.0}  # degrees, decimetres
+GIF_FPS = 10.0
+GIF_SIZE = (320, 240)
+# Divergence: a state beyond these is an exploded simulation, not a robot falling over.
+MAX_LIN_VEL_M_S = 20.0
+MAX_ANG_VEL_RAD_S = 300.0
+MAX_JOINT_VEL_RAD_S = 300.0
+MAX_BASE_DIST_M = 50.0
+
+SCENARIO_KEYS = ("friction", "mass_scale", "com_offset_mm", "assembly_error_rad", "torque_scale", "backlash_deg",
+                 "floor_bump_height_mm", "floor_seed")
+
+
+class EpisodeDiverged(RuntimeError):
+    """The physics went non-finite or exploded. ``tick`` where it happened, ``log`` up to there."""
+
+    def __init__(self, message: str, tick: int, log: EpisodeLog | None = None):
+        super().__init__(message)
+        self.tick = tick
+        self.log = log
+
+
+# ---- controllers: built by name; each has WalkScript's interface -------------------------------------
+def _python_controller(params, robot):
+    return WalkScript(params)
+
+
+def _firmware_controller(params, robot):
+    # Provided by the firmware engineer: quadsim/firmware_loop.py, make_controller(params, robot).
+    return importlib.import_module("quadsim.firmware_loop").make_controller(params, robot)
+
+
+CONTROLLERS = {"python": _python_controller, "firmware": _firmware_controller}
+
+
+def make_controller(name: str, params, robot):
+    """A gait controller by name ("python": the WalkScript port, "firmware": the C port in the loop)."""
+    if name not in CONTROLLERS:
+        raise InputError("run_episode", "controller", f"unknown controller {name!r}; known: {sorted(CONTROLLERS)}")
+    return CONTROLLERS[name](params, robot)
+
+
+# ---- scenario ------------------------------------------------------------------------------------
+def _scenario_value(scn: dict, key: str, default, shape=None, positive=False):
+    if key not in scn or scn[key] is None:
+        return default
+    try:
+        v = np.asarray(scn[key], dtype=float)
+    except (TypeError, ValueError):
+        raise InputError("scenario", key, f"must be numeric, got {scn[key]!r}") from None
+    if shape is not None:
+        if v.size != int(np.prod(shape)):
+            raise InputError("scenario", key, f"must have shape {shape}, got {v.shape}")
+        v = v.reshape(shape)
+    elif v.ndim != 0:
+        raise InputError("scenario", key, f"must be a number, got {scn[key]!r}")
+    if not np.all(np.isfinite(v)):
+        raise InputError("scenario", key, "must be finite")
+    if positive and np.any(v <= 0):
+        raise InputError("scenario", key, f"must be > 0, got {scn[key]!r}")
+    return v if shape is not None else float(v)
+
+
+def _check_scenario(scenario: Any) -> dict:
+    if scenario is None:
+        return {}
+    if not isinstance(scenario, dict):
+        raise InputError("scenario", "(top level)", "must be a dict")
+    unknown = sorted(set(scenario) - set(SCENARIO_KEYS))
+    if unknown:
+        raise InputError("scenario", unknown[0], f"unknown key; known: {list(SCENARIO_KEYS)}")
+    return scenario
+
+
+def _jsonable(x):
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, (np.floating, np.integer, np.bool_)):
+        return x.item()
+    return x
+
+
+# ---- the episode -----------------------------------------------------------------------------------
+def steps_in_tick(tick: int, physics_hz: float) -> int:
+    """Physics steps in control tick ``tick`` (rates that are not multiples of 50 Hz alternate)."""
+    r = physics_hz / CONTROL_HZ
+    return int(math.floor((tick + 1) * r + 0.5)) - int(math.floor(tick * r + 0.5))
+
+
+def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", params_file=None, friction=None,
+                seed=0, physics_hz=None, controller="python", scenario=None, gui=False, record=None) -> EpisodeLog:
+    """Simulate one command and return its :class:`EpisodeLog` (see :mod:`quadsim.episode_log`).
+
+    ``gait``: "turn" (``amount`` degrees, positive = left, default 90) or "straight" (``amount``
+    decimetres, default 1). ``friction``: floor lateral friction (default: the robot file's).
+    ``record``: path of a GIF to write. Raises :class:`EpisodeDiverged` if the physics explodes and
+    :class:`InputError` on bad arguments.
+    """
+    if gait not in DEFAULT_AMOUNT:
+        raise InputError("run_episode", "gait", f"must be 'turn' or 'straight', got {gait!r}")
+    amount = DEFAULT_AMOUNT[gait] if amount is None else float(amount)
+    if not math.isfinite(amount):
+        raise InputError("run_episode", "amount", f"must be finite, got {amount}")
+    robot = default_robot() if robot_file is None else load_robot(robot_file)
+    params = resolve_params(variant, params_file)
+    scn = _check_scenario(scenario)
+    physics_hz = float(DEFAULT_PHYSICS_HZ if physics_hz is None else physics_hz)
+    if not (math.isfinite(physics_hz) and CONTROL_HZ <= physics_hz <= 20000.0):
+        raise InputError("run_episode", "physics_hz", f"must be in [{CONTROL_HZ:g}, 20000], got {physics_hz}")
+    mu = friction if friction is not None else _scenario_value(scn, "friction", robot.floor_friction, positive=True)
+    mu = float(mu)
+    if not (math.isfinite(mu) and mu > 0):
+        raise InputError("run_episode", "friction", f"must be > 0, got {mu}")
+    rng = np.random.default_rng(int(seed))
+    floor_seed = int(_scenario_value(scn, "floor_seed", float(rng.integers(0, 2**31 - 1))))
+    floor = FloorSpec(mu, robot.floor_spinning_friction, robot.floor_rolling_friction,
+                      bump_height_mm=_scenario_value(scn, "floor_bump_height_mm", 0.0), bump_seed=floor_seed)
+    backlash = _scenario_value(scn, "backlash_deg", None)
+    servo = ServoParams.from_robot(robot, torque_scale=_scenario_value(scn, "torque_scale", 1.0, positive=True),
+                                   backlash_rad=None if backlash is None else math.radians(backlash))
+    urdf_text = None
+    if robot_file is not None and Path(robot_file).resolve() != DEFAULT_ROBOT_FILE.resolve():
+        from .urdfgen import render_urdf
+        urdf_text = render_urdf(robot_file)
+
+    ctrl = make_controller(controller, params, robot)
+    bank = ServoBank.from_robot(robot, servo, _scenario_value(scn, "assembly_error_rad", None, shape=(4, 3)))
+    q_home = kinematics.servos_from_feet(robot, ctrl.feet_mm)
+    feet_home = kinematics.feet_from_servos(robot, q_home)
+    # Feet sphere bottoms on the floor: the body origin is one foot radius above the lowest tip point.
+    stand_z_m = (-float(feet_home[:, 1].mean()) + robot.foot_radius_mm) / 1000.0
+
+    sim = Sim(robot, urdf_text=urdf_text, physics_hz=physics_hz, floor=floor, gui=gui, servo=servo,
+              mass_scale=_scenario_value(scn, "mass_scale", 1.0, positive=True),
+              com_offset_mm=_scenario_value(scn, "com_offset_mm", np.zeros(3), shape=(3,)))
+    meta = {
+        "robot_file": str(robot_file or DEFAULT_ROBOT_FILE), "total_mass_kg": sim.total_mass_kg, "friction": mu,
+        "physics_hz": physics_hz, "control_hz": CONTROL_HZ, "seed": int(seed), "gait": gait, "amount": amount,
+        "variant": variant, "params": params.to_dict(), "link_names": list(sim.other_link_names),
+        "commanded": amount if gait == "turn" else amount * 100.0, "scenario": _jsonable(scenario) if scenario else None,
+        "controller": controller, "settle_before_s": SETTLE_BEFORE_S, "settle_after_s": SETTLE_AFTER_S,
+        "stand_height_mm": stand_z_m * 1000.0, "floor_seed": floor_seed,
+    }
+    rec = {k: [] for k in ARRAY_FIELDS}
+    frames = []
+    try:
+        sim.reset_state([0.0, 0.0, stand_z_m + sim.floor_z_max_m], 0.0, bank.joint_from_command(q_home))
+        q_cmd = q_home
+        q_meas = sim.joint_state()[0]
+        settle_ticks = int(round(SETTLE_BEFORE_S * CONTROL_HZ))
+        after_ticks = int(round(SETTLE_AFTER_S * CONTROL_HZ))
+        max_ticks = int(MAX_EPISODE_S * CONTROL_HZ)
+        frame_every = max(1, int(round(CONTROL_HZ / GIF_FPS)))
+        unreachable = 0
+        idle_since = None
+        tick = 0
+        while True:
+            if tick == settle_ticks:
+                if gait == "turn":
+                    ctrl.add_turn(math.radians(amount))
+                else:
+                    ctrl.add_walk_straight(amount)
+                meta["command_tick"] = tick
+            if tick >= settle_ticks:
+                ctrl.update(CONTROL_DT_S)
+                try:
+                    q_cmd = kinematics.servos_from_feet(robot, ctrl.feet_mm)
+                except kinematics.UnreachableError:
+                    unreachable += 1  # the servos keep the last reachable command
+            target, force = bank.update(q_cmd, q_meas)
+            sim.command_servos(target, force)
+            sim.step(steps_in_tick(tick, physics_hz))
+            _sample(sim, rec, tick, q_cmd, ctrl)
+            q_meas = rec["q_meas_rad"][-1]
+            bad = _diverged(rec)
+            if bad:
+                raise EpisodeDiverged(f"episode diverged at t = {(tick + 1) * CONTROL_DT_S:.2f} s: {bad}", tick,
+                                      _finish(rec, meta))
+            if record is not None and tick % frame_every == 0:
+                frames.append(sim.render_rgb(*GIF_SIZE, target_m=rec["base_pos_m"][-1]))
+            tick += 1
+            if tick > settle_ticks and ctrl.idle:
+                idle_since = tick if idle_since is None else idle_since
+                if tick - idle_since >= after_ticks:
+                    break
+            if tick >= max_ticks:
+                raise EpisodeDiverged(f"controller not idle after {MAX_EPISODE_S:g} s", tick, _finish(rec, meta))
+        meta["unreachable_ticks"] = unreachable
+    finally:
+        sim.close()
+    log = _finish(rec, meta)
+    if record is not None:
+        write_gif(record, frames, GIF_FPS)
+    return log
+
+
+def _sample(sim: Sim, rec: dict, tick: int, q_cmd, ctrl) -> None:
+    """Append the state at the end of control tick ``tick`` to the record lists."""
+    pos, quat, lin, ang = sim.base_state()
+    q, _qd, tau = sim.joint_state()
+    com, feet, feet_vel = sim.link_states()
+    fc, other = sim.contacts(feet)
+    rec["t_s"].append((tick + 1) * CONTROL_DT_S)
+    rec["q_cmd_rad"].append(np.array(q_cmd, dtype=float))
+    rec["q_meas_rad"].append(q)
+    rec["joint_torque_nm"].append(tau)
+    rec["base_pos_m"].append(pos)
+    rec["base_quat_xyzw"].append(quat)
+    rec["base_rpy_rad"].append(quat_to_rpy(quat))
+    rec["base_lin_vel_m_s"].append(lin)
+    rec["base_ang_vel_rad_s"].append(ang)
+    rec["com_m"].append(com)
+    rec["foot_pos_m"].append(feet)
+    rec["foot_vel_m_s"].append(feet_vel)
+    rec["foot_contact"].append(fc.contact)
+    rec["foot_contact_point_m"].append(fc.point_m)
+    rec["foot_normal_force_n"].append(fc.normal_force_n)
+    rec["foot_friction_n"].append(fc.friction_n)
+    rec["body_contact"].append(bool(other.any()))
+    rec["body_contact_links"].append(other)
+    rec["moving"].append(int(ctrl.moving))
+    rec["step_index"].append(int(ctrl.step_index) if not ctrl.idle else -1)
+    rec["planned_stance"].append(np.array(ctrl.planned_stance, dtype=bool))
+    rec["foot_target_mm"].append(np.array(ctrl.feet_mm, dtype=float))
+    rec.setdefault("_qd", []).append(_qd)
+
+
+def _diverged(rec: dict) -> str:
+    """'' if the last sample is sane, else what is wrong."""
+    pos, lin, ang, qd = rec["base_pos_m"][-1], rec["base_lin_vel_m_s"][-1], rec["base_ang_vel_rad_s"][-1], rec["_qd"][-1]
+    vals = np.concatenate([pos, lin, ang, qd.reshape(-1), rec["q_meas_rad"][-1].reshape(-1), rec["com_m"][-1]])
+    if not np.all(np.isfinite(vals)):
+        return "non-finite state"
+    if np.linalg.norm(lin) > MAX_LIN_VEL_M_S:
+        return f"base speed {np.linalg.norm(lin):.3g} m/s"
+    if np.linalg.norm(ang) > MAX_ANG_VEL_RAD_S:
+        return f"base angular speed {np.linalg.norm(ang):.3g} rad/s"
+    if np.max(np.abs(qd)) > MAX_JOINT_VEL_RAD_S:
+        return f"joint speed {np.max(np.abs(qd)):.3g} rad/s"
+    if np.linalg.norm(pos) > MAX_BASE_DIST_M:
+        return f"base {np.linalg.norm(pos):.3g} m from the origin"
+    return ""
+
+
+_DTYPES = {"foot_contact": bool, "body_contact": bool, "body_contact_links": bool, "planned_stance": bool,
+           "moving": np.int64, "step_index": np.int64}
+
+
+def _finish(rec: dict, meta: dict) -> EpisodeLog:
+    arrays = {}
+    for k in ARRAY_FIELDS:
+        arrays[k] = np.array(rec[k], dtype=_DTYPES.get(k, float))
+    if len(arrays["base_rpy_rad"]):
+        arrays["base_rpy_rad"][:, 2] = np.unwrap(arrays["base_rpy_rad"][:, 2])
+    return EpisodeLog(arrays=arrays, meta=dict(meta))
+
+
+def write_gif(path, frames, fps: float) -> None:
+    """Write RGB frames (H, W, 3) uint8 as a looping GIF, atomically."""
+    import io
+
+    from PIL import Image
+
+    if not frames:
+        return
+    imgs = [Image.fromarray(f) for f in frames]
+    buf = io.BytesIO()
+    imgs[0].save(buf, format="GIF", save_all=True, append_images=imgs[1:], duration=int(round(1000 / fps)), loop=0)
+    write_atomic(path, buf.getvalue())
+
+
+# ---- what the command line prints --------------------------------------------------------------------
+def summarize_episode(log: EpisodeLog) -> dict:
+    """Commanded vs achieved motion, drifts and falls, measured from the command tick to the end.
+
+    Distances mm, angles deg. ``forward_mm``/``lateral_mm``: base displacement along / across the
+    heading at the command tick (lateral positive = left); ``heading_change_deg``: yaw change.
+    For a turn, ``achieved`` is the yaw change and ``lateral_drift_mm`` the base's distance moved;
+    for a straight walk, ``achieved`` is forward_mm, ``lateral_drift_mm`` lateral_mm and
+    ``heading_drift_deg`` the yaw change.
+    """
+    m = log.meta
+    k0 = max(0, int(m.get("command_tick", 0)) - 1)
+    pos, rpy = log.base_pos_m, log.base_rpy_rad
+    yaw0 = rpy[k0, 2]
+    d = (pos[-1, :2] - pos[k0, :2]) * 1000.0
+    c, s = math.cos(yaw0), math.sin(yaw0)
+    fwd, lat = float(d[0] * c + d[1] * s), float(-d[0] * s + d[1] * c)
+    dyaw = math.degrees(float(rpy[-1, 2] - yaw0))
+    tilt = np.degrees(np.max(np.abs(rpy[k0:, :2]))) if len(rpy) else 0.0
+    out = {
+        "gait": m["gait"], "commanded": m["commanded"], "unit": "deg" if m["gait"] == "turn" else "mm",
+        "forward_mm": fwd, "lateral_mm": lat, "heading_change_deg": dyaw,
+        "body_contact_ticks": int(log.body_contact[k0:].sum()), "max_tilt_deg": float(tilt),
+        "fell": bool(tilt > 45.0), "duration_s": float(log.t_s[-1]), "ticks": int(len(log.t_s)),
+        "total_mass_kg": m["total_mass_kg"], "friction": m["friction"], "physics_hz": m["physics_hz"],
+    }
+    if m["gait"] == "turn":
+        out.update(achieved=dyaw, lateral_drift_mm=float(math.hypot(*d)), heading_drift_deg=dyaw - m["commanded"])
+    else:
+        out.update(achieved=fwd, lateral_drift_mm=lat, heading_drift_deg=dyaw)
+    return out

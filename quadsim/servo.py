@@ -1,0 +1,124 @@
+"""The SG-90 servo model, pure-Python part: command -> joint target, deadband, backlash, calibration.
+
+No pybullet here; :mod:`quadsim.sim` turns :meth:`ServoBank.update`'s targets into motor calls
+(pybullet POSITION_CONTROL: the motor drives the joint at velocity ``gain * error``, clamped to the
+no-load speed, with at most the stall torque; see :func:`motor_position_gain`).
+
+Angles are radians, shape (4, 3) in leg order RF RB LF LB and joint order coxa, femur, tibia.
+Chain from the firmware's commanded servo angle ``q_cmd`` to the physical joint:
+
+- pulse angle (what the PWM asks of the servo): ``s = dir * (q_cmd + offset)``, clipped to the
+  servo's range (the firmware calibration of SPEC section 5, ``assembly`` in the robot file);
+- the horn is mounted so that the calibration undoes the mounting exactly, plus a residual
+  ``true_error`` (a scenario's "true assembly error"): ``joint = dir * s - offset + true_error``.
+  So with the nominal calibration and no error, ``joint = q_cmd``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .robot import LEG_NAMES, Robot
+
+# Inside the backlash gap the gear train only transmits friction: this fraction of the stall torque.
+BACKLASH_FREE_TORQUE_FRACTION = 0.05
+
+
+@dataclass(frozen=True)
+class ServoParams:
+    """One SG-90 (all twelve are the same). Torque N m, speed rad/s, angles rad, rates Hz."""
+
+    stall_torque_nm: float
+    no_load_speed_rad_s: float
+    position_gain_per_s: float
+    deadband_rad: float
+    backlash_rad: float
+    update_hz: float
+    lower: tuple  # servo range (3,), rad
+    upper: tuple
+
+    @classmethod
+    def from_robot(cls, robot: Robot, torque_scale: float = 1.0, backlash_rad: float | None = None) -> "ServoParams":
+        sv = robot.servo
+        return cls(
+            stall_torque_nm=sv.stall_torque_nm * float(torque_scale),
+            no_load_speed_rad_s=sv.no_load_speed_rad_s,
+            position_gain_per_s=sv.position_gain_per_s,
+            deadband_rad=sv.deadband_rad,
+            backlash_rad=sv.backlash_rad if backlash_rad is None else float(backlash_rad),
+            update_hz=sv.update_hz,
+            lower=tuple(sv.lower),
+            upper=tuple(sv.upper),
+        )
+
+
+def motor_position_gain(params: ServoParams, physics_dt_s: float) -> float:
+    """pybullet positionGain giving the loop gain ``position_gain_per_s`` at any physics rate.
+
+    pybullet's motor asks for joint velocity ``kp * error / dt + kd * (0 - v) + v``; with kd = 1
+    that is ``(kp / dt) * error``, so kp = gain * dt makes the response independent of dt.
+    """
+    return params.position_gain_per_s * physics_dt_s
+
+
+class ServoBank:
+    """The twelve servos' state: the target each holds between 50 Hz updates.
+
+    ``offset``/``direction``: the firmware calibration (4, 3); ``true_error``: residual assembly error
+    (4, 3) rad, added to the joint.
+    """
+
+    def __init__(self, params: ServoParams, offset=None, direction=None, true_error=None):
+        self.params = params
+        self.offset = np.zeros((4, 3)) if offset is None else np.asarray(offset, dtype=float).reshape(4, 3)
+        self.direction = np.ones((4, 3)) if direction is None else np.asarray(direction, dtype=float).reshape(4, 3)
+        self.true_error = np.zeros((4, 3)) if true_error is None else np.asarray(true_error, dtype=float).reshape(4, 3)
+        self._lower = np.broadcast_to(np.asarray(params.lower, dtype=float), (4, 3))
+        self._upper = np.broadcast_to(np.asarray(params.upper, dtype=float), (4, 3))
+        self.target = None  # (4, 3) joint target held by the servo, rad
+        self.force = np.full((4, 3), params.stall_torque_nm)
+
+    @classmethod
+    def from_robot(cls, robot: Robot, params: ServoParams, true_error=None) -> "ServoBank":
+        off = np.array([robot.assembly[n].offset for n in LEG_NAMES], dtype=float)
+        dirs = np.array([robot.assembly[n].direction for n in LEG_NAMES], dtype=float)
+        return cls(params, off, dirs, true_error)
+
+    def joint_from_command(self, q_cmd) -> np.ndarray:
+        """Joint angle (4, 3) rad the servo would settle at for firmware angles ``q_cmd`` (4, 3)."""
+        s = np.clip(self.direction * (np.asarray(q_cmd, dtype=float) + self.offset), self._lower, self._upper)
+        return self.direction * s - self.offset + self.true_error
+
+    def reset(self, q_cmd) -> np.ndarray:
+        """Hold ``q_cmd`` with no deadband history; returns the joint target (4, 3)."""
+        self.target = self.joint_from_command(q_cmd)
+        self.force = np.full((4, 3), self.params.stall_torque_nm)
+        return self.target
+
+    def update(self, q_cmd, q_meas) -> tuple[np.ndarray, np.ndarray]:
+        """A 50 Hz servo frame: new (target (4, 3) rad, max torque (4, 3) N m) from the command and the
+        measured joint angles (4, 3) rad.
+
+        Deadband: a servo whose error is below half the deadband keeps its previous target.
+        Backlash (width b): the output floats within +-b/2 of the gear's position; the motor holds the
+        gap edge nearest to the output, and inside the gap only a friction torque acts.
+        """
+        p = self.params
+        want = self.joint_from_command(q_cmd)
+        q_meas = np.asarray(q_meas, dtype=float).reshape(4, 3)
+        if self.target is None:
+            self.target = want.copy()
+        elif p.deadband_rad > 0.0:
+            act = np.abs(want - q_meas) >= 0.5 * p.deadband_rad
+            self.target = np.where(act, want, self.target)
+        else:
+            self.target = want
+        if p.backlash_rad > 0.0:
+            half = 0.5 * p.backlash_rad
+            rel = q_meas - self.target
+            inside = np.abs(rel) < half
+            hold = self.target + np.clip(rel, -half, half)
+            self.force = np.where(inside, BACKLASH_FREE_TORQUE_FRACTION * p.stall_torque_nm, p.stall_torque_nm)
+            return hold, self.force
+        return self.target, self.force
