@@ -11,6 +11,7 @@ from .errors import InputError
 COMMAND_MODULES = (
     "quadsim.commands.robot_cmd",
     "quadsim.commands.urdf_cmd",
+    "quadsim.commands.run_cmd",
 )
 
 

@@ -13,7 +13,6 @@ import os
 import re
 import tempfile
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import pybullet as pb
@@ -54,7 +53,7 @@ class FootContacts:
 
 
 def heightfield_heights(bump_height_mm: float, seed: int, n: int) -> np.ndarray:
-    """(n, n) floor heights (m) in [0, bump_height]: smoothed uniform noise, seeded, zero at the centre."""
+    """(n, n) floor heights (m) in [0, bump_height]: smoothed uniform noise from a seeded Generator."""
     rng = np.random.default_rng(int(seed))
     raw = rng.random((n, n))
     # Smooth with a separable box filter (about 5 cm hills), then rescale to [0, h].
