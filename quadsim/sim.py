@@ -15,7 +15,27 @@ import tempfile
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as pb
+
+
+def _import_pybullet_quietly():
+    """pybullet prints its build time on stderr at import; keep one-line CLI errors one line."""
+    try:
+        saved = os.dup(2)
+    except OSError:
+        import pybullet
+        return pybullet
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 2)
+        import pybullet
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(devnull)
+    return pybullet
+
+
+pb = _import_pybullet_quietly()
 
 from .robot import JOINT_NAMES, LEG_NAMES, Robot
 from .servo import ServoParams, motor_position_gain

@@ -1,7 +1,6 @@
 """``quadsim run``: simulate one walk or turn and print a one-screen summary."""
 from __future__ import annotations
 
-from ..episode import EpisodeDiverged, run_episode, summarize_episode
 from .common import add_robot_arg
 
 
@@ -25,6 +24,9 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    # Imported here: pybullet loads only when a simulation runs, not for every quadsim command.
+    from ..episode import EpisodeDiverged, run_episode, summarize_episode
+
     try:
         log = run_episode(robot_file=args.robot, gait=args.gait, amount=args.amount, variant=args.variant,
                           params_file=args.params, friction=args.friction, seed=args.seed,
