@@ -12,6 +12,7 @@ COMMAND_MODULES = (
     "quadsim.commands.robot_cmd",
     "quadsim.commands.urdf_cmd",
     "quadsim.commands.run_cmd",
+    "quadsim.commands.report_cmd",
 )
 
 

@@ -1,0 +1,730 @@
+"""The episode report: report.json, report.md and plots from an :class:`EpisodeLog`.
+
+``build_report(log, thresholds)`` returns the content of report.json (a plain dict, floats rounded so
+the JSON is byte-identical for identical input); ``write_report(report, log, out_dir)`` writes the
+JSON, the Markdown and the PNG plots, each atomically.
+
+Coordinates in the report: ground plane in mm, x forward at the start, y left (= 1000 * world xy);
+heights mm above the floor; angles deg; times s (the time of a sample, which ends its tick).
+The analysis starts at the first tick with a foot on the floor ("landed"), so a robot spawned a
+little above the floor is not reported as falling.
+"""
+from __future__ import annotations
+
+import io
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from quadsim.fileio import write_atomic
+
+from . import slip as slip_mod
+from . import tipping
+from .stability import nesm_mm, static_margin_mm
+from .support import LEG_LABELS, ground_xy_mm, measured_support, planned_support, polygon_kind, unpad
+from .thresholds import Thresholds
+
+GENERATOR = "quadsim report"
+SCHEMA_VERSION = 1
+PLOT_FILES = ("top_view.png", "margin.png", "slip.png", "attitude.png")
+# Rounding (decimals) per kind of value: 0.01 mm and 0.01 deg are far below what matters for a
+# 3D-printed robot and far above physics round-off, so identical runs give identical JSON.
+_MM, _DEG, _S, _RATIO, _KG = 2, 2, 3, 3, 4
+MAX_EVENTS_IN_MARKDOWN = 60
+# CoM-outside intervals shallower than this (mm) get no event sentence (contact flicker on an edge).
+REPORTED_OUTSIDE_MM = 0.05
+
+
+# ---------------------------------------------------------------------------------------------
+# rounding
+
+
+def _r(x, nd: int):
+    """Round to ``nd`` decimals; NaN/inf -> None; -0.0 -> 0.0."""
+    if x is None:
+        return None
+    x = float(x)
+    if not math.isfinite(x):
+        return None
+    return round(x, nd) + 0.0
+
+
+def _rl(a, nd: int):
+    """Round an array (any shape) into nested lists."""
+    a = np.asarray(a, dtype=float)
+    if a.ndim == 0:
+        return _r(a, nd)
+    return [_rl(x, nd) for x in a]
+
+
+def _jsonable(x):
+    """Meta values -> plain JSON types (numpy scalars and arrays included), floats kept as they are."""
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    if isinstance(x, np.generic):
+        return _jsonable(x.item())
+    if isinstance(x, float):
+        return _r(x, 9)
+    return x
+
+
+# ---------------------------------------------------------------------------------------------
+# analysis
+
+
+def _leg_word(moving: int) -> str:
+    return LEG_LABELS[moving] if 0 <= moving < 4 else ("body" if moving == 4 else "idle")
+
+
+def _step_runs(step_index, moving):
+    """(step index, moving code, start tick, end tick) for each contiguous run of one step index."""
+    si = np.asarray(step_index, dtype=int)
+    out = []
+    if len(si) == 0:
+        return out
+    change = np.flatnonzero(np.diff(si) != 0) + 1
+    starts = np.concatenate([[0], change])
+    ends = np.concatenate([change - 1, [len(si) - 1]])
+    for s, e in zip(starts.tolist(), ends.tolist()):
+        if si[s] < 0:
+            continue
+        codes, counts = np.unique(np.asarray(moving[s:e + 1], dtype=int), return_counts=True)
+        out.append((int(si[s]), int(codes[np.argmax(counts)]), s, e))
+    return out
+
+
+def _nanmin(a):
+    a = np.asarray(a, dtype=float)
+    return float(np.nanmin(a)) if np.any(np.isfinite(a)) else float("nan")
+
+
+def _analyse(log, th: Thresholds) -> dict:
+    """Every per-tick quantity the report needs, unrounded."""
+    t = np.asarray(log.t_s, dtype=float)
+    n = len(t)
+    if n == 0:
+        raise ValueError("episode log has no samples")
+    dt = float(np.median(np.diff(t))) if n > 1 else 1.0 / float(log.meta.get("control_hz", 50.0))
+    mu = float(log.meta.get("friction") or 0.0)
+    if not mu > 0:
+        raise ValueError(f"episode log meta 'friction' must be > 0, got {log.meta.get('friction')!r}")
+    com = np.asarray(log.com_m, dtype=float)
+    com_xy = ground_xy_mm(com)
+    com_z = 1000.0 * com[:, 2]
+    verts, counts = measured_support(log, th.contact_gap_mm)
+    pverts, pcounts = planned_support(log)
+    margin = static_margin_mm(com_xy, verts, counts)
+    planned_margin = static_margin_mm(com_xy, pverts, pcounts)
+    contact = np.asarray(log.foot_contact, dtype=bool)
+    landed = np.flatnonzero(contact.any(axis=1))
+    first = int(landed[0]) if len(landed) else n
+    active = np.arange(n) >= first
+    sl = slip_mod.analyse_slip(log, mu, th.slip_noise_floor_mm, th.min_normal_force_n)
+    rpy = np.asarray(log.base_rpy_rad, dtype=float)
+    roll_deg, pitch_deg = tipping.tilt_deg(rpy)
+    tilt = np.maximum(np.abs(roll_deg), np.abs(pitch_deg))
+    base = np.asarray(log.base_pos_m, dtype=float)
+    return dict(
+        t=t, n=n, dt=dt, mu=mu, com_xy=com_xy, com_z=com_z, verts=verts, counts=counts,
+        margin=np.where(active, margin, np.nan), planned_margin=np.where(active, planned_margin, np.nan),
+        nesm=np.where(active, nesm_mm(margin, com_z), np.nan), first=first, active=active,
+        slip=sl, roll=roll_deg, pitch=pitch_deg, tilt=np.where(active, tilt, 0.0),
+        base_xy=ground_xy_mm(base), base_z=1000.0 * base[:, 2], rpy=rpy, contact=contact,
+        stance=np.asarray(log.planned_stance, dtype=bool),
+        body_contact=np.asarray(log.body_contact, dtype=bool) & active,
+        moving=np.asarray(log.moving, dtype=int), step_index=np.asarray(log.step_index, dtype=int),
+    )
+
+
+def _goal(log, a) -> dict:
+    """Commanded and achieved motion: deg of yaw for a turn, mm forward for straight, from the
+    command tick to the end."""
+    gait = str(log.meta.get("gait", ""))
+    # Measured from the sample before the command (meta['command_tick']): settling is not motion.
+    k0 = min(max(0, int(log.meta.get("command_tick", 0) or 0) - 1), a["n"] - 1)
+    yaw0, yaw1 = float(a["rpy"][k0, 2]), float(a["rpy"][-1, 2])
+    d = a["base_xy"][-1] - a["base_xy"][k0]
+    heading = np.array([math.cos(yaw0), math.sin(yaw0)])
+    along = float(d @ heading)
+    across = float(d @ np.array([-heading[1], heading[0]]))
+    commanded = float(log.meta.get("commanded") or 0.0)
+    if gait == "straight":
+        achieved = along
+        yaw_error = math.degrees(yaw1 - yaw0)
+        position_error = math.hypot(along - commanded, across)
+        unit = "mm"
+    else:
+        achieved = math.degrees(yaw1 - yaw0)
+        yaw_error = achieved - commanded
+        position_error = math.hypot(*d)
+        unit = "deg"
+    return dict(commanded=commanded, achieved=achieved, unit=unit, yaw_error_deg=yaw_error,
+                position_error_mm=position_error, along_mm=along, across_mm=across)
+
+
+def _steps(a, th: Thresholds) -> list[dict]:
+    out = []
+    inc = a["slip"].increments_mm
+    use = a["slip"].friction_use
+    for index, moving, s, e in _step_runs(a["step_index"], a["moving"]):
+        ticks = slice(s, e + 1)
+        stance_feet = np.flatnonzero(a["stance"][ticks].all(axis=0))
+        lift = None
+        if 0 <= moving < 4:
+            up = np.flatnonzero(~a["contact"][ticks, moving])
+            lift = s + int(up[0]) if len(up) else None
+        slip = {LEG_LABELS[f]: float(inc[ticks, f].sum()) for f in stance_feet}
+        fu = {LEG_LABELS[f]: float(use[ticks, f].max()) for f in stance_feet}
+        out.append(dict(
+            index=index, moving_code=moving, moving=_leg_word(moving), start=s, end=e, lift=lift,
+            stance_feet=[LEG_LABELS[f] for f in stance_feet], slip_mm=slip, friction_use=fu,
+            min_margin_mm=_nanmin(a["margin"][ticks]), min_planned_margin_mm=_nanmin(a["planned_margin"][ticks]),
+            margin_at_lift_mm=float(a["planned_margin"][lift]) if lift is not None else None,
+            measured_margin_at_lift_mm=float(a["margin"][lift]) if lift is not None else None,
+            com_outside_s=float(np.sum(~(a["margin"][ticks] >= 0) & a["active"][ticks]) * a["dt"]),
+            body_contact=bool(a["body_contact"][ticks].any()),
+            max_tilt_deg=float(a["tilt"][ticks].max()),
+        ))
+    return out
+
+
+def _step_at(steps, k):
+    for st in steps:
+        if st["start"] <= k <= st["end"]:
+            return st
+    return None
+
+
+def _context(steps, k, t) -> tuple[str, int | None]:
+    st = _step_at(steps, k)
+    if st is None:
+        return f"t = {t[k]:.2f} s, idle", None
+    verb = "moves" if st["moving"] == "body" else "lifts"
+    return f"t = {t[k]:.2f} s, step {st['index']} ({st['moving']} {verb})", st["index"]
+
+
+def _events(log, a, steps, th: Thresholds, fall) -> list[dict]:
+    """What went wrong, in time order, each with a sentence."""
+    t, dt = a["t"], a["dt"]
+    ev = []
+
+    def add(k, kind, text, order):
+        ctx, step = _context(steps, k, t)
+        ev.append(dict(t_s=_r(t[k], _S), tick=int(k), step=step, kind=kind, text=f"{ctx}: {text}", _o=order))
+
+    for st in steps:
+        if st["lift"] is not None and st["margin_at_lift_mm"] < th.min_stability_margin_mm:
+            m = st["margin_at_lift_mm"]
+            where = f"{m:.1f} mm inside" if m >= 0 else f"{-m:.1f} mm outside"
+            add(st["lift"], "low_margin_at_lift",
+                f"{st['moving']} lifts with the CoM {where} the triangle of the other three feet "
+                f"(limit {th.min_stability_margin_mm:g} mm)", 0)
+    for iv in tipping.outside_support_intervals(np.where(a["active"], a["margin"], 0.0), dt):
+        k = iv.worst_tick
+        if not np.isfinite(iv.worst):
+            add(iv.start, "no_support", f"no foot on the floor for {iv.duration_s:.2f} s", 1)
+            continue
+        if iv.worst > -REPORTED_OUTSIDE_MM:
+            continue  # on the edge to within round-off: counted in the totals, not worth a sentence
+        kind = polygon_kind(a["counts"][k])
+        add(iv.start, "com_outside",
+            f"CoM {-iv.worst:.1f} mm outside the support {kind} for {iv.duration_s:.2f} s", 1)
+    inc, use = a["slip"].increments_mm, a["slip"].friction_use
+    for st in steps:
+        ticks = slice(st["start"], st["end"] + 1)
+        slid = [(leg, mm) for leg, mm in st["slip_mm"].items() if mm > th.max_slip_mm_per_step]
+        if slid:
+            first = min(int(np.flatnonzero(inc[ticks, LEG_LABELS.index(leg)] > 0)[0]) for leg, _ in slid)
+            words = ", ".join(f"{leg} {mm:.1f} mm" for leg, mm in slid)
+            add(st["start"] + first, "slip", f"{words.replace(' ', ' slid ', 1) if len(slid) == 1 else 'slid: ' + words}"
+                f" (limit {th.max_slip_mm_per_step:g} mm per step)", 2)
+        hot = [(leg, u) for leg, u in st["friction_use"].items() if u > th.max_friction_use]
+        if hot:
+            first = min(int(np.flatnonzero(use[ticks, LEG_LABELS.index(leg)] > th.max_friction_use)[0])
+                        for leg, _ in hot)
+            words = ", ".join(f"{leg} {100 * u:.0f}%" for leg, u in hot)
+            add(st["start"] + first, "friction", f"friction cone use {words} "
+                f"(limit {100 * th.max_friction_use:.0f}%)", 3)
+    names = list(log.meta.get("link_names") or [])
+    for iv in tipping.body_contact_intervals(a["body_contact"], dt):
+        links = tipping.links_in_contact(log.body_contact_links, names, iv.start, iv.end)
+        what = ", ".join(links) if links else "a body link"
+        add(iv.start, "body_contact", f"body on the floor ({what}) for {iv.duration_s:.2f} s", 4)
+    for iv in tipping.intervals(a["tilt"] > th.max_tilt_deg, a["tilt"], dt, "max"):
+        k = iv.worst_tick
+        axis = "roll" if abs(a["roll"][k]) >= abs(a["pitch"][k]) else "pitch"
+        add(iv.start, "tilt", f"body tilted {iv.worst:.1f} deg in {axis} for {iv.duration_s:.2f} s "
+            f"(limit {th.max_tilt_deg:g} deg)", 5)
+    if fall is not None:
+        add(fall, "fall", f"the robot fell (body {a['base_z'][fall]:.0f} mm above the floor, "
+            f"tilt {a['tilt'][fall]:.0f} deg)", 6)
+    ev.sort(key=lambda e: (e["tick"], e["_o"]))
+    for e in ev:
+        del e["_o"]
+    return ev
+
+
+def _failures(s: dict, th: Thresholds, goal: dict, gait: str) -> list[str]:
+    f = []
+    m = s["min_stability_margin_mm"]
+    if m is None or m < th.min_stability_margin_mm:
+        f.append(f"stability margin fell to {'none (no support)' if m is None else f'{m:.1f} mm'}, "
+                 f"below {th.min_stability_margin_mm:g} mm (min_stability_margin_mm)")
+    if s["max_slip_mm_per_step"] > th.max_slip_mm_per_step:
+        f.append(f"a stance foot slid {s['max_slip_mm_per_step']:.1f} mm in one step, more than "
+                 f"{th.max_slip_mm_per_step:g} mm (max_slip_mm_per_step)")
+    if s["total_slip_mm"] > th.max_total_slip_mm:
+        f.append(f"the feet slid {s['total_slip_mm']:.1f} mm in total, more than {th.max_total_slip_mm:g} mm "
+                 "(max_total_slip_mm)")
+    if s["max_friction_use"] > th.max_friction_use:
+        f.append(f"a stance foot used {100 * s['max_friction_use']:.0f}% of the friction cone, more than "
+                 f"{100 * th.max_friction_use:.0f}% (max_friction_use)")
+    if s["belly_contact"] and not th.allow_body_contact:
+        f.append("the body touched the floor (allow_body_contact is false)")
+    if s["fell"]:
+        f.append(f"the robot fell at t = {s['fall_t_s']:.2f} s (fall_height_mm / fall_tilt_deg)")
+    elif s["max_tilt_deg"] > th.max_tilt_deg:
+        f.append(f"the body tilted {s['max_tilt_deg']:.1f} deg, more than {th.max_tilt_deg:g} deg (max_tilt_deg)")
+    if abs(goal["yaw_error_deg"]) > th.max_yaw_error_deg:
+        what = "turned" if gait != "straight" else "yawed"
+        f.append(f"the body {what} {goal['yaw_error_deg']:+.1f} deg off target, more than "
+                 f"{th.max_yaw_error_deg:g} deg (max_yaw_error_deg)")
+    if goal["position_error_mm"] > th.max_position_error_mm:
+        what = "ended" if gait == "straight" else "drifted"
+        f.append(f"the body {what} {goal['position_error_mm']:.1f} mm from its target, more than "
+                 f"{th.max_position_error_mm:g} mm (max_position_error_mm)")
+    return f
+
+
+def build_report(log, thresholds: Thresholds | None = None) -> dict:
+    """The content of report.json for an :class:`~quadsim.episode_log.EpisodeLog`; see the module
+    docstring for units and frames. Deterministic: identical logs give identical dicts."""
+    th = thresholds or Thresholds()
+    a = _analyse(log, th)
+    t, dt = a["t"], a["dt"]
+    goal = _goal(log, a)
+    steps = _steps(a, th)
+    fall = tipping.fall_tick(log.base_pos_m, a["rpy"], th.fall_height_mm, th.fall_tilt_deg)
+    if fall is not None and fall < a["first"]:
+        after = np.flatnonzero(np.arange(a["n"]) >= a["first"])
+        fall = tipping.fall_tick(np.asarray(log.base_pos_m)[after], a["rpy"][after], th.fall_height_mm,
+                                 th.fall_tilt_deg)
+        fall = None if fall is None else int(after[fall])
+    events = _events(log, a, steps, th, fall)
+    inc = a["slip"].increments_mm
+    step_slips = [v for st in steps for v in st["slip_mm"].values()]
+    lifts = [st["margin_at_lift_mm"] for st in steps if st["margin_at_lift_mm"] is not None]
+    gait = str(log.meta.get("gait", ""))
+    active = a["active"]
+    summary = {
+        "min_stability_margin_mm": _r(_nanmin(a["margin"]), _MM),
+        "min_margin_at_lift_mm": _r(min(lifts), _MM) if lifts else None,
+        "min_nesm_mm": _r(_nanmin(a["nesm"]), _MM),
+        "com_outside_support_s": _r(np.sum(~(a["margin"] >= 0) & active) * dt, _S),
+        "total_slip_mm": _r(inc.sum(), _MM),
+        "slip_per_foot_mm": {LEG_LABELS[f]: _r(inc[:, f].sum(), _MM) for f in range(4)},
+        "max_slip_mm_per_step": _r(max(step_slips) if step_slips else 0.0, _MM),
+        "max_friction_use": _r(a["slip"].friction_use.max(), _RATIO),
+        "belly_contact": bool(a["body_contact"].any()),
+        "body_contact_s": _r(a["body_contact"].sum() * dt, _S),
+        "max_tilt_deg": _r(a["tilt"].max(), _DEG),
+        "min_body_height_mm": _r(np.min(np.where(active, a["base_z"], np.inf)) if active.any() else None, _MM),
+        "fell": fall is not None,
+        "fall_t_s": _r(t[fall], _S) if fall is not None else None,
+        "commanded": _r(goal["commanded"], _MM),
+        "achieved": _r(goal["achieved"], _MM),
+        "goal_unit": goal["unit"],
+        "yaw_error_deg": _r(goal["yaw_error_deg"], _DEG),
+        "position_error_mm": _r(goal["position_error_mm"], _MM),
+        "duration_s": _r(t[-1] - t[0] + dt, _S),
+        "steps": len(steps),
+    }
+    summary["tipped"] = bool(summary["fell"] or summary["max_tilt_deg"] > th.max_tilt_deg)
+    failures = _failures(summary, th, goal, gait)
+    summary["failures"] = failures
+    summary["verdict"] = "fail" if failures else "pass"
+    meta = log.meta
+    report = {
+        "generator": GENERATOR,
+        "schema_version": SCHEMA_VERSION,
+        "gait": gait,
+        "variant": meta.get("variant"),
+        "amount": _jsonable(meta.get("amount")),
+        "params": _jsonable(meta.get("params") or {}),
+        "friction": _jsonable(meta.get("friction")),
+        "controller": meta.get("controller"),
+        "seed": _jsonable(meta.get("seed")),
+        "physics_hz": _jsonable(meta.get("physics_hz")),
+        "control_hz": _jsonable(meta.get("control_hz")),
+        "scenario": _jsonable(meta.get("scenario")),
+        "robot": {"file": str(meta.get("robot_file")), "total_mass_kg": _r(meta.get("total_mass_kg"), _KG)},
+        "thresholds": _jsonable(th.as_dict()),
+        "summary": summary,
+        "steps": [_step_json(st, t) for st in steps],
+        "stance_phases": [_phase_json(p, t) for p in a["slip"].phases],
+        "events": events,
+        "samples": _samples_json(a),
+    }
+    return report
+
+
+def _step_json(st, t) -> dict:
+    return {
+        "index": st["index"],
+        "moving": st["moving"],
+        "start_t_s": _r(t[st["start"]], _S),
+        "end_t_s": _r(t[st["end"]], _S),
+        "lift_t_s": _r(t[st["lift"]], _S) if st["lift"] is not None else None,
+        "stance_feet": st["stance_feet"],
+        "min_margin_mm": _r(st["min_margin_mm"], _MM),
+        "min_planned_margin_mm": _r(st["min_planned_margin_mm"], _MM),
+        "margin_at_lift_mm": _r(st["margin_at_lift_mm"], _MM),
+        "measured_margin_at_lift_mm": _r(st["measured_margin_at_lift_mm"], _MM),
+        "com_outside_s": _r(st["com_outside_s"], _S),
+        "slip_mm": {k: _r(v, _MM) for k, v in st["slip_mm"].items()},
+        "max_friction_use": _r(max(st["friction_use"].values()) if st["friction_use"] else 0.0, _RATIO),
+        "body_contact": st["body_contact"],
+        "max_tilt_deg": _r(st["max_tilt_deg"], _DEG),
+    }
+
+
+def _phase_json(p, t) -> dict:
+    return {
+        "foot": LEG_LABELS[p.foot], "start_t_s": _r(t[p.start], _S), "end_t_s": _r(t[p.end], _S),
+        "slip_mm": _r(p.slip_mm, _MM), "drift_mm": _r(p.drift_mm, _MM), "max_drift_mm": _r(p.max_drift_mm, _MM),
+        "max_friction_use": _r(p.max_friction_use, _RATIO),
+    }
+
+
+def _samples_json(a) -> dict:
+    return {
+        "t": _rl(a["t"], _S),
+        "com_xy_mm": _rl(a["com_xy"], _MM),
+        "com_height_mm": _rl(a["com_z"], _MM),
+        "support_xy_mm": [_rl(unpad(v, c), _MM) for v, c in zip(a["verts"], a["counts"])],
+        "margin_mm": _rl(a["margin"], _MM),
+        "planned_margin_mm": _rl(a["planned_margin"], _MM),
+        "nesm_mm": _rl(a["nesm"], _MM),
+        "moving": [int(m) for m in a["moving"]],
+        "step": [int(s) for s in a["step_index"]],
+        "slip_cumulative_mm": _rl(a["slip"].cumulative_mm, _MM),
+        "friction_use": _rl(a["slip"].friction_use, _RATIO),
+        "roll_deg": _rl(a["roll"], _DEG),
+        "pitch_deg": _rl(a["pitch"], _DEG),
+        "body_height_mm": _rl(a["base_z"], _MM),
+        "body_contact": [bool(b) for b in a["body_contact"]],
+    }
+
+
+# ---------------------------------------------------------------------------------------------
+# JSON
+
+
+def dumps_stable(obj, _indent: int = 0) -> str:
+    """Deterministic JSON: sorted keys, 1-space indent, lists of scalars (and short lists of lists)
+    on one line. NaN is not allowed (the report uses null)."""
+    pad = " " * (_indent + 1)
+    if isinstance(obj, dict):
+        if not obj:
+            return "{}"
+        items = [f"{pad}{json.dumps(str(k))}: {dumps_stable(obj[k], _indent + 1)}" for k in sorted(obj)]
+        return "{\n" + ",\n".join(items) + "\n" + " " * _indent + "}"
+    if isinstance(obj, (list, tuple)):
+        if not any(isinstance(x, (dict, list, tuple)) for x in obj):
+            return json.dumps(list(obj), allow_nan=False, separators=(", ", ": "))
+        inline = json.dumps(list(obj), allow_nan=False, separators=(", ", ": "))
+        if len(inline) <= 100 and not any(isinstance(x, dict) for x in obj):
+            return inline
+        return "[\n" + ",\n".join(pad + dumps_stable(x, _indent + 1) for x in obj) + "\n" + " " * _indent + "]"
+    return json.dumps(obj, allow_nan=False)
+
+
+def report_json(report: dict) -> str:
+    """report.json text (ends with a newline)."""
+    return dumps_stable(report) + "\n"
+
+
+# ---------------------------------------------------------------------------------------------
+# Markdown
+
+
+def _fmt(x, nd=1, unit=""):
+    return "-" if x is None else f"{x:.{nd}f}{unit}"
+
+
+def _explanations(report) -> list[str]:
+    """Why it failed, in words a robot builder can act on (rules over the summary and steps)."""
+    s, th = report["summary"], report["thresholds"]
+    out = []
+    leg_steps = [st for st in report["steps"] if st["moving"] != "body"]
+    near_zero = [st for st in leg_steps if st["margin_at_lift_mm"] is not None
+                 and st["margin_at_lift_mm"] < th["min_stability_margin_mm"]]
+    if near_zero:
+        legs = ", ".join(sorted({st["moving"] for st in near_zero}))
+        worst = min(st["margin_at_lift_mm"] for st in near_zero)
+        out.append(
+            f"**Leg lifts without a balance margin** ({legs}; worst {worst:.1f} mm). With the feet on a square "
+            "around the body centre, lifting one leg leaves a triangle whose long edge is the square's "
+            "diagonal, and that diagonal passes through the body centre: the CoM sits on the edge (margin 0), "
+            "so any sag or lean tips the body towards the lifted leg. A creep gait shifts the body away from "
+            "the leg (into the triangle of the other three) before lifting it.")
+    if s["com_outside_support_s"] and s["com_outside_support_s"] > 0:
+        out.append(
+            f"**CoM outside the support polygon for {s['com_outside_support_s']:.2f} s.** While it is outside, "
+            "only the lifted leg's servo (or the belly) can stop the body rotating onto that leg; on the real "
+            "robot this looks like leaning onto the moving leg.")
+    if s["max_slip_mm_per_step"] > th["max_slip_mm_per_step"] or s["total_slip_mm"] > th["max_total_slip_mm"]:
+        out.append(
+            f"**Feet slide** ({s['total_slip_mm']:.1f} mm in total, up to {s['max_slip_mm_per_step']:.1f} mm "
+            f"in one step; friction use up to {100 * s['max_friction_use']:.0f}% of mu = {report['friction']}). "
+            "A foot slides when its horizontal force exceeds mu times its normal force. Wide stances make the "
+            "legs push outwards, and a foot that carries little weight (the one opposite the lifted leg's "
+            "diagonal) slides first; the feet end further apart than planned.")
+    elif s["max_friction_use"] > th["max_friction_use"]:
+        out.append(
+            f"**Close to sliding**: a foot used {100 * s['max_friction_use']:.0f}% of its friction cone "
+            f"(mu = {report['friction']}); a slightly slipperier floor will make it slide.")
+    if s["belly_contact"]:
+        out.append(
+            f"**The belly touched the floor** for {s['body_contact_s']:.2f} s (lowest body origin "
+            f"{_fmt(s['min_body_height_mm'])} mm above the floor; the lower plate hangs about 20 mm below it). "
+            "The servos sag under load or the body drops when it tips onto a lifted leg; a higher bellyY or "
+            "keeping the CoM inside the triangle prevents it.")
+    if s["tipped"]:
+        out.append(f"**The body tilted {s['max_tilt_deg']:.1f} deg** (limit {th['max_tilt_deg']:g} deg)"
+                   + (", and fell." if s["fell"] else "."))
+    if abs(s["yaw_error_deg"] or 0.0) > th["max_yaw_error_deg"] or (s["position_error_mm"] or 0.0) > th["max_position_error_mm"]:
+        unit = s["goal_unit"]
+        out.append(
+            f"**Goal missed**: commanded {s['commanded']:g} {unit}, achieved {_fmt(s['achieved'])} {unit} "
+            f"(yaw error {_fmt(s['yaw_error_deg'])} deg, position error {_fmt(s['position_error_mm'])} mm). "
+            "Slipping feet and a tipping body both eat into the motion the legs make.")
+    if not out:
+        out.append("All thresholds were met: the CoM stayed inside the support polygon with at least "
+                   f"{_fmt(s['min_stability_margin_mm'])} mm to spare and the feet held.")
+    return out
+
+
+def report_markdown(report: dict) -> str:
+    """report.md text: banner, verdict, step table, events, explanations, plots."""
+    s = report["summary"]
+    unit = s["goal_unit"]
+    lines = [
+        f"<!-- DO NOT EDIT: generated by `{GENERATOR}` from a simulated episode; "
+        "rerun the command to regenerate. -->",
+        "",
+        f"# {report['gait']} ({report['variant']}): **{s['verdict'].upper()}**",
+        "",
+    ]
+    if s["failures"]:
+        lines += ["Failed because:", ""] + [f"- {f}" for f in s["failures"]] + [""]
+    else:
+        lines += ["Every threshold was met.", ""]
+    lines += [
+        f"Commanded {s['commanded']:g} {unit}, achieved {_fmt(s['achieved'])} {unit}. "
+        f"Robot {report['robot']['total_mass_kg'] * 1000:.0f} g, floor friction mu = {report['friction']}, "
+        f"controller {report['controller']}, seed {report['seed']}.",
+        "",
+        "| quantity | value | limit |",
+        "|---|---|---|",
+        f"| min stability margin | {_fmt(s['min_stability_margin_mm'])} mm | >= {report['thresholds']['min_stability_margin_mm']:g} mm |",
+        f"| min margin at a leg lift | {_fmt(s['min_margin_at_lift_mm'])} mm | |",
+        f"| min energy margin (NESM) | {_fmt(s['min_nesm_mm'], 2)} mm | |",
+        f"| CoM outside support | {s['com_outside_support_s']:.2f} s | |",
+        f"| total slip | {s['total_slip_mm']:.1f} mm | <= {report['thresholds']['max_total_slip_mm']:g} mm |",
+        f"| max slip in one step | {s['max_slip_mm_per_step']:.1f} mm | <= {report['thresholds']['max_slip_mm_per_step']:g} mm |",
+        f"| max friction use | {100 * s['max_friction_use']:.0f}% | <= {100 * report['thresholds']['max_friction_use']:.0f}% |",
+        f"| belly contact | {'yes' if s['belly_contact'] else 'no'} ({s['body_contact_s']:.2f} s) | "
+        f"{'allowed' if report['thresholds']['allow_body_contact'] else 'none'} |",
+        f"| max tilt | {s['max_tilt_deg']:.1f} deg | <= {report['thresholds']['max_tilt_deg']:g} deg |",
+        f"| fell | {'yes, t = %.2f s' % s['fall_t_s'] if s['fell'] else 'no'} | no |",
+        f"| yaw error | {_fmt(s['yaw_error_deg'])} deg | <= {report['thresholds']['max_yaw_error_deg']:g} deg |",
+        f"| position error | {_fmt(s['position_error_mm'])} mm | <= {report['thresholds']['max_position_error_mm']:g} mm |",
+        "",
+        "## Steps",
+        "",
+        "Margins in mm (positive: CoM inside). *At lift*: the CoM against the planned stance feet when the "
+        "moving foot leaves the floor. Slip in mm per stance foot during the step.",
+        "",
+        "| step | moving | t (s) | margin at lift | min margin | CoM outside (s) | slip RF | slip RB | slip LF | slip LB | friction use | body contact |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for st in report["steps"]:
+        sl = [(_fmt(st["slip_mm"][leg]) if leg in st["slip_mm"] else "") for leg in LEG_LABELS]
+        lines.append(
+            f"| {st['index']} | {st['moving']} | {st['start_t_s']:.2f}-{st['end_t_s']:.2f} | "
+            f"{_fmt(st['margin_at_lift_mm'])} | {_fmt(st['min_margin_mm'])} | {st['com_outside_s']:.2f} | "
+            + " | ".join(sl) + f" | {100 * st['max_friction_use']:.0f}% | {'yes' if st['body_contact'] else ''} |")
+    lines += ["", "## Events", ""]
+    events = report["events"]
+    if not events:
+        lines.append("None.")
+    for e in events[:MAX_EVENTS_IN_MARKDOWN]:
+        lines.append(f"- {e['text']}")
+    if len(events) > MAX_EVENTS_IN_MARKDOWN:
+        lines.append(f"- ... and {len(events) - MAX_EVENTS_IN_MARKDOWN} more in report.json")
+    lines += ["", "## Why", ""]
+    for para in _explanations(report):
+        lines += [para, ""]
+    lines += ["## Plots", ""]
+    for name, title in zip(PLOT_FILES, ("Top view", "Stability margin", "Slip", "Attitude")):
+        lines.append(f"![{title}]({name})")
+    return "\n".join(lines) + "\n"
+
+
+# ---------------------------------------------------------------------------------------------
+# plots
+
+
+def render_plots(report: dict, log=None) -> dict[str, bytes]:
+    """PNG bytes per file name. Deterministic: Agg canvas, fixed size and dpi, no metadata."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib import cm, colormaps, colors
+
+    sm = report["samples"]
+    t = np.asarray(sm["t"], dtype=float)
+    margin = np.array([np.nan if m is None else m for m in sm["margin_mm"]], dtype=float)
+    planned = np.array([np.nan if m is None else m for m in sm["planned_margin_mm"]], dtype=float)
+    th = report["thresholds"]
+    out = {}
+
+    def png(fig) -> bytes:
+        FigureCanvasAgg(fig)
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=100, metadata={"Software": None})
+        return buf.getvalue()
+
+    leg_colours = {"RF": "tab:red", "RB": "tab:orange", "LF": "tab:blue", "LB": "tab:cyan", "body": "0.8"}
+
+    # top view
+    fig = Figure(figsize=(7, 6.5))
+    ax = fig.add_subplot(1, 1, 1)
+    lift_ticks = [_tick_of(t, st["lift_t_s"] if st["lift_t_s"] is not None else st["start_t_s"])
+                  for st in report["steps"]]
+    finite = np.abs(margin[lift_ticks]) if lift_ticks else np.zeros(0)
+    finite = finite[np.isfinite(finite)]
+    lim = max(5.0, float(finite.max()) if len(finite) else 5.0)
+    norm = colors.TwoSlopeNorm(vcenter=0.0, vmin=-lim, vmax=lim)
+    cmap = colormaps["RdYlGn"]
+    com = np.asarray(sm["com_xy_mm"], dtype=float)
+    for st, k in zip(report["steps"], lift_ticks):
+        poly = np.asarray(sm["support_xy_mm"][k], dtype=float).reshape(-1, 2)
+        m = margin[k]
+        c = cmap(norm(m)) if np.isfinite(m) else (0.5, 0.5, 0.5, 1.0)
+        if len(poly) >= 3:
+            ax.fill(poly[:, 0], poly[:, 1], facecolor=c, alpha=0.25, edgecolor=c, linewidth=1.0)
+        elif len(poly) == 2:
+            ax.plot(poly[:, 0], poly[:, 1], color=c, linewidth=2)
+        ax.plot(com[k, 0], com[k, 1], "o", color=c, markeredgecolor="k", markersize=5)
+        ax.annotate(str(st["index"]), com[k], textcoords="offset points", xytext=(4, 4), fontsize=7)
+    if log is not None:
+        pts = ground_xy_mm(log.foot_contact_point_m)
+        cont = np.asarray(log.foot_contact, dtype=bool)
+        for f, leg in enumerate(LEG_LABELS):
+            ax.plot(pts[cont[:, f], f, 0], pts[cont[:, f], f, 1], ".", markersize=1.5,
+                    color=leg_colours[leg], label=f"{leg} contact")
+    ax.plot(com[:, 0], com[:, 1], "-", color="k", linewidth=1, label="CoM path")
+    sc = cm.ScalarMappable(norm=norm, cmap=cmap)
+    fig.colorbar(sc, ax=ax, label="static margin at the step's lift (mm)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x (mm, forward at the start)")
+    ax.set_ylabel("y (mm, left)")
+    ax.set_title("Top view: CoM and the support polygon at each leg lift")
+    ax.legend(loc="upper right", fontsize=7)
+    ax.grid(True, linewidth=0.3)
+    out["top_view.png"] = png(fig)
+
+    def shade(ax):
+        seen = set()
+        for st in report["steps"]:
+            if st["moving"] == "body":
+                continue
+            lab = f"{st['moving']} steps" if st["moving"] not in seen else None
+            seen.add(st["moving"])
+            ax.axvspan(st["start_t_s"], st["end_t_s"], color=leg_colours[st["moving"]], alpha=0.15,
+                       linewidth=0, label=lab)
+
+    # margin over time
+    fig = Figure(figsize=(9, 4.5))
+    ax = fig.add_subplot(1, 1, 1)
+    shade(ax)
+    ax.plot(t, margin, color="k", linewidth=1.2, label="static margin (feet in contact)")
+    ax.plot(t, planned, color="tab:purple", linewidth=0.9, linestyle="--", label="margin of planned stance")
+    ax.axhline(0.0, color="tab:red", linewidth=0.8)
+    ax.axhline(th["min_stability_margin_mm"], color="tab:green", linewidth=0.8, linestyle=":",
+               label="pass threshold")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("margin (mm)")
+    ax.set_title("Static stability margin")
+    ax.legend(loc="lower right", fontsize=7)
+    ax.grid(True, linewidth=0.3)
+    out["margin.png"] = png(fig)
+
+    # slip per foot
+    fig = Figure(figsize=(9, 6))
+    ax1 = fig.add_subplot(2, 1, 1)
+    ax2 = fig.add_subplot(2, 1, 2, sharex=ax1)
+    cum = np.asarray(sm["slip_cumulative_mm"], dtype=float).reshape(-1, 4)
+    use = np.asarray(sm["friction_use"], dtype=float).reshape(-1, 4)
+    shade(ax1)
+    for f, leg in enumerate(LEG_LABELS):
+        ax1.plot(t, cum[:, f], color=leg_colours[leg], linewidth=1.2, label=leg)
+        ax2.plot(t, use[:, f], color=leg_colours[leg], linewidth=0.9, label=leg)
+    ax1.set_ylabel("cumulative slip (mm)")
+    ax1.set_title("Foot slip on the floor")
+    ax1.legend(loc="upper left", fontsize=7)
+    ax2.axhline(th["max_friction_use"], color="k", linestyle=":", linewidth=0.8, label="pass threshold")
+    ax2.axhline(1.0, color="tab:red", linewidth=0.8)
+    ax2.set_ylabel("friction use |Ft|/(mu Fn)")
+    ax2.set_xlabel("t (s)")
+    for a_ in (ax1, ax2):
+        a_.grid(True, linewidth=0.3)
+    out["slip.png"] = png(fig)
+
+    # attitude
+    fig = Figure(figsize=(9, 6))
+    ax1 = fig.add_subplot(2, 1, 1)
+    ax2 = fig.add_subplot(2, 1, 2, sharex=ax1)
+    shade(ax1)
+    ax1.plot(t, sm["roll_deg"], label="roll", color="tab:blue")
+    ax1.plot(t, sm["pitch_deg"], label="pitch", color="tab:orange")
+    for sgn in (1, -1):
+        ax1.axhline(sgn * th["max_tilt_deg"], color="k", linestyle=":", linewidth=0.8)
+    ax1.set_ylabel("angle (deg)")
+    ax1.set_title("Body attitude and height")
+    ax1.legend(loc="upper left", fontsize=7)
+    h = np.asarray(sm["body_height_mm"], dtype=float)
+    ax2.plot(t, h, color="k", label="body origin height")
+    bc = np.asarray(sm["body_contact"], dtype=bool)
+    if bc.any():
+        ax2.plot(t[bc], h[bc], "x", color="tab:red", markersize=4, label="body on the floor")
+    ax2.set_ylabel("height above floor (mm)")
+    ax2.set_xlabel("t (s)")
+    ax2.legend(loc="lower left", fontsize=7)
+    for a_ in (ax1, ax2):
+        a_.grid(True, linewidth=0.3)
+    out["attitude.png"] = png(fig)
+    return out
+
+
+def _tick_of(t, t_s) -> int:
+    return int(np.argmin(np.abs(t - t_s)))
+
+
+def write_report(report: dict, log, out_dir) -> list[Path]:
+    """Write report.json, report.md and the plots into ``out_dir`` (each atomically); returns paths."""
+    out = Path(out_dir)
+    files = {"report.json": report_json(report), "report.md": report_markdown(report)}
+    files.update(render_plots(report, log))
+    paths = []
+    for name, data in files.items():
+        write_atomic(out / name, data)
+        paths.append(out / name)
+    return paths

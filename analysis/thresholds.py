@@ -1,0 +1,125 @@
+"""Pass thresholds of a report, and the analysis settings they depend on, in one place.
+
+Defaults are below; a user overrides them with a YAML file (a mapping of field name to value) and/or
+``name=value`` pairs on the command line. Unknown names and wrong types are an InputError naming the
+file (or ``--threshold``) and the field.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any, Mapping
+
+import yaml
+
+from quadsim.errors import InputError
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    """What a gait must achieve to pass. Units are in the names."""
+
+    # Balance: the CoM's ground projection must stay this far inside the support polygon at all times.
+    min_stability_margin_mm: float = 5.0
+    # Slip: no stance foot may slide more than this during one gait step.
+    max_slip_mm_per_step: float = 2.0
+    # Slip: all feet together over the whole episode.
+    max_total_slip_mm: float = 10.0
+    # Friction: |F_t| / (mu F_n) of any stance foot; 1 is sliding, keep a reserve.
+    max_friction_use: float = 0.8
+    # Attitude: |roll| and |pitch| of the body.
+    max_tilt_deg: float = 10.0
+    # Goal: turn: |achieved - commanded yaw|; straight: |final - initial yaw|.
+    max_yaw_error_deg: float = 5.0
+    # Goal: straight: |achieved - commanded| displacement (along and across); turn: drift of the body.
+    max_position_error_mm: float = 15.0
+    # Any non-foot link on the floor fails unless this is true.
+    allow_body_contact: bool = False
+    # A fall: body origin below this height above the floor ...
+    fall_height_mm: float = 15.0
+    # ... or |roll| / |pitch| beyond this.
+    fall_tilt_deg: float = 45.0
+    # Analysis setting: dead band of the slip odometer (see analysis.slip), not a pass limit.
+    slip_noise_floor_mm: float = 0.05
+    # Analysis setting: contacts lighter than this carry no meaningful friction ratio.
+    min_normal_force_n: float = 0.02
+    # Analysis setting: a foot hovering this little above the floor still supports (analysis.support).
+    contact_gap_mm: float = 0.2
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+_NONNEG = {"max_slip_mm_per_step", "max_total_slip_mm", "max_friction_use", "max_tilt_deg",
+           "max_yaw_error_deg", "max_position_error_mm", "fall_tilt_deg", "slip_noise_floor_mm",
+           "min_normal_force_n", "contact_gap_mm"}
+
+
+def _coerce(source: str, name: str, value: Any, from_text: bool):
+    known = {f.name: f for f in fields(Thresholds)}
+    if name not in known:
+        raise InputError(source, name, f"unknown threshold; known: {', '.join(sorted(known))}")
+    kind = known[name].type
+    if kind in (bool, "bool"):
+        if from_text and isinstance(value, str):
+            low = value.strip().lower()
+            if low in ("true", "yes", "1"):
+                return True
+            if low in ("false", "no", "0"):
+                return False
+        if isinstance(value, bool):
+            return value
+        raise InputError(source, name, f"must be true or false, got {value!r}")
+    if from_text and isinstance(value, str):
+        try:
+            value = float(value)
+        except ValueError:
+            raise InputError(source, name, f"must be a number, got {value!r}") from None
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(source, name, f"must be a number, got {type(value).__name__} {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise InputError(source, name, f"must be finite, got {value}")
+    if name in _NONNEG and value < 0:
+        raise InputError(source, name, f"must be >= 0, got {value}")
+    return value
+
+
+def with_overrides(base: Thresholds, overrides: Mapping[str, Any], source: str = "--threshold",
+                   from_text: bool = False) -> Thresholds:
+    """A copy of ``base`` with ``overrides`` applied and validated; ``from_text`` parses strings."""
+    vals = {k: _coerce(source, str(k), v, from_text) for k, v in overrides.items()}
+    return dataclasses.replace(base, **vals)
+
+
+def load_thresholds(path: str | Path, base: Thresholds | None = None) -> Thresholds:
+    """Thresholds from a YAML file of ``name: value`` on top of ``base`` (default: the defaults)."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise InputError(str(path), "(file)", f"cannot read: {exc.strerror or exc}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark else "(file)"
+        raise InputError(str(path), where, f"invalid YAML: {getattr(exc, 'problem', exc)}") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, Mapping):
+        raise InputError(str(path), "(top level)", "must be a mapping of threshold name to value")
+    return with_overrides(base or Thresholds(), data, str(path))
+
+
+def parse_assignments(pairs, source: str = "--threshold") -> dict:
+    """``["name=value", ...]`` -> {name: "value"}; a pair without '=' is an InputError."""
+    out = {}
+    for pair in pairs or ():
+        name, sep, value = str(pair).partition("=")
+        if not sep or not name.strip():
+            raise InputError(source, str(pair), "expected NAME=VALUE")
+        out[name.strip()] = value.strip()
+    return out

@@ -1,0 +1,176 @@
+"""End-to-end report building on synthetic episodes (no physics): numbers, determinism, golden file.
+
+Regenerate the golden files after an intended change with
+    QUADSIM_REGEN_GOLDEN=1 .venv/bin/python -m pytest -q tests/test_analysis_report.py
+and review the diff before committing it.
+"""
+import json
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from analysis.report import (GENERATOR, PLOT_FILES, build_report, render_plots, report_json, report_markdown,
+                             write_report)
+from analysis.testing import SyntheticEpisode, thesis_like_turn_log
+from analysis.thresholds import Thresholds
+
+GOLDEN = Path(__file__).parent / "golden"
+REGEN = os.environ.get("QUADSIM_REGEN_GOLDEN") == "1"
+
+
+def _standing(ticks=20, **kw):
+    return SyntheticEpisode(**kw).stand(ticks).build()
+
+
+def test_standing_square_passes_with_half_the_side_as_margin():
+    r = build_report(_standing())
+    s = r["summary"]
+    assert s["min_stability_margin_mm"] == 60.0
+    assert s["total_slip_mm"] == 0.0 and s["max_slip_mm_per_step"] == 0.0
+    assert s["verdict"] == "pass" and s["failures"] == []
+    assert r["steps"] == [] and r["events"] == []
+    # NESM of a CoM 60 mm from every edge and 60 mm high: 60 (sqrt 2 - 1)
+    assert s["min_nesm_mm"] == pytest.approx(60.0 * (math.sqrt(2.0) - 1.0), abs=0.01)
+
+
+def test_lift_from_the_square_stance_has_zero_margin_at_lift():
+    ep = SyntheticEpisode()
+    ep.stand(2).leg_step("RF", 6, to_xy_mm=(70.0, -50.0))
+    r = build_report(ep.build())
+    st = r["steps"][0]
+    assert st["moving"] == "RF" and st["lift_t_s"] == pytest.approx(0.06)
+    assert st["margin_at_lift_mm"] == 0.0
+    assert r["summary"]["verdict"] == "fail"
+    assert any("min_stability_margin_mm" in f for f in r["summary"]["failures"])
+    assert [e["kind"] for e in r["events"]] == ["low_margin_at_lift"]
+
+
+def test_a_body_shift_into_the_triangle_gives_the_distance_to_the_diagonal():
+    ep = SyntheticEpisode()
+    ep.stand(2).body_step(5, com_to_xy_mm=(-5.0, 5.0)).leg_step("RF", 6, to_xy_mm=(70.0, -50.0))
+    r = build_report(ep.build(), Thresholds(min_stability_margin_mm=5.0))
+    lift = r["steps"][1]
+    assert lift["margin_at_lift_mm"] == pytest.approx(10.0 / math.sqrt(2.0), abs=0.01)  # |x - y| / sqrt 2
+    assert r["steps"][0]["moving"] == "body" and r["steps"][0]["margin_at_lift_mm"] is None
+    assert r["summary"]["verdict"] == "pass"
+
+
+def test_the_thesis_like_turn_reports_its_flaws():
+    r = build_report(thesis_like_turn_log())
+    s = r["summary"]
+    assert s["verdict"] == "fail"
+    assert s["slip_per_foot_mm"]["LF"] == pytest.approx(6.0, abs=0.1)
+    assert r["steps"][1]["slip_mm"]["LF"] == pytest.approx(6.0, abs=0.1)
+    assert s["max_friction_use"] == pytest.approx(0.95)
+    assert s["belly_contact"] is True and s["body_contact_s"] == pytest.approx(0.04)
+    assert s["commanded"] == 45.0 and s["achieved"] == pytest.approx(30.0) and s["yaw_error_deg"] == pytest.approx(-15.0)
+    # The CoM drifts 2 mm past the diagonal over the 8 ticks; RB is down again on the 8th.
+    assert r["steps"][0]["min_planned_margin_mm"] == pytest.approx(-2.0, abs=0.01)
+    assert r["steps"][0]["min_margin_mm"] == pytest.approx(-1.75, abs=0.01)
+    kinds = {e["kind"] for e in r["events"]}
+    assert {"low_margin_at_lift", "com_outside", "slip", "friction", "body_contact"} <= kinds
+    ticks = [e["tick"] for e in r["events"]]
+    assert ticks == sorted(ticks)
+    fails = " ".join(s["failures"])
+    for key in ("min_stability_margin_mm", "max_slip_mm_per_step", "max_friction_use", "allow_body_contact",
+                "max_yaw_error_deg"):
+        assert key in fails
+
+
+def test_thresholds_change_the_verdict():
+    log = thesis_like_turn_log()
+    lenient = Thresholds(min_stability_margin_mm=-20.0, max_slip_mm_per_step=10.0, max_friction_use=1.0,
+                         allow_body_contact=True, max_yaw_error_deg=20.0)
+    assert build_report(log, lenient)["summary"]["verdict"] == "pass"
+
+
+def test_tilt_and_fall():
+    ep = SyntheticEpisode()
+    ep.stand(2).body_step(5, rpy_to_deg=(20.0, 0.0)).body_step(5, rpy_to_deg=(60.0, 0.0), base_to_height_mm=10.0)
+    s = build_report(ep.build())["summary"]
+    assert s["tipped"] and s["fell"]
+    assert s["max_tilt_deg"] == pytest.approx(60.0)
+    assert s["fall_t_s"] is not None
+
+
+def test_straight_goal_is_forward_mm():
+    ep = SyntheticEpisode(gait="straight", amount=0.5, commanded=50.0)
+    ep.stand(2).body_step(10, com_to_xy_mm=(40.0, 3.0))
+    s = build_report(ep.build())["summary"]
+    assert s["goal_unit"] == "mm"
+    assert s["achieved"] == pytest.approx(40.0)
+    assert s["position_error_mm"] == pytest.approx(math.hypot(10.0, 3.0), abs=0.01)
+
+
+def test_samples_are_per_tick():
+    log = thesis_like_turn_log()
+    r = build_report(log)
+    n = len(log.t_s)
+    sm = r["samples"]
+    for key in ("t", "com_xy_mm", "support_xy_mm", "margin_mm", "slip_cumulative_mm", "roll_deg"):
+        assert len(sm[key]) == n, key
+    assert len(sm["support_xy_mm"][0]) == 4  # standing: the square
+    assert sm["com_xy_mm"][0] == [0.0, 0.0]
+
+
+def test_report_json_is_byte_identical_for_identical_input(tmp_path):
+    a = report_json(build_report(thesis_like_turn_log()))
+    b = report_json(build_report(thesis_like_turn_log()))
+    assert a == b
+    log = thesis_like_turn_log()
+    log.save(tmp_path / "ep.npz")
+    from quadsim.episode_log import EpisodeLog
+    assert report_json(build_report(EpisodeLog.load(tmp_path / "ep.npz"))) == a
+    json.loads(a)  # valid JSON, no NaN
+
+
+def test_golden_report():
+    log = thesis_like_turn_log()
+    r = build_report(log)
+    for name, text in (("report_synthetic.json", report_json(r)), ("report_synthetic.md", report_markdown(r))):
+        path = GOLDEN / name
+        if REGEN:
+            path.write_text(text)
+        assert path.exists(), f"{path} missing; regenerate with QUADSIM_REGEN_GOLDEN=1"
+        assert text == path.read_text(), f"{name} drifted; if intended, regenerate with QUADSIM_REGEN_GOLDEN=1"
+
+
+def test_markdown_banner_verdict_first():
+    md = report_markdown(build_report(thesis_like_turn_log()))
+    lines = md.splitlines()
+    assert "DO NOT EDIT" in lines[0] and GENERATOR in lines[0]
+    assert "**FAIL**" in lines[2]
+    assert md.index("## Steps") < md.index("## Events") < md.index("## Why")
+    assert "t = 0.24 s, step 1 (RF lifts): LF slid 6.0 mm" in md
+
+
+def test_write_report_writes_everything_and_plots_are_deterministic(tmp_path):
+    log = thesis_like_turn_log()
+    r = build_report(log)
+    paths = write_report(r, log, tmp_path / "out")
+    names = sorted(p.name for p in paths)
+    assert names == sorted(["report.json", "report.md", *PLOT_FILES])
+    for p in paths:
+        assert p.stat().st_size > 0
+    for name in PLOT_FILES:
+        assert (tmp_path / "out" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert render_plots(r, log) == render_plots(r, log)
+    assert not list((tmp_path / "out").glob(".*tmp"))
+
+
+def test_cli_from_log(tmp_path, cli):
+    log = thesis_like_turn_log()
+    log.save(tmp_path / "ep.npz")
+    r = cli("report", "turn", "--from-log", tmp_path / "ep.npz", "--out", tmp_path / "out")
+    assert r.returncode == 0, r.stderr
+    assert "FAIL" in r.stdout
+    rep = json.loads((tmp_path / "out" / "report.json").read_text())
+    assert rep["summary"]["verdict"] == "fail"
+    assert (tmp_path / "out" / "report.json").read_text() == report_json(build_report(log))
+    strict = cli("report", "turn", "--from-log", tmp_path / "ep.npz", "--out", tmp_path / "o2", "--strict")
+    assert strict.returncode == 1
+    bad = cli("report", "turn", "--from-log", tmp_path / "nope.npz", "--out", tmp_path / "o3")
+    assert bad.returncode == 2 and "nope.npz" in bad.stderr
