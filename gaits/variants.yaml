@@ -1,7 +1,17 @@
 # Registered gait variants: parameter overrides over gaits/default.yaml (SPEC section 5).
-# `quadsim run/report/compare --variant NAME` picks one. A variants file passed to `quadsim compare`
-# has the same shape and may also define grids (see quadsim/variants.py).
+# `quadsim run/report --variant NAME` picks one; `quadsim compare gaits/variants.yaml` ranks them all.
+# A variants file for `quadsim compare` has this shape and may also `include:` registered variants
+# by name and define `grids:` (see quadsim/batch.py).
 variants:
   thesis:
     description: the thesis' WalkScript as written (no body shift, 45 deg per turn cycle, RB RF LF LB)
     params: {}
+  body_shift:
+    description: before each lift, move the body up to 15 mm towards the next support triangle's incentre
+    params: {body_shift_mm: 15.0}
+  diagonal_order:
+    description: turn legs in diagonal order (RB LF RF LB) instead of around the body
+    params: {turn_leg_order: [rb, lf, rf, lb]}
+  small_turn:
+    description: at most 22.5 deg per turn cycle instead of 45
+    params: {max_turn_at_once_deg: 22.5}

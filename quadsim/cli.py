@@ -11,7 +11,9 @@ from .errors import InputError
 COMMAND_MODULES = (
     "quadsim.commands.robot_cmd",
     "quadsim.commands.urdf_cmd",
+    "quadsim.commands.compare_cmd",
     "quadsim.commands.run_cmd",
+    "quadsim.commands.firmware_cmd",
     "quadsim.commands.report_cmd",
 )
 

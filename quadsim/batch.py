@@ -1,0 +1,357 @@
+"""Compare gait variants in batch: every (variant, scenario) episode, resumable, in parallel.
+
+Results go to ``DIR/episodes.jsonl`` one line per finished episode (append-only and fsynced, so a
+crash loses nothing); a rerun with the same DIR skips the episodes already there. ``summary.csv`` and
+``summary.md`` rank the variants by pass rate over the scenarios, then by worst stability margin.
+"""
+from __future__ import annotations
+
+import csv
+import hashlib
+import io
+import itertools
+import json
+import math
+import os
+import statistics
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Iterable
+
+import yaml
+
+from .errors import InputError
+from .fileio import write_atomic
+from .gait import DEFAULT_GAIT_FILE, GaitParams, load_gait_params, params_from_mapping
+from .scenarios import describe, draw_scenarios
+from .variants import VARIANTS_FILE, load_variants
+
+EPISODES_FILE = "episodes.jsonl"
+GENERATOR = "quadsim compare"
+
+
+@dataclass(frozen=True)
+class Variant:
+    """A named gait: its full parameters and the overrides (over the defaults) that define it."""
+
+    name: str
+    description: str
+    params: GaitParams
+    overrides: dict
+
+
+def load_variants_file(path: str | Path) -> list[Variant]:
+    """Variants of a YAML file, in file order; raises InputError naming file, variant and key.
+
+    Shape::
+
+        variants:                      # by list
+          NAME: {description: ..., base: REGISTERED_NAME, params: {KEY: VALUE, ...}}
+        include: [thesis, body_shift]  # registered variants (gaits/variants.yaml) by name
+        grids:                         # by grid: one variant per combination
+          - {name: PREFIX, base: REGISTERED_NAME, params: {KEY: [V1, V2], ...}}
+    """
+    path = Path(path)
+    src = str(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise InputError(src, "(file)", f"cannot read: {exc.strerror or exc}") from None
+    except yaml.YAMLError as exc:
+        raise InputError(src, "(file)", f"invalid YAML: {getattr(exc, 'problem', exc)}") from None
+    if not isinstance(data, dict):
+        raise InputError(src, "(top level)", "must be a mapping with 'variants', 'include' or 'grids'")
+    unknown = set(data) - {"variants", "include", "grids"}
+    if unknown:
+        raise InputError(src, sorted(unknown)[0], "unknown section; expected variants, include or grids")
+    defaults = load_gait_params(DEFAULT_GAIT_FILE)
+    registered = load_variants(VARIANTS_FILE)
+    own = data.get("variants") or {}
+    if not isinstance(own, dict):
+        raise InputError(src, "variants", "must be a mapping of variant names")
+
+    def base_of(spec: dict, field: str) -> dict:
+        base = spec.get("base")
+        if base is None:
+            return {}
+        if base not in registered:
+            raise InputError(src, field, f"unknown variant {base!r}; registered: {sorted(registered)}")
+        return dict(registered[base]["params"])
+
+    out: list[Variant] = []
+    for name in data.get("include") or []:
+        if name not in registered:
+            raise InputError(src, "include", f"unknown variant {name!r}; registered: {sorted(registered)}")
+        ov = dict(registered[name]["params"])
+        out.append(Variant(str(name), registered[name]["description"],
+                           params_from_mapping(ov, src, base=defaults, prefix=f"include.{name}."), ov))
+    for name, spec in own.items():
+        field = f"variants.{name}"
+        if not isinstance(spec, dict):
+            raise InputError(src, field, "must be a mapping with 'params'")
+        bad = set(spec) - {"description", "base", "params"}
+        if bad:
+            raise InputError(src, f"{field}.{sorted(bad)[0]}", "unknown key; expected description, base, params")
+        ov = {**base_of(spec, f"{field}.base"), **(spec.get("params") or {})}
+        out.append(Variant(str(name), str(spec.get("description", "")),
+                           params_from_mapping(ov, src, base=defaults, prefix=f"{field}.params."), ov))
+    for gi, grid in enumerate(data.get("grids") or []):
+        field = f"grids[{gi}]"
+        if not isinstance(grid, dict) or "name" not in grid or not isinstance(grid.get("params"), dict):
+            raise InputError(src, field, "must be a mapping with 'name' and 'params' (KEY: [values])")
+        keys = list(grid["params"])
+        axes = []
+        for k in keys:
+            vals = grid["params"][k]
+            if not isinstance(vals, list) or not vals:
+                raise InputError(src, f"{field}.params.{k}", "must be a non-empty list of values")
+            axes.append(vals)
+        for combo in itertools.product(*axes):
+            ov = {**base_of(grid, f"{field}.base"), **dict(zip(keys, combo))}
+            name = f"{grid['name']}[" + ",".join(f"{k}={v}" for k, v in zip(keys, combo)) + "]"
+            out.append(Variant(name, str(grid.get("description", "")),
+                               params_from_mapping(ov, src, base=defaults, prefix=f"{field}.params."), ov))
+    names = [v.name for v in out]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise InputError(src, f"variants.{dup[0]}", "defined twice")
+    if not out:
+        raise InputError(src, "variants", "defines no variant")
+    return out
+
+
+def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, amount: float, seed: int,
+               physics_hz: float | None = None, robot_file: str | None = None) -> list[dict]:
+    """One task per (variant, scenario), each with a key and a hash of everything that shapes it."""
+    tasks = []
+    for v in variants:
+        for s in scenarios:
+            t = {"variant": v.name, "params": v.params.to_dict(), "scenario": s, "gait": gait,
+                 "amount": amount, "seed": seed, "physics_hz": physics_hz, "robot_file": robot_file}
+            t["key"] = f"{v.name}#{s['index']}"
+            t["hash"] = hashlib.sha256(json.dumps(t, sort_keys=True).encode()).hexdigest()[:16]
+            tasks.append(t)
+    return tasks
+
+
+def run_task(task: dict, thresholds=None) -> dict:
+    """Run one episode and analyse it. Never raises: a failure is a result with its reason."""
+    from analysis.report import build_report
+    from analysis.thresholds import Thresholds
+
+    from .episode import run_episode
+
+    head = {"key": task["key"], "hash": task["hash"], "variant": task["variant"],
+            "scenario": task["scenario"]["index"]}
+    try:
+        params = params_from_mapping(task["params"], f"task {task['key']}")
+        scenario = {k: v for k, v in task["scenario"].items() if k != "index"}
+        with tempfile.TemporaryDirectory(prefix="quadsim-task-") as tmp:
+            # The runner takes a complete gait file; this one holds exactly the variant's parameters.
+            gait_file = Path(tmp) / "gait.yaml"
+            gait_file.write_text(yaml.safe_dump(params.to_dict(), sort_keys=True))
+            log = run_episode(robot_file=task["robot_file"], gait=task["gait"], amount=task["amount"],
+                              variant="thesis", params_file=gait_file, seed=task["seed"],
+                              physics_hz=task["physics_hz"], scenario=scenario)
+        log.meta["variant"] = task["variant"]
+        report = build_report(log, thresholds or Thresholds())
+        return {**head, "status": "ok", "summary": report["summary"]}
+    except Exception as exc:  # noqa: BLE001 - one bad episode must not stop the batch
+        return {**head, "status": "failed", "reason": f"{type(exc).__name__}: {exc}"[:500]}
+
+
+def read_results(path: Path) -> dict[str, dict]:
+    """Finished results by key; a torn last line (crash mid-write) is cut off the file."""
+    if not path.exists():
+        return {}
+    raw = path.read_bytes()
+    if raw and not raw.endswith(b"\n"):
+        raw = raw[: raw.rfind(b"\n") + 1]
+        with open(path, "r+b") as f:
+            f.truncate(len(raw))
+    out = {}
+    for line in raw.decode().splitlines():
+        try:
+            r = json.loads(line)
+        except json.JSONDecodeError:
+            continue
+        out[r["key"]] = r
+    return out
+
+
+def _append(path: Path, result: dict) -> None:
+    line = (json.dumps(result, sort_keys=True) + "\n").encode()
+    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+    try:
+        os.write(fd, line)
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def run_batch(tasks: list[dict], out_dir: str | Path, *, workers: int = 2, scheduler: str | None = None,
+              progress: bool = True, runner: Callable[[dict], dict] = run_task) -> list[dict]:
+    """Run every task not yet in ``out_dir``; returns all results in task order."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    jsonl = out / EPISODES_FILE
+    done = read_results(jsonl)
+    # A result counts only if it was made from the same inputs (same hash).
+    pending = [t for t in tasks if done.get(t["key"], {}).get("hash") != t["hash"]]
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(tasks), initial=len(tasks) - len(pending), unit="episode", desc="compare",
+                   dynamic_ncols=True)
+    try:
+        for result in _execute(pending, workers, scheduler, runner):
+            _append(jsonl, result)
+            done[result["key"]] = result
+            if bar is not None:
+                bar.set_postfix_str(f"{result['key']} {result.get('status')}", refresh=False)
+                bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+    return [done[t["key"]] for t in tasks]
+
+
+def _execute(tasks: list[dict], workers: int, scheduler: str | None, runner):
+    if not tasks:
+        return
+    if scheduler:
+        try:
+            from distributed import Client, as_completed
+        except ImportError:
+            raise InputError("--scheduler", "scheduler", "needs the optional extra: pip install 'quadsim[cluster]'") from None
+        with Client(scheduler) as client:
+            futures = client.map(runner, tasks, pure=False)
+            for fut in as_completed(futures):
+                yield fut.result()
+        return
+    if workers <= 1:
+        for t in tasks:
+            yield runner(t)
+        return
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed as fut_completed
+
+    # spawn: workers start clean (no inherited pybullet state) on every platform.
+    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+        futs = [pool.submit(runner, t) for t in tasks]
+        for f in fut_completed(futs):
+            yield f.result()
+
+
+# ---- summary -----------------------------------------------------------------------------------
+# (summary key, column name, which end is worst, decimals)
+FIGURES = (
+    ("min_stability_margin_mm", "margin_mm", "min", 2),
+    ("max_slip_mm_per_step", "slip_per_step_mm", "max", 2),
+    ("total_slip_mm", "total_slip_mm", "max", 2),
+    ("max_friction_use", "friction_use", "max", 3),
+    ("goal_error", "goal_error", "max", 2),
+)
+
+
+def _goal_error(summary: dict) -> float:
+    return abs(float(summary["achieved"]) - float(summary["commanded"]))
+
+
+def summarise(results: list[dict], variants: list[Variant]) -> list[dict]:
+    """One row per variant: pass rate, worst and median of each figure; ranked best first."""
+    rows = []
+    for v in variants:
+        mine = [r for r in results if r["variant"] == v.name]
+        ok = [r for r in mine if r["status"] == "ok"]
+        passed = sum(1 for r in ok if r["summary"]["verdict"] == "pass")
+        row = {"variant": v.name, "episodes": len(mine), "passed": passed,
+               "pass_rate": passed / len(mine) if mine else 0.0,
+               "errors": len(mine) - len(ok),
+               "belly_contact": sum(1 for r in ok if r["summary"]["belly_contact"]),
+               "tipped": sum(1 for r in ok if r["summary"]["tipped"])}
+        for key, col, worst, _ in FIGURES:
+            vals = [(_goal_error(r["summary"]) if key == "goal_error" else float(r["summary"][key])) for r in ok]
+            vals = [x for x in vals if math.isfinite(x)]
+            if vals:
+                row[f"worst_{col}"] = min(vals) if worst == "min" else max(vals)
+                row[f"median_{col}"] = statistics.median(vals)
+            else:
+                row[f"worst_{col}"] = row[f"median_{col}"] = float("nan")
+        rows.append(row)
+
+    def rank_key(r):
+        m = r["worst_margin_mm"]
+        return (-r["pass_rate"], -(m if math.isfinite(m) else -1e9), r["median_total_slip_mm"], r["variant"])
+
+    rows.sort(key=rank_key)
+    for i, r in enumerate(rows, 1):
+        r["rank"] = i
+    return rows
+
+
+def _fmt(v, nd):
+    if isinstance(v, float):
+        return "nan" if not math.isfinite(v) else f"{v:.{nd}f}"
+    return str(v)
+
+
+def summary_csv(rows: list[dict]) -> str:
+    cols = ["rank", "variant", "episodes", "passed", "pass_rate", "errors", "belly_contact", "tipped"]
+    for _, col, _, _ in FIGURES:
+        cols += [f"worst_{col}", f"median_{col}"]
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(cols)
+    for r in rows:
+        w.writerow([_fmt(r[c], 3 if c == "pass_rate" else 3) for c in cols])
+    return buf.getvalue()
+
+
+def summary_md(rows: list[dict], variants: list[Variant], scenarios: list[dict], gait: str, amount: float,
+               results: list[dict], source: str) -> str:
+    unit = "deg" if gait == "turn" else "dm"
+    lines = [f"<!-- DO NOT EDIT: generated by `{GENERATOR}` from {source}. -->", "",
+             f"# {gait} gait: {len(variants)} variants x {len(scenarios)} scenarios ({amount:g} {unit})", "",
+             "| rank | variant | pass rate | worst margin mm | median margin mm | worst slip/step mm | "
+             "worst total slip mm | worst friction use | worst goal error | belly | tipped | errors |",
+             "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        lines.append(f"| {r['rank']} | `{r['variant']}` | {r['passed']}/{r['episodes']} | "
+                     f"{_fmt(r['worst_margin_mm'], 1)} | {_fmt(r['median_margin_mm'], 1)} | "
+                     f"{_fmt(r['worst_slip_per_step_mm'], 2)} | {_fmt(r['worst_total_slip_mm'], 1)} | "
+                     f"{_fmt(r['worst_friction_use'], 2)} | {_fmt(r['worst_goal_error'], 1)} | "
+                     f"{r['belly_contact']} | {r['tipped']} | {r['errors']} |")
+    lines += ["", "Goal error: |achieved - commanded| (deg for a turn, mm for a straight walk).", "",
+              "## Variants", ""]
+    for v in variants:
+        ov = ", ".join(f"{k}={v.overrides[k]}" for k in sorted(v.overrides)) or "defaults"
+        lines.append(f"- `{v.name}`: {v.description or '-'} ({ov})")
+    lines += ["", "## Scenarios", ""]
+    for s in scenarios:
+        lines.append(f"- {s['index']}: {describe(s)}")
+    failed = [r for r in results if r["status"] != "ok"]
+    if failed:
+        lines += ["", "## Episodes that failed to run", ""]
+        lines += [f"- `{r['key']}`: {r['reason']}" for r in failed]
+    return "\n".join(lines) + "\n"
+
+
+def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount: float | None = None,
+            scenarios: int = 1, seed: int = 0, workers: int = 2, scheduler: str | None = None,
+            physics_hz: float | None = None, progress: bool = True, runner=run_task) -> list[dict]:
+    """The whole ``quadsim compare`` job; returns the ranked summary rows."""
+    variants = load_variants_file(variants_file)
+    if amount is None:
+        amount = 90.0 if gait == "turn" else 1.0
+    scns = draw_scenarios(scenarios, seed)
+    tasks = make_tasks(variants, scns, gait, float(amount), seed, physics_hz)
+    results = run_batch(tasks, out_dir, workers=workers, scheduler=scheduler, progress=progress, runner=runner)
+    rows = summarise(results, variants)
+    out = Path(out_dir)
+    write_atomic(out / "summary.csv", summary_csv(rows))
+    write_atomic(out / "summary.md", summary_md(rows, variants, scns, gait, float(amount), results,
+                                                Path(variants_file).name))
+    return rows

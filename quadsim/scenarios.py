@@ -1,0 +1,81 @@
+"""Seeded random draws of the real robot's imperfections (issue 5's scenarios).
+
+A scenario is a plain JSON-serialisable dict that the episode runner applies:
+
+    index               int, 0 is always the nominal robot
+    friction            floor friction coefficient (0.2 .. 0.8)
+    mass_scale          total mass factor (0.8 .. 1.2), every link scaled alike
+    com_offset_mm       [X, Y, Z] base CoM offset, thesis frame (right, up, forward), mm (+-10 on X, Z)
+    assembly_error_rad  (4, 3) per-servo assembly error, joint = commanded + error (+-3 deg)
+    torque_scale        servo torque factor (0.7 .. 1.0: up to 30% weaker)
+    floor_bump_height_mm  heightfield bump height (0 = flat plane; up to 3 mm)
+    floor_seed          seed of the heightfield
+
+Nominal values leave the robot exactly as in ``urdf/robot.yaml`` (friction ``None`` means the
+robot file's / command line's friction).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+RANGES = {
+    "friction": (0.2, 0.8),
+    "mass_scale": (0.8, 1.2),
+    "com_offset_mm": (-10.0, 10.0),
+    "assembly_error_deg": (-3.0, 3.0),
+    "torque_scale": (0.7, 1.0),
+    "floor_bump_height_mm": (0.0, 3.0),
+}
+
+
+def nominal_scenario() -> dict:
+    """Scenario 0: the robot of the robot file on a flat floor."""
+    return {
+        "index": 0,
+        "friction": None,
+        "mass_scale": 1.0,
+        "com_offset_mm": [0.0, 0.0, 0.0],
+        "assembly_error_rad": [[0.0] * 3 for _ in range(4)],
+        "torque_scale": 1.0,
+        "floor_bump_height_mm": 0.0,
+        "floor_seed": 0,
+    }
+
+
+def draw_scenarios(count: int, seed: int = 0) -> list[dict]:
+    """``count`` scenarios; scenario 0 is nominal, the rest drawn from ``seed`` (same seed, same list).
+
+    Scenario i > 0 is drawn from its own stream (seed, i), so the first K scenarios do not depend
+    on how many are asked for.
+    """
+    if count < 1:
+        raise ValueError("count must be >= 1")
+    out = [nominal_scenario()]
+    for i in range(1, count):
+        rng = np.random.default_rng([int(seed), i])
+        u = lambda key, size=None: rng.uniform(*RANGES[key], size=size)  # noqa: E731
+        err = np.radians(u("assembly_error_deg", (4, 3)))
+        com = u("com_offset_mm", 2)
+        out.append({
+            "index": i,
+            "friction": round(float(u("friction")), 4),
+            "mass_scale": round(float(u("mass_scale")), 4),
+            "com_offset_mm": [round(float(com[0]), 3), 0.0, round(float(com[1]), 3)],
+            "assembly_error_rad": [[round(float(v), 6) for v in row] for row in err],
+            "torque_scale": round(float(u("torque_scale")), 4),
+            "floor_bump_height_mm": round(float(u("floor_bump_height_mm")), 3),
+            "floor_seed": int(rng.integers(0, 2**31 - 1)),
+        })
+    return out
+
+
+def describe(s: dict) -> str:
+    """One line for tables: what is off in this scenario."""
+    if s["index"] == 0:
+        return "nominal"
+    err = np.degrees(np.abs(np.asarray(s["assembly_error_rad"]))).max()
+    return (f"mu {s['friction']:.2f}, mass x{s['mass_scale']:.2f}, CoM ({s['com_offset_mm'][0]:+.1f}, "
+            f"{s['com_offset_mm'][2]:+.1f}) mm, servo err <= {err:.1f} deg, torque x{s['torque_scale']:.2f}, "
+            f"bumps {s['floor_bump_height_mm']:.1f} mm")
+
+
