@@ -43,7 +43,7 @@ from .urdfgen import URDF_FILE
 
 # Default physics rate, Hz: the lowest rate whose turn figures are within 5 % of the finest rate
 # (benchmarks/timestep_study.py, results/timestep_study.md).
-DEFAULT_PHYSICS_HZ = 1000.0
+DEFAULT_PHYSICS_HZ = 500.0
 SUPPORTED_PHYSICS_HZ = (240.0, 500.0, 1000.0, 2000.0)
 SOLVER_ITERATIONS = 100
 # Heightfield floor: grid cell size and extent (m); the bumps are smooth random hills.

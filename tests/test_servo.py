@@ -1,0 +1,108 @@
+"""The SG-90 servo model: the pure-Python bank, and the step response in real pybullet at every rate."""
+import math
+
+import numpy as np
+import pytest
+
+from quadsim.robot import default_robot
+from quadsim.servo import ServoBank, ServoParams, motor_position_gain
+from quadsim.sim import SUPPORTED_PHYSICS_HZ, Sim
+
+
+def _params(**kw):
+    p = ServoParams.from_robot(default_robot())
+    return ServoParams(**{**p.__dict__, **kw})
+
+
+def test_nominal_calibration_is_identity():
+    bank = ServoBank.from_robot(default_robot(), _params())
+    q = np.linspace(-1.2, 1.2, 12).reshape(4, 3)
+    np.testing.assert_allclose(bank.joint_from_command(q), q)
+
+
+def test_calibration_offset_direction_and_true_error():
+    off = np.full((4, 3), 0.1)
+    dirs = np.ones((4, 3))
+    dirs[1] = -1
+    err = np.zeros((4, 3))
+    err[2, 1] = 0.05
+    bank = ServoBank(_params(), off, dirs, err)
+    q = np.full((4, 3), 0.3)
+    # The calibration undoes the mounting: joint = command + true error.
+    np.testing.assert_allclose(bank.joint_from_command(q), q + err)
+    # Beyond the servo's range the pulse saturates at +-90 deg, whatever the direction.
+    j = bank.joint_from_command(np.full((4, 3), 1.55))
+    assert j[0, 0] == pytest.approx(math.pi / 2 - 0.1)
+    assert j[1, 0] == pytest.approx(math.pi / 2 - 0.1)
+
+
+def test_deadband_keeps_the_previous_target():
+    p = _params()
+    bank = ServoBank(p)
+    q0 = np.zeros((4, 3))
+    bank.update(q0, q0)
+    small = np.full((4, 3), 0.4 * p.deadband_rad)
+    target, _ = bank.update(small, q0)
+    np.testing.assert_array_equal(target, q0)
+    big = np.full((4, 3), 0.6 * p.deadband_rad)
+    target, force = bank.update(big, q0)
+    np.testing.assert_array_equal(target, big)
+    np.testing.assert_allclose(force, p.stall_torque_nm)
+
+
+def test_backlash_floats_inside_the_gap():
+    p = _params(backlash_rad=math.radians(2.0), deadband_rad=0.0)
+    bank = ServoBank(p)
+    q0 = np.zeros((4, 3))
+    bank.update(q0, q0)
+    meas = np.full((4, 3), math.radians(0.5))  # inside the +-1 deg gap: held where it is, weakly
+    target, force = bank.update(q0, meas)
+    np.testing.assert_allclose(target, meas)
+    assert np.all(force < p.stall_torque_nm)
+    meas = np.full((4, 3), math.radians(3.0))  # outside: pulled back to the gap's edge at full torque
+    target, force = bank.update(q0, meas)
+    np.testing.assert_allclose(target, math.radians(1.0))
+    np.testing.assert_allclose(force, p.stall_torque_nm)
+
+
+def test_motor_gain_scales_with_the_step():
+    p = _params()
+    assert motor_position_gain(p, 0.002) == pytest.approx(p.position_gain_per_s * 0.002)
+
+
+def _step_response(hz: float, leg: int, joint: int, step_deg: float = 60.0):
+    """Joint angle (deg) after each physics step for a step command, robot hung in the air."""
+    robot = default_robot()
+    sim = Sim(robot, physics_hz=hz, fixed_base=True, base_pos_m=(0.0, 0.0, 0.5))
+    try:
+        q = np.zeros((4, 3))
+        sim.reset_state([0.0, 0.0, 0.5], 0.0, q)
+        bank = ServoBank.from_robot(robot, sim.servo)
+        bank.reset(q)
+        cmd = q.copy()
+        cmd[leg, joint] = math.radians(step_deg)
+        n = int(round(0.3 * hz))
+        t, y = np.arange(1, n + 1) / hz, np.zeros(n)
+        tick = 0
+        for i in range(n):
+            if i == int(math.floor(tick * hz / 50.0 + 0.5)):  # 50 Hz servo frames
+                target, force = bank.update(cmd, sim.joint_state()[0])
+                sim.command_servos(target, force)
+                tick += 1
+            sim.step(1)
+            y[i] = math.degrees(sim.joint_state()[0][leg, joint])
+        return t, y
+    finally:
+        sim.close()
+
+
+@pytest.mark.parametrize("hz", SUPPORTED_PHYSICS_HZ)
+@pytest.mark.parametrize("leg,joint", [(0, 0), (3, 2)], ids=["rf_coxa", "lb_tibia"])
+def test_60_deg_step_reaches_90_percent_in_90_ms_without_overshoot(hz, leg, joint):
+    t, y = _step_response(hz, leg, joint)
+    t90 = t[np.argmax(y >= 54.0)]
+    assert 0.07 <= t90 <= 0.11, f"t90 = {t90:.4f} s at {hz} Hz"
+    assert y.max() <= 60.0 + 0.1, f"overshoot {y.max() - 60:.3f} deg at {hz} Hz"
+    assert abs(y[-1] - 60.0) < 0.5
+    # Never faster than the no-load speed (10.47 rad/s = 600 deg/s), allowing one step of rounding.
+    assert np.max(np.diff(y)) * hz <= math.degrees(default_robot().servo.no_load_speed_rad_s) * 1.01

@@ -1,0 +1,125 @@
+"""The adapter in real pybullet: the robot stands at the height kinematics predicts."""
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from quadsim import kinematics
+from quadsim.episode import steps_in_tick
+from quadsim.gait import home_stance
+from quadsim.robot import default_robot
+from quadsim.servo import ServoBank
+from quadsim.sim import DEFAULT_PHYSICS_HZ, FloorSpec, Sim, heightfield_heights
+from quadsim.variants import load_variants, resolve_params
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _stand(q, seconds=1.0, hz=DEFAULT_PHYSICS_HZ, **kw):
+    """Spawn at the predicted height with the servos holding q (4, 3); state after ``seconds``."""
+    robot = default_robot()
+    feet = kinematics.feet_from_servos(robot, q)
+    predicted_mm = -feet[:, 1].mean() + robot.foot_radius_mm
+    sim = Sim(robot, physics_hz=hz, **kw)
+    try:
+        sim.reset_state([0.0, 0.0, predicted_mm / 1000.0], 0.0, q)
+        bank = ServoBank.from_robot(robot, sim.servo)
+        for tick in range(int(seconds * 50)):
+            target, force = bank.update(q, sim.joint_state()[0])
+            sim.command_servos(target, force)
+            sim.step(steps_in_tick(tick, hz))
+        pos, quat, lin, ang = sim.base_state()
+        com, feet_w, _ = sim.link_states()
+        fc, other = sim.contacts(feet_w)
+        return dict(predicted_mm=predicted_mm, z_mm=pos[2] * 1000.0, pos=pos, lin=lin, fc=fc, other=other,
+                    com=com, feet=feet_w, mass=sim.total_mass_kg, names=sim.other_link_names)
+    finally:
+        sim.close()
+
+
+def _check_standing(s):
+    assert s["fc"].contact.all(), s["fc"].contact
+    assert not s["other"].any(), [n for n, c in zip(s["names"], s["other"]) if c]
+    assert abs(s["z_mm"] - s["predicted_mm"]) < 3.0, (s["z_mm"], s["predicted_mm"])
+    # Quasi-static: the floor carries the weight, the body is at rest.
+    assert s["fc"].normal_force_n.sum() == pytest.approx(s["mass"] * 9.81, rel=0.02)
+    assert np.linalg.norm(s["lin"]) < 1e-3
+
+
+def test_stands_with_servos_centred():
+    s = _stand(np.zeros((4, 3)))
+    _check_standing(s)
+    # Feet stand on their sphere bottoms: centres one radius above the floor.
+    np.testing.assert_allclose(s["feet"][:, 2] * 1000.0, default_robot().foot_radius_mm, atol=0.3)
+
+
+@pytest.mark.parametrize("variant", sorted(load_variants()))
+def test_stands_in_the_home_stance(variant):
+    robot = default_robot()
+    q = kinematics.servos_from_feet(robot, home_stance(resolve_params(variant)))
+    s = _stand(q)
+    _check_standing(s)
+    # Symmetric robot, symmetric stance: the CoM is over the body centre.
+    assert np.hypot(*(s["com"][:2] - s["pos"][:2])) * 1000.0 < 1.0
+
+
+@pytest.mark.parametrize("hz", [240.0, 2000.0])
+def test_stand_height_at_other_rates(hz):
+    _check_standing(_stand(np.zeros((4, 3)), seconds=0.6, hz=hz))
+
+
+def test_contacts_report_floor_friction_forces_and_points():
+    s = _stand(np.zeros((4, 3)))
+    fc = s["fc"]
+    # Contact points lie on the floor under the feet; friction stays inside the Coulomb cone.
+    np.testing.assert_allclose(fc.point_m[:, 2], 0.0, atol=2e-4)
+    np.testing.assert_allclose(fc.point_m[:, :2], s["feet"][:, :2], atol=5e-4)
+    lateral = np.linalg.norm(fc.friction_n[:, :2], axis=1)
+    assert np.all(lateral <= default_robot().floor_friction * fc.normal_force_n + 1e-6)
+
+
+def test_mass_scale_and_com_offset():
+    robot = default_robot()
+    s = _stand(np.zeros((4, 3)), seconds=0.3, mass_scale=1.5, com_offset_mm=(0.0, 0.0, 10.0))
+    assert s["mass"] == pytest.approx(1.5 * robot.total_mass_kg)
+    base_share = 1.5 * robot.link_masses_g["base_link"] / 1000.0 / s["mass"]
+    # Thesis Z forward = world x: the CoM moves forward by the base's share of 10 mm.
+    assert (s["com"][0] - s["pos"][0]) * 1000.0 == pytest.approx(10.0 * base_share, abs=0.5)
+
+
+def test_two_sims_coexist_in_one_process():
+    robot = default_robot()
+    a, b = Sim(robot), Sim(robot)
+    try:
+        assert a.cid != b.cid
+        a.reset_state([0, 0, 0.3], 0.0, np.zeros((4, 3)))
+        b.reset_state([1.0, 0, 0.3], 0.0, np.zeros((4, 3)))
+        a.step(10)
+        assert b.base_state()[0][2] == pytest.approx(0.3)  # b did not move when a stepped
+        assert a.base_state()[0][2] < 0.3
+    finally:
+        a.close()
+        b.close()
+
+
+def test_heightfield_floor_is_bumpy_and_seeded():
+    h1, h2, h3 = (heightfield_heights(8.0, seed, 50) for seed in (1, 1, 2))
+    np.testing.assert_array_equal(h1, h2)
+    assert not np.array_equal(h1, h3)
+    assert h1.min() == 0.0 and h1.max() == pytest.approx(0.008)
+    sim = Sim(default_robot(), floor=FloorSpec(0.4, 0.001, 0.0001, bump_height_mm=8.0, bump_seed=1))
+    try:
+        assert sim.floor_z_max_m == pytest.approx(0.008)
+    finally:
+        sim.close()
+
+
+def test_only_the_adapter_imports_pybullet():
+    pat = re.compile(r"^\s*(import pybullet|from pybullet)", re.M)
+    offenders = []
+    for folder in ("quadsim", "analysis"):
+        for path in (ROOT / folder).rglob("*.py"):
+            if path.name != "sim.py" and pat.search(path.read_text()):
+                offenders.append(str(path.relative_to(ROOT)))
+    assert offenders == []
