@@ -35,6 +35,8 @@ _MM, _DEG, _S, _RATIO, _KG = 2, 2, 3, 3, 4
 MAX_EVENTS_IN_MARKDOWN = 60
 # CoM-outside intervals shallower than this (mm) get no event sentence (contact flicker on an edge).
 REPORTED_OUTSIDE_MM = 0.05
+# A lift margin this close to zero (mm) is the 'CoM on the triangle's edge' case of the square stance.
+ON_EDGE_MM = 2.0
 
 
 # ---------------------------------------------------------------------------------------------
@@ -132,6 +134,7 @@ def _analyse(log, th: Thresholds) -> dict:
     base = np.asarray(log.base_pos_m, dtype=float)
     return dict(
         t=t, n=n, dt=dt, mu=mu, com_xy=com_xy, com_z=com_z, verts=verts, counts=counts,
+        pverts=pverts, pcounts=pcounts, feet_xy=ground_xy_mm(log.foot_contact_point_m),
         margin=np.where(active, margin, np.nan), planned_margin=np.where(active, planned_margin, np.nan),
         nesm=np.where(active, nesm_mm(margin, com_z), np.nan), first=first, active=active,
         slip=sl, roll=roll_deg, pitch=pitch_deg, tilt=np.where(active, tilt, 0.0),
@@ -164,8 +167,28 @@ def _goal(log, a) -> dict:
         yaw_error = achieved - commanded
         position_error = math.hypot(*d)
         unit = "deg"
-    return dict(commanded=commanded, achieved=achieved, unit=unit, yaw_error_deg=yaw_error,
+    return dict(k0=k0, commanded=commanded, achieved=achieved, unit=unit, yaw_error_deg=yaw_error,
                 position_error_mm=position_error, along_mm=along, across_mm=across)
+
+
+def _outward_push(log, a, first_step: int):
+    """Mean outward horizontal force (N) per foot in contact that the legs put on the floor while
+    standing before the first step (minus the floor's friction along the body-centre-to-foot line)."""
+    k = slice(a["first"], first_step)
+    if first_step <= a["first"]:
+        return None
+    fr = np.asarray(log.foot_friction_n, dtype=float)[k, :, :2]
+    d = a["feet_xy"][k] - a["base_xy"][k][:, None, :]
+    unit = d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), 1e-9)
+    radial = np.einsum("nfi,nfi->nf", fr, unit)
+    c = a["contact"][k]
+    return float(-radial[c].mean()) if c.any() else None
+
+
+def _stance_radius(a, k: int) -> float:
+    """Mean horizontal distance (mm) of the four feet from the body origin at tick ``k``."""
+    d = a["feet_xy"][k] - a["base_xy"][k]
+    return float(np.mean(np.hypot(d[:, 0], d[:, 1])))
 
 
 def _steps(a, th: Thresholds) -> list[dict]:
@@ -186,6 +209,8 @@ def _steps(a, th: Thresholds) -> list[dict]:
             stance_feet=[LEG_LABELS[f] for f in stance_feet], slip_mm=slip, friction_use=fu,
             min_margin_mm=_nanmin(a["margin"][ticks]), min_planned_margin_mm=_nanmin(a["planned_margin"][ticks]),
             margin_at_lift_mm=float(a["planned_margin"][lift]) if lift is not None else None,
+            lift_support=unpad(a["pverts"][lift], a["pcounts"][lift]) if lift is not None else None,
+            lift_com=a["com_xy"][lift] if lift is not None else None,
             measured_margin_at_lift_mm=float(a["margin"][lift]) if lift is not None else None,
             com_outside_s=float(np.sum(~(a["margin"][ticks] >= 0) & a["active"][ticks]) * a["dt"]),
             body_contact=bool(a["body_contact"][ticks].any()),
@@ -318,6 +343,7 @@ def build_report(log, thresholds: Thresholds | None = None) -> dict:
         fall = None if fall is None else int(after[fall])
     events = _events(log, a, steps, th, fall)
     inc = a["slip"].increments_mm
+    first_step = steps[0]["start"] if steps else a["n"]
     step_slips = [v for st in steps for v in st["slip_mm"].values()]
     lifts = [st["margin_at_lift_mm"] for st in steps if st["margin_at_lift_mm"] is not None]
     gait = str(log.meta.get("gait", ""))
@@ -344,6 +370,11 @@ def build_report(log, thresholds: Thresholds | None = None) -> dict:
         "position_error_mm": _r(goal["position_error_mm"], _MM),
         "duration_s": _r(t[-1] - t[0] + dt, _S),
         "steps": len(steps),
+        "standing_friction_use": _r(a["slip"].friction_use[a["first"]:first_step].max(), _RATIO)
+        if first_step > a["first"] else None,
+        "standing_outward_push_n": _r(_outward_push(log, a, first_step), _RATIO),
+        "stance_radius_start_mm": _r(_stance_radius(a, goal["k0"]), _MM),
+        "stance_radius_end_mm": _r(_stance_radius(a, a["n"] - 1), _MM),
     }
     summary["tipped"] = bool(summary["fell"] or summary["max_tilt_deg"] > th.max_tilt_deg)
     failures = _failures(summary, th, goal, gait)
@@ -385,6 +416,8 @@ def _step_json(st, t) -> dict:
         "min_margin_mm": _r(st["min_margin_mm"], _MM),
         "min_planned_margin_mm": _r(st["min_planned_margin_mm"], _MM),
         "margin_at_lift_mm": _r(st["margin_at_lift_mm"], _MM),
+        "lift_support_xy_mm": _rl(st["lift_support"], _MM) if st["lift_support"] is not None else None,
+        "lift_com_xy_mm": _rl(st["lift_com"], _MM) if st["lift_com"] is not None else None,
         "measured_margin_at_lift_mm": _r(st["measured_margin_at_lift_mm"], _MM),
         "com_outside_s": _r(st["com_outside_s"], _S),
         "slip_mm": {k: _r(v, _MM) for k, v in st["slip_mm"].items()},
@@ -463,39 +496,62 @@ def _explanations(report) -> list[str]:
     s, th = report["summary"], report["thresholds"]
     out = []
     leg_steps = [st for st in report["steps"] if st["moving"] != "body"]
-    near_zero = [st for st in leg_steps if st["margin_at_lift_mm"] is not None
-                 and st["margin_at_lift_mm"] < th["min_stability_margin_mm"]]
-    if near_zero:
-        legs = ", ".join(sorted({st["moving"] for st in near_zero}))
-        worst = min(st["margin_at_lift_mm"] for st in near_zero)
+    low = [st for st in leg_steps if st["margin_at_lift_mm"] is not None
+           and st["margin_at_lift_mm"] < th["min_stability_margin_mm"]]
+    on_edge = [st for st in low if abs(st["margin_at_lift_mm"]) <= ON_EDGE_MM]
+    off = [st for st in low if abs(st["margin_at_lift_mm"]) > ON_EDGE_MM]
+    if on_edge:
+        legs = ", ".join(f"step {st['index']} {st['moving']} {st['margin_at_lift_mm']:.1f} mm" for st in on_edge)
         out.append(
-            f"**Leg lifts without a balance margin** ({legs}; worst {worst:.1f} mm). With the feet on a square "
-            "around the body centre, lifting one leg leaves a triangle whose long edge is the square's "
-            "diagonal, and that diagonal passes through the body centre: the CoM sits on the edge (margin 0), "
-            "so any sag or lean tips the body towards the lifted leg. A creep gait shifts the body away from "
-            "the leg (into the triangle of the other three) before lifting it.")
+            f"**Legs lift with the CoM on the edge of the support triangle** ({legs}). With the feet on a "
+            "square around the body centre, lifting one leg leaves a triangle whose long edge is the square's "
+            "diagonal, and that diagonal passes through the body centre: the margin is zero, so any sag or "
+            "lean tips the body towards the lifted leg. A creep gait shifts the body away from the leg (into "
+            "the triangle of the other three, body_shift_mm) before lifting it.")
+    if off:
+        legs = ", ".join(f"step {st['index']} {st['moving']} {st['margin_at_lift_mm']:.1f} mm" for st in off)
+        out.append(
+            f"**Legs lift with too little margin** ({legs}; limit {th['min_stability_margin_mm']:g} mm). "
+            "The previous steps left the CoM near or beyond the edge of the triangle the other three feet "
+            "make; shift the body into that triangle before the lift, or place the feet so it is larger.")
     if s["com_outside_support_s"] and s["com_outside_support_s"] > 0:
         out.append(
             f"**CoM outside the support polygon for {s['com_outside_support_s']:.2f} s.** While it is outside, "
             "only the lifted leg's servo (or the belly) can stop the body rotating onto that leg; on the real "
             "robot this looks like leaning onto the moving leg.")
     if s["max_slip_mm_per_step"] > th["max_slip_mm_per_step"] or s["total_slip_mm"] > th["max_total_slip_mm"]:
-        out.append(
-            f"**Feet slide** ({s['total_slip_mm']:.1f} mm in total, up to {s['max_slip_mm_per_step']:.1f} mm "
-            f"in one step; friction use up to {100 * s['max_friction_use']:.0f}% of mu = {report['friction']}). "
-            "A foot slides when its horizontal force exceeds mu times its normal force. Wide stances make the "
-            "legs push outwards, and a foot that carries little weight (the one opposite the lifted leg's "
-            "diagonal) slides first; the feet end further apart than planned.")
+        worst = max(((v, st["index"], leg) for st in report["steps"] for leg, v in st["slip_mm"].items()),
+                    default=None)
+        text = (f"**Feet slide**: {s['total_slip_mm']:.1f} mm in total"
+                + (f", worst {worst[2]} {worst[0]:.1f} mm in step {worst[1]}" if worst else "")
+                + f"; friction use up to {100 * s['max_friction_use']:.0f}% of mu = {report['friction']}. "
+                "A foot slides when its horizontal force reaches mu times its normal force.")
+        if s["standing_friction_use"] is not None and s["standing_friction_use"] > th["max_friction_use"]:
+            text += (f" Even standing before the command the feet used {100 * s['standing_friction_use']:.0f}% "
+                     "of their friction cone")
+            push = s["standing_outward_push_n"]
+            if push is not None and push > 0:
+                text += (f": the splayed legs push outwards against the floor ({push:.2f} N per foot), so the "
+                         "extra horizontal force of a step or a body move makes them slide.")
+            else:
+                text += "."
+        r0, r1 = s["stance_radius_start_mm"], s["stance_radius_end_mm"]
+        if r0 is not None and r1 is not None and abs(r1 - r0) >= 1.0:
+            text += (f" The feet ended {abs(r1 - r0):.1f} mm {'further from' if r1 > r0 else 'closer to'} the "
+                     f"body centre on average ({r0:.1f} -> {r1:.1f} mm).")
+        out.append(text)
     elif s["max_friction_use"] > th["max_friction_use"]:
         out.append(
             f"**Close to sliding**: a foot used {100 * s['max_friction_use']:.0f}% of its friction cone "
             f"(mu = {report['friction']}); a slightly slipperier floor will make it slide.")
     if s["belly_contact"]:
+        touched = [f"{st['index']} ({st['moving']})" for st in report["steps"] if st["body_contact"]]
         out.append(
             f"**The belly touched the floor** for {s['body_contact_s']:.2f} s (lowest body origin "
             f"{_fmt(s['min_body_height_mm'])} mm above the floor; the lower plate hangs about 20 mm below it). "
-            "The servos sag under load or the body drops when it tips onto a lifted leg; a higher bellyY or "
-            "keeping the CoM inside the triangle prevents it.")
+            + (f"It happened in step(s) {', '.join(touched)}. " if touched else "")
+            + "Either the body sank (servos sagging under load) or it tipped onto a lifted leg; a higher "
+            "belly_y_mm or keeping the CoM inside the triangle prevents it.")
     if s["tipped"]:
         out.append(f"**The body tilted {s['max_tilt_deg']:.1f} deg** (limit {th['max_tilt_deg']:g} deg)"
                    + (", and fell." if s["fell"] else "."))
@@ -606,24 +662,21 @@ def render_plots(report: dict, log=None) -> dict[str, bytes]:
     # top view
     fig = Figure(figsize=(7, 6.5))
     ax = fig.add_subplot(1, 1, 1)
-    lift_ticks = [_tick_of(t, st["lift_t_s"] if st["lift_t_s"] is not None else st["start_t_s"])
-                  for st in report["steps"]]
-    finite = np.abs(margin[lift_ticks]) if lift_ticks else np.zeros(0)
-    finite = finite[np.isfinite(finite)]
-    lim = max(5.0, float(finite.max()) if len(finite) else 5.0)
+    lifts = [st for st in report["steps"] if st["margin_at_lift_mm"] is not None]
+    lim = max([5.0] + [abs(st["margin_at_lift_mm"]) for st in lifts])
     norm = colors.TwoSlopeNorm(vcenter=0.0, vmin=-lim, vmax=lim)
     cmap = colormaps["RdYlGn"]
     com = np.asarray(sm["com_xy_mm"], dtype=float)
-    for st, k in zip(report["steps"], lift_ticks):
-        poly = np.asarray(sm["support_xy_mm"][k], dtype=float).reshape(-1, 2)
-        m = margin[k]
-        c = cmap(norm(m)) if np.isfinite(m) else (0.5, 0.5, 0.5, 1.0)
+    for st in lifts:
+        poly = np.asarray(st["lift_support_xy_mm"], dtype=float).reshape(-1, 2)
+        c = cmap(norm(st["margin_at_lift_mm"]))
         if len(poly) >= 3:
             ax.fill(poly[:, 0], poly[:, 1], facecolor=c, alpha=0.25, edgecolor=c, linewidth=1.0)
         elif len(poly) == 2:
             ax.plot(poly[:, 0], poly[:, 1], color=c, linewidth=2)
-        ax.plot(com[k, 0], com[k, 1], "o", color=c, markeredgecolor="k", markersize=5)
-        ax.annotate(str(st["index"]), com[k], textcoords="offset points", xytext=(4, 4), fontsize=7)
+        p = st["lift_com_xy_mm"]
+        ax.plot(p[0], p[1], "o", color=c, markeredgecolor="k", markersize=5)
+        ax.annotate(f"{st['index']} {st['moving']}", p, textcoords="offset points", xytext=(4, 4), fontsize=7)
     if log is not None:
         pts = ground_xy_mm(log.foot_contact_point_m)
         cont = np.asarray(log.foot_contact, dtype=bool)
@@ -632,11 +685,11 @@ def render_plots(report: dict, log=None) -> dict[str, bytes]:
                     color=leg_colours[leg], label=f"{leg} contact")
     ax.plot(com[:, 0], com[:, 1], "-", color="k", linewidth=1, label="CoM path")
     sc = cm.ScalarMappable(norm=norm, cmap=cmap)
-    fig.colorbar(sc, ax=ax, label="static margin at the step's lift (mm)")
+    fig.colorbar(sc, ax=ax, label="margin at the lift, planned stance feet (mm)")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (mm, forward at the start)")
     ax.set_ylabel("y (mm, left)")
-    ax.set_title("Top view: CoM and the support polygon at each leg lift")
+    ax.set_title("Top view: CoM path; support triangle and CoM at each leg lift")
     ax.legend(loc="upper right", fontsize=7)
     ax.grid(True, linewidth=0.3)
     out["top_view.png"] = png(fig)
@@ -712,10 +765,6 @@ def render_plots(report: dict, log=None) -> dict[str, bytes]:
         a_.grid(True, linewidth=0.3)
     out["attitude.png"] = png(fig)
     return out
-
-
-def _tick_of(t, t_s) -> int:
-    return int(np.argmin(np.abs(t - t_s)))
 
 
 def write_report(report: dict, log, out_dir) -> list[Path]:

@@ -88,3 +88,18 @@ def test_measured_and_planned_support_of_a_synthetic_lift():
     assert list(pc) == [4, 4, 3, 3, 3, 3]  # planned: RF is the moving leg for the whole step
     tri = {tuple(x) for x in unpad(v[3], c[3])}
     assert tri == {(-60.0, -60.0), (60.0, 60.0), (-60.0, 60.0)}
+
+
+def test_a_foot_hovering_within_the_contact_gap_still_supports():
+    from analysis.support import support_feet
+
+    ep = SyntheticEpisode()
+    ep.stand(4)
+    log = ep.build()
+    log.arrays["foot_contact"][2:, 3] = False           # LB loses contact ...
+    log.arrays["foot_pos_m"][2, 3, 2] += 0.1e-3         # ... hovering 0.1 mm above the floor,
+    log.arrays["foot_pos_m"][3, 3, 2] += 1.0e-3         # then 1 mm
+    assert support_feet(log, 0.0)[:, 3].tolist() == [True, True, False, False]
+    assert support_feet(log, 0.2)[:, 3].tolist() == [True, True, True, False]
+    _, c = measured_support(log, 0.2)
+    assert list(c) == [4, 4, 4, 3]
