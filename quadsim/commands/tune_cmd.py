@@ -1,0 +1,37 @@
+"""``quadsim tune turn --out DIR``: search gait parameters until the turn passes."""
+from __future__ import annotations
+
+from ..errors import InputError
+
+
+def register(sub) -> None:
+    p = sub.add_parser("tune", help="search the gait parameters with scipy.optimize (differential evolution)")
+    p.add_argument("gait", choices=("turn", "straight"))
+    p.add_argument("--out", metavar="DIR", required=True, help="writes DIR/tuned.yaml and DIR/report.md")
+    p.add_argument("--budget", type=int, default=60, help="candidate parameter sets to simulate (default 60)")
+    p.add_argument("--scenarios", type=int, default=3, help="scenarios per candidate; 0 is nominal (default 3)")
+    p.add_argument("--amount", type=float, default=None, help="deg for turn (default 360), dm for straight (default 1)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--params", metavar="FILE", default=None, help="base gait file (default gaits/default.yaml)")
+    p.add_argument("--physics-hz", type=float, default=None)
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..tune import tune
+
+    for name in ("budget", "scenarios", "workers"):
+        if getattr(args, name) < 1:
+            raise InputError(f"--{name}", name, f"must be >= 1, got {getattr(args, name)}")
+    amount = args.amount if args.amount is not None else (360.0 if args.gait == "turn" else 1.0)
+    rec = tune(args.out, gait=args.gait, amount=amount, budget=args.budget, scenarios=args.scenarios, seed=args.seed,
+               workers=args.workers, physics_hz=args.physics_hz, params_file=args.params,
+               progress=not args.no_progress)
+    b, a = rec["before"], rec["after"]
+    print(f"thesis: passes {b['passed']}/{rec['scenarios']} scenarios, score {b['score']:.3f}")
+    print(f"tuned:  passes {a['passed']}/{rec['scenarios']} scenarios, score {a['score']:.3f}")
+    print("tuned parameters: " + ", ".join(f"{k}={v}" for k, v in rec["params"].items()))
+    print(f"wrote {args.out}/tuned.yaml and {args.out}/report.md")
+    return 0

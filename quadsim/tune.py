@@ -1,0 +1,253 @@
+"""Tune the turn gait: search gait parameters with scipy.optimize until the report passes.
+
+Each candidate is first checked with the kinematics alone (every foot target of the whole command
+must have a valid IK solution inside the servo limits: the bounds keep every foot reachable), then
+simulated on the scenarios and scored by the report's figures (lower is better, 0 = passes with
+room). The search is scipy's differential evolution, seeded, with deferred updating so that a
+population is evaluated in parallel and the result does not depend on the number of workers.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from . import kinematics
+from .batch import run_task
+from .fileio import write_atomic
+from .gait import DEFAULT_GAIT_FILE, GaitParams, WalkScript, load_gait_params, params_from_mapping
+from .robot import default_robot
+from .scenarios import describe, draw_scenarios
+
+GENERATOR = "quadsim tune"
+# Search space: YAML key -> (lower, upper). Kept inside gait.PARAM_BOUNDS; reachability is checked
+# per candidate, so the box may hold unreachable corners.
+SEARCH_BOUNDS = {
+    "body_shift_mm": (0.0, 30.0),
+    "max_turn_at_once_deg": (15.0, 45.0),
+    "belly_y_mm": (35.0, 60.0),
+    "leg_lift_mm": (10.0, 30.0),
+    "leg_x_pos_mm": (70.0, 95.0),
+    "speed_steps_per_s": (1.0, 3.0),
+}
+# What the tuned turn must achieve (issue 5): a stricter pass than the report's defaults.
+TUNE_THRESHOLDS = {"min_stability_margin_mm": 15.0, "max_slip_mm_per_step": 1.0, "max_yaw_error_deg": 5.0,
+                   "allow_body_contact": False}
+UNREACHABLE_COST = 100.0
+
+
+def tune_thresholds():
+    from analysis.thresholds import Thresholds, with_overrides
+
+    return with_overrides(Thresholds(), TUNE_THRESHOLDS, "quadsim.tune")
+
+
+def params_from_vector(x, base: GaitParams) -> GaitParams:
+    """Candidate vector (SEARCH_BOUNDS order) -> GaitParams; the stance stays square."""
+    d = base.to_dict()
+    for (k, _), v in zip(SEARCH_BOUNDS.items(), x):
+        d[k] = round(float(v), 3)
+    # A square stance (leg_x_pos = leg_z_retracted + leg_stretch_half), as the thesis' turn has.
+    d["leg_z_retracted_mm"] = round(d["leg_x_pos_mm"] - d["leg_stretch_half_mm"], 3)
+    return params_from_mapping(d, "quadsim.tune")
+
+
+def unreachable_ticks(params: GaitParams, gait: str, amount: float, robot=None) -> int:
+    """Control ticks at which some foot target has no valid IK solution (kinematics only)."""
+    robot = robot or default_robot()
+    ws = WalkScript(params)
+    if gait == "turn":
+        ws.add_turn(math.radians(amount))
+    else:
+        ws.add_walk_straight(amount)
+    feet = []
+    while not ws.idle:
+        ws.update(0.02)
+        feet.append(ws.feet_mm.copy())
+    feet = np.asarray(feet)
+    bad = np.zeros(len(feet), dtype=bool)
+    for i, n in enumerate(("rf", "rb", "lf", "lb")):
+        _, valid = kinematics.inverse(robot.leg(n), feet[:, i, :])
+        bad |= ~valid.any(axis=-1)
+    return int(bad.sum())
+
+
+def episode_cost(summary: dict) -> float:
+    """0 when an episode passes the tuning thresholds with room; grows with each shortfall."""
+    relu = lambda v: max(0.0, float(v))  # noqa: E731
+    margin = summary["min_stability_margin_mm"]
+    c = relu(TUNE_THRESHOLDS["min_stability_margin_mm"] + 2.0 - margin) / 15.0
+    c += relu(summary["max_slip_mm_per_step"] - 0.8) / 1.0
+    c += relu(abs(summary["yaw_error_deg"]) - 4.0) / 5.0
+    c += 2.0 * bool(summary["belly_contact"]) + 2.0 * bool(summary["tipped"])
+    c += 0.5 * (summary["verdict"] != "pass")
+    return c
+
+
+def evaluate(params: GaitParams, scenarios: list[dict], gait: str, amount: float, seed: int,
+             physics_hz=None) -> dict:
+    """Run ``params`` on every scenario; returns score, per-scenario summaries and pass count."""
+    unreachable = unreachable_ticks(params, gait, amount)
+    if unreachable:
+        return {"score": UNREACHABLE_COST + unreachable / 100.0, "unreachable_ticks": unreachable,
+                "results": [], "passed": 0}
+    th = tune_thresholds()
+    results = []
+    for s in scenarios:
+        task = {"key": f"candidate#{s['index']}", "hash": "", "variant": "candidate", "params": params.to_dict(),
+                "scenario": s, "gait": gait, "amount": amount, "seed": seed, "physics_hz": physics_hz,
+                "robot_file": None}
+        results.append(run_task(task, th))
+    costs = [episode_cost(r["summary"]) if r["status"] == "ok" else 10.0 for r in results]
+    passed = sum(1 for r in results if r["status"] == "ok" and r["summary"]["verdict"] == "pass")
+    return {"score": float(np.mean(costs)), "unreachable_ticks": 0, "results": results, "passed": passed}
+
+
+class _Objective:
+    """Picklable objective for differential evolution's parallel map."""
+
+    def __init__(self, base, scenarios, gait, amount, seed, physics_hz):
+        self.args = (base, scenarios, gait, amount, seed, physics_hz)
+
+    def __call__(self, x):
+        base, scenarios, gait, amount, seed, physics_hz = self.args
+        return evaluate(params_from_vector(x, base), scenarios, gait, amount, seed, physics_hz)["score"]
+
+
+def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budget: int = 60, scenarios: int = 3,
+         seed: int = 0, workers: int = 2, physics_hz=None, params_file=None, progress: bool = True) -> dict:
+    """Search, then write ``tuned.yaml`` and ``report.md`` to ``out_dir``; returns the tuned record."""
+    from scipy.optimize import differential_evolution
+
+    base = load_gait_params(params_file or DEFAULT_GAIT_FILE)
+    scns = draw_scenarios(scenarios, seed)
+    keys = list(SEARCH_BOUNDS)
+    bounds = [SEARCH_BOUNDS[k] for k in keys]
+    dims = len(keys)
+    pop = max(2, math.ceil(max(budget // 3, dims) / dims))  # individuals = pop * dims
+    maxiter = max(0, budget // (pop * dims) - 1)
+    start = dict(base.to_dict(), body_shift_mm=15.0)
+    x0 = [min(max(float(start[k]), lo), hi) for k, (lo, hi) in zip(keys, bounds)]
+    objective = _Objective(base, scns, gait, amount, seed, physics_hz)
+    pool = None
+    if workers > 1:
+        import multiprocessing as mp
+
+        pool = mp.get_context("spawn").Pool(workers)
+    evals = {"n": 0}
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=(maxiter + 1) * pop * dims, unit="candidate", desc="tune", dynamic_ncols=True)
+
+    def mapper(f, xs):
+        xs = list(xs)
+        out = pool.map(f, xs) if pool is not None else [f(x) for x in xs]
+        evals["n"] += len(xs)
+        if bar is not None:
+            bar.update(len(xs))
+        return out
+
+    try:
+        res = differential_evolution(objective, bounds, seed=seed, popsize=pop, maxiter=maxiter, polish=False,
+                                     init="latinhypercube", x0=x0, updating="deferred", workers=mapper, tol=0.0)
+    finally:
+        if bar is not None:
+            bar.close()
+        if pool is not None:
+            pool.close()
+            pool.join()
+    tuned = params_from_vector(res.x, base)
+    thesis = base
+    after = evaluate(tuned, scns, gait, amount, seed, physics_hz)
+    before = evaluate(thesis, scns, gait, amount, seed, physics_hz)
+    record = {
+        "generator": GENERATOR,
+        "gait": gait,
+        "amount": amount,
+        "seed": seed,
+        "budget": budget,
+        "evaluations": evals["n"],
+        "scenarios": scenarios,
+        "thresholds": dict(TUNE_THRESHOLDS),
+        "bounds": {k: list(v) for k, v in SEARCH_BOUNDS.items()},
+        "score": round(float(after["score"]), 4),
+        "params": tuned.to_dict(),
+        "before_params": thesis.to_dict(),
+        "before": _figures(before, "thesis"),
+        "after": _figures(after, "tuned"),
+    }
+    out = Path(out_dir)
+    text = (f"# DO NOT EDIT: generated by `{GENERATOR}`; a complete gait parameter file in `params`.\n"
+            f"# Use it with `quadsim report turn --params FILE` or `quadsim firmware regen --params FILE`.\n"
+            + yaml.safe_dump(_plain(record), sort_keys=False))
+    write_atomic(out / "tuned.yaml", text)
+    write_atomic(out / "report.md", tune_report_md(record, before, after, scns))
+    return record
+
+
+def _plain(x):
+    if isinstance(x, dict):
+        return {str(k): _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    if isinstance(x, (np.floating,)):
+        return float(x)
+    if isinstance(x, float):
+        return round(x, 4)
+    return x
+
+
+def _figures(ev: dict, label: str) -> dict:
+    rows = []
+    for r in ev["results"]:
+        if r["status"] != "ok":
+            rows.append({"scenario": r["scenario"], "verdict": "error", "reason": r["reason"]})
+            continue
+        s = r["summary"]
+        rows.append({"scenario": r["scenario"], "verdict": s["verdict"],
+                     "min_stability_margin_mm": s["min_stability_margin_mm"],
+                     "max_slip_mm_per_step": s["max_slip_mm_per_step"], "total_slip_mm": s["total_slip_mm"],
+                     "belly_contact": s["belly_contact"], "tipped": s["tipped"],
+                     "achieved_deg": s["achieved"], "yaw_error_deg": s["yaw_error_deg"]})
+    return {"label": label, "score": round(float(ev["score"]), 4), "passed": ev["passed"],
+            "unreachable_ticks": ev["unreachable_ticks"], "episodes": rows}
+
+
+def tune_report_md(record: dict, before: dict, after: dict, scenarios: list[dict]) -> str:
+    lines = [f"<!-- DO NOT EDIT: generated by `{GENERATOR}`. -->", "",
+             f"# Tuned {record['gait']} gait vs `thesis` ({record['amount']:g} deg)", "",
+             f"Search: differential evolution over {len(record['bounds'])} parameters, "
+             f"{record['evaluations']} candidates x {record['scenarios']} scenarios, seed {record['seed']}. "
+             f"Pass = min margin >= {TUNE_THRESHOLDS['min_stability_margin_mm']:g} mm, slip per stance phase <= "
+             f"{TUNE_THRESHOLDS['max_slip_mm_per_step']:g} mm, yaw within {TUNE_THRESHOLDS['max_yaw_error_deg']:g} deg, "
+             "no body contact, no tipping.", "",
+             f"- `thesis`: passes {before['passed']}/{len(scenarios)} scenarios, score {before['score']:.3f}",
+             f"- tuned: passes {after['passed']}/{len(scenarios)} scenarios, score {after['score']:.3f}", "",
+             "## Parameters", "", "| parameter | thesis | tuned | search bounds |", "|---|---:|---:|---|"]
+    base = record["before_params"]
+    for k, v in record["params"].items():
+        b = record["bounds"].get(k)
+        lines.append(f"| {k} | {base[k]} | {v} | {'' if b is None else f'[{b[0]:g}, {b[1]:g}]'} |")
+    lines += ["", "## Per scenario", "",
+              "| scenario | gait | verdict | min margin mm | max slip/step mm | total slip mm | yaw achieved deg | belly | tipped |",
+              "|---|---|---|---:|---:|---:|---:|---|---|"]
+    for label, ev in (("thesis", record["before"]), ("tuned", record["after"])):
+        for e in ev["episodes"]:
+            s = scenarios[e["scenario"]]
+            if e["verdict"] == "error":
+                lines.append(f"| {e['scenario']} ({describe(s)}) | {label} | error: {e['reason']} | | | | | | |")
+                continue
+            lines.append(f"| {e['scenario']} ({describe(s)}) | {label} | {e['verdict']} | "
+                         f"{e['min_stability_margin_mm']:.1f} | {e['max_slip_mm_per_step']:.2f} | "
+                         f"{e['total_slip_mm']:.1f} | {e['achieved_deg']:.1f} | {e['belly_contact']} | {e['tipped']} |")
+    return "\n".join(lines) + "\n"
+
+
+def load_tuned(path: str | Path) -> GaitParams:
+    """The parameters of a tuned.yaml (equivalently: load_gait_params, which accepts it)."""
+    return load_gait_params(path)
+
