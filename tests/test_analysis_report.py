@@ -174,3 +174,13 @@ def test_cli_from_log(tmp_path, cli):
     assert strict.returncode == 1
     bad = cli("report", "turn", "--from-log", tmp_path / "nope.npz", "--out", tmp_path / "o3")
     assert bad.returncode == 2 and "nope.npz" in bad.stderr
+
+
+def test_analysis_never_imports_pybullet():
+    import subprocess
+    import sys
+
+    code = ("import sys, analysis.report, analysis.support, analysis.stability, analysis.slip, analysis.tipping, "
+            "analysis.thresholds, analysis.testing; print('pybullet' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
