@@ -41,8 +41,31 @@ report: setup
 	$(BIN)/quadsim robot
 	$(BIN)/quadsim urdf --check
 
-test: setup
+# C tests first (seconds), then every pytest test.
+test: setup firmware-test
 	$(BIN)/python -m pytest -q
 
+test-python: setup
+	$(BIN)/python -m pytest -q
+
+# Host firmware build (core, host HAL, cmocka tests, libquadsim_fw.so for the Python binding).
+FW_BUILD := firmware/build
+FUZZ_SECONDS ?= 60
+
+firmware: sysdeps
+	cmake -S firmware -B $(FW_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+	cmake --build $(FW_BUILD) -j
+
+firmware-test: firmware
+	cd $(FW_BUILD) && ctest --output-on-failure
+
+# Cortex-M4F cross build: static library + linked STM32L476 image, sizes printed.
+firmware-arm: sysdeps
+	$(MAKE) -C firmware/arm
+
+# libFuzzer run of the protocol parser (clang, ASan + UBSan); fails on any crash.
+fuzz: sysdeps
+	$(MAKE) -C firmware/fuzz run FUZZ_SECONDS=$(FUZZ_SECONDS)
+
 clean:
-	rm -rf firmware/build firmware/build-arm .pytest_cache
+	rm -rf firmware/build firmware/build-arm firmware/build-fuzz .pytest_cache

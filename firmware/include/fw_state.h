@@ -1,0 +1,28 @@
+/* The firmware's state: commanded servo angles, assembly offsets and the WalkScript, plus the 50 Hz
+ * control tick that turns the WalkScript's foot targets into servo angles. Pure: no hardware calls. */
+#ifndef QUADSIM_FW_STATE_H
+#define QUADSIM_FW_STATE_H
+
+#include <stdint.h>
+
+#include "walkscript.h"
+
+typedef enum {
+    FW_OK = 0,
+    FW_ERR_IK = 1 /* a foot target had no valid IK solution; that leg kept its previous angles */
+} fw_status_t;
+
+typedef struct {
+    float q_rad[4][3];      /* commanded servo angles, leg order RF RB LF LB */
+    float offset_rad[4][3]; /* assembly offsets added to the commanded angles */
+    walkscript_t ws;
+} fw_state_t;
+
+/* Servos centred, offsets from robot_params.h, an empty WalkScript with `params`. */
+void fw_init(fw_state_t *fw, const ws_params_t *params);
+/* Advance the WalkScript by dt_s; while it runs, q_rad follows the IK (knee up) of its feet. */
+fw_status_t fw_control_tick(fw_state_t *fw, float dt_s);
+/* Timer compare values for all twelve servos: angle + offset, direction, pulse, ticks. */
+void fw_servo_ticks(const fw_state_t *fw, uint32_t ticks[4][3]);
+
+#endif /* QUADSIM_FW_STATE_H */

@@ -1,0 +1,85 @@
+/* The thesis' WalkScript (SPEC section 5): the C port of quadsim/gait.py, float32, fixed capacity.
+ * Frame: thesis body frame (X right, Y up, Z forward), mm; a positive turn is a left turn.
+ * Legs RF=0, RB=1, LF=2, LB=3; WS_BODY marks an action of the whole body. */
+#ifndef QUADSIM_WALKSCRIPT_H
+#define QUADSIM_WALKSCRIPT_H
+
+#include <stdint.h>
+
+/* Room for a 360 deg turn (8 cycles x 5 actions + repositioning) or a 0.35 m walk with the defaults,
+ * within the 2 KiB static RAM budget (28 bytes per action); the host queues more as it drains. */
+#define WS_FIFO_CAPACITY 48
+
+#define WS_BODY 4
+#define WS_IDLE (-1)
+
+typedef enum {
+    WS_OK = 0,
+    WS_ERR_NONFINITE = 1, /* a distance or angle was NaN or infinite; nothing queued */
+    WS_ERR_FULL = 2       /* the actions would not fit in the FIFO; nothing queued */
+} ws_status_t;
+
+typedef enum { WS_KIND_STEP = 0, WS_KIND_REPOSITION = 1, WS_KIND_SHIFT = 2, WS_KIND_BODY = 3 } ws_kind_t;
+
+/* Gait parameters (gait.py GaitParams); WS_PARAMS_DEFAULT fills them from walk_params.h. */
+typedef struct {
+    float speed_steps_per_s;
+    float max_turn_at_once_rad;
+    float belly_y_mm;
+    float leg_lift_mm;
+    float leg_x_pos_mm;
+    float leg_z_retracted_mm;
+    float leg_stretch_half_mm;
+    uint8_t right_balanced;
+    float body_shift_mm;
+    uint8_t turn_leg_order[4];
+} ws_params_t;
+
+/* One action. A leg step keeps its foot target and its arc centre; a body move keeps only the mean
+ * of its feet targets, which is all the body translation depends on (gait.py _body_translation). */
+typedef struct {
+    int8_t who;   /* leg 0..3 or WS_BODY */
+    uint8_t kind; /* ws_kind_t */
+    float turn_rad;
+    float target_mm[3];   /* leg: foot target; body: mean of the feet targets (x, unused, z) */
+    float centre_xz_mm[2]; /* leg: centre of the arc */
+} ws_action_t;
+
+typedef struct {
+    ws_params_t params;
+    float home_mm[4][3];
+    float feet_mm[4][3]; /* current foot targets, body frame */
+    ws_action_t fifo[WS_FIFO_CAPACITY];
+    uint16_t head;
+    uint16_t count;
+    uint8_t dry_run; /* set while an add only counts its actions (see ws_add_*) */
+    ws_action_t action; /* the current action (valid while running) */
+    uint8_t running;
+    uint8_t action_done; /* the current action reached its end on the last update */
+    int32_t step_index; /* actions started, -1 before the first */
+    float time_s;
+    float start_feet_mm[4][3];
+    float body_t_mm[2];
+    float plan_feet_mm[4][3];
+    float plan_nominal_mm[4][3];
+    float plan_shift_xz_mm[2];
+} walkscript_t;
+
+void ws_params_default(ws_params_t *params);
+void ws_init(walkscript_t *ws, const ws_params_t *params);
+/* Drop every queued action; the current one finishes and planning restarts from its end. */
+void ws_clear(walkscript_t *ws);
+/* Queue a creep walk of distance_dm decimetres (negative: backward); all or nothing. */
+ws_status_t ws_add_walk_straight(walkscript_t *ws, float distance_dm);
+/* Queue a turn in place by angle_rad (positive: left), at most max_turn_at_once per cycle; all or nothing. */
+ws_status_t ws_add_turn(walkscript_t *ws, float angle_rad);
+/* Advance by dt_s seconds (50 Hz: 0.02 s); feet_mm then holds the new foot targets. */
+void ws_update(walkscript_t *ws, float dt_s);
+/* The stepping leg (0..3), WS_BODY, or WS_IDLE. */
+int ws_moving(const walkscript_t *ws);
+/* 1 when nothing is queued and the current action (if any) has finished. */
+int ws_idle(const walkscript_t *ws);
+/* Queued actions not yet started. */
+int ws_queued(const walkscript_t *ws);
+
+#endif /* QUADSIM_WALKSCRIPT_H */

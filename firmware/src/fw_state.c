@@ -1,0 +1,47 @@
+/* Firmware state and control tick (see fw_state.h). */
+#include "fw_state.h"
+
+#include <string.h>
+
+#include "kinematics.h"
+#include "robot.h"
+#include "servo.h"
+
+void fw_init(fw_state_t *fw, const ws_params_t *params)
+{
+    memset(fw, 0, sizeof *fw);
+    memcpy(fw->offset_rad, robot_assembly_offset_rad, sizeof fw->offset_rad);
+    ws_init(&fw->ws, params);
+}
+
+fw_status_t fw_control_tick(fw_state_t *fw, float dt_s)
+{
+    /* The script drives the servos only while it has work, so a `set joints` holds when idle. */
+    const int active = !ws_idle(&fw->ws);
+    ws_update(&fw->ws, dt_s);
+    if (!active) {
+        return FW_OK;
+    }
+    fw_status_t st = FW_OK;
+    for (int leg = 0; leg < ROBOT_LEG_COUNT; leg++) {
+        float theta[3];
+        if (kin_solve(&robot_legs[leg], fw->ws.feet_mm[leg], KIN_KNEE_UP, theta) != KIN_OK) {
+            st = FW_ERR_IK;
+            continue;
+        }
+        (void)kin_servo_from_joint(&robot_legs[leg], theta, fw->q_rad[leg]);
+    }
+    return st;
+}
+
+void fw_servo_ticks(const fw_state_t *fw, uint32_t ticks[4][3])
+{
+    for (int leg = 0; leg < ROBOT_LEG_COUNT; leg++) {
+        for (int j = 0; j < 3; j++) {
+            float pulse_us = 0.5f * (ROBOT_PULSE_MIN_US + ROBOT_PULSE_MAX_US);
+            /* An impossible error (state is always finite) falls back to the centre pulse. */
+            (void)servo_pulse_from_angle(fw->q_rad[leg][j], fw->offset_rad[leg][j], robot_assembly_dir[leg][j], &pulse_us);
+            ticks[leg][j] = servo_ticks_from_pulse(pulse_us);
+        }
+    }
+}

@@ -1,0 +1,478 @@
+/* WalkScript: the C port of quadsim/gait.py (complete there), operation by operation, in float32.
+ * Deviations, each for float32 or fixed memory: a body move stores the mean of its feet targets (all
+ * its translation uses); step counts use a 1e-5 rather than 1e-9 slack below an integer; a reposition
+ * is skipped when the foot is within 1e-3 mm (not 1e-6) of its stance; adds are all or nothing. */
+#include "walkscript.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "walk_params.h"
+
+enum { RF = 0, RB = 1, LF = 2, LB = 3 };
+
+/* An action ends when its progress is within this of 1, so float32 and float64 agree on the tick. */
+#define PROGRESS_EPS 1e-4f
+/* Slack below an integer step count: float32 rounding of d / (2 h) must not add a whole cycle. */
+#define COUNT_EPS 1e-5f
+/* A foot this close (mm) to its stance needs no reposition step; float32 noise is ~1e-5 mm. */
+#define REPOSITION_TOL_MM 1e-3f
+
+void ws_params_default(ws_params_t *params)
+{
+    static const uint8_t order[WALK_TURN_LEG_ORDER_COUNT] = WALK_TURN_LEG_ORDER;
+    params->speed_steps_per_s = WALK_SPEED_STEPS_PER_S;
+    params->max_turn_at_once_rad = WALK_MAX_TURN_AT_ONCE_RAD;
+    params->belly_y_mm = WALK_BELLY_Y_MM;
+    params->leg_lift_mm = WALK_LEG_LIFT_MM;
+    params->leg_x_pos_mm = WALK_LEG_X_POS_MM;
+    params->leg_z_retracted_mm = WALK_LEG_Z_RETRACTED_MM;
+    params->leg_stretch_half_mm = WALK_LEG_STRETCH_HALF_MM;
+    params->right_balanced = WALK_RIGHT_BALANCED;
+    params->body_shift_mm = WALK_BODY_SHIFT_MM;
+    memcpy(params->turn_leg_order, order, sizeof order);
+}
+
+static void copy_feet(float dst[4][3], const float src[4][3])
+{
+    memcpy(dst, src, sizeof(float[4][3]));
+}
+
+/* Rotate a point about the vertical axis by a left-turn angle: front (+Z) goes towards the left (-X). */
+static void rotate_ground(const float p[3], float angle_rad, float out[3])
+{
+    const float c = cosf(angle_rad), s = sinf(angle_rad);
+    const float x = p[0] * c - p[2] * s;
+    const float z = p[0] * s + p[2] * c;
+    out[0] = x;
+    out[1] = p[1];
+    out[2] = z;
+}
+
+static void home_stance(const ws_params_t *p, float home[4][3])
+{
+    const float x = p->leg_x_pos_mm, z = p->leg_z_retracted_mm + p->leg_stretch_half_mm, y = -p->belly_y_mm;
+    const float h[4][3] = {{x, y, z}, {x, y, -z}, {-x, y, z}, {-x, y, -z}};
+    copy_feet(home, h);
+}
+
+void ws_init(walkscript_t *ws, const ws_params_t *params)
+{
+    memset(ws, 0, sizeof *ws);
+    ws->params = *params;
+    home_stance(params, ws->home_mm);
+    copy_feet(ws->feet_mm, ws->home_mm);
+    copy_feet(ws->start_feet_mm, ws->feet_mm);
+    copy_feet(ws->plan_feet_mm, ws->feet_mm);
+    copy_feet(ws->plan_nominal_mm, ws->feet_mm);
+    ws->step_index = -1;
+}
+
+/* Body translation (X, Z) mm in the starting body frame that takes the feet to the action's target. */
+static void body_translation(const ws_action_t *a, const float start[4][3], float t_xz[2])
+{
+    float mean_target[3];
+    rotate_ground(a->target_mm, a->turn_rad, mean_target);
+    float sx = 0.0f, sz = 0.0f;
+    for (int i = 0; i < 4; i++) {
+        sx += start[i][0];
+        sz += start[i][2];
+    }
+    t_xz[0] = sx / 4.0f - mean_target[0];
+    t_xz[1] = sz / 4.0f - mean_target[2];
+}
+
+/* Feet after the body has moved by s*T and turned by s*turn: p = R(-s turn)(p0 - s T). */
+static void body_pose(const ws_action_t *a, const float start[4][3], const float t_xz[2], float s, float out[4][3])
+{
+    for (int i = 0; i < 4; i++) {
+        const float moved[3] = {start[i][0] - s * t_xz[0], start[i][1], start[i][2] - s * t_xz[1]};
+        rotate_ground(moved, -a->turn_rad * s, out[i]);
+    }
+}
+
+static void end_feet(const ws_action_t *a, const float start[4][3], float out[4][3])
+{
+    if (a->who == WS_BODY) {
+        float t[2];
+        body_translation(a, start, t);
+        body_pose(a, start, t, 1.0f, out);
+        return;
+    }
+    copy_feet(out, start);
+    for (int j = 0; j < 3; j++) {
+        out[a->who][j] = a->target_mm[j];
+    }
+}
+
+void ws_clear(walkscript_t *ws)
+{
+    ws->head = 0;
+    ws->count = 0;
+    float end[4][3];
+    if (ws->running && !ws->action_done) {
+        end_feet(&ws->action, ws->start_feet_mm, end);
+    } else {
+        copy_feet(end, ws->feet_mm);
+    }
+    copy_feet(ws->plan_feet_mm, end);
+    copy_feet(ws->plan_nominal_mm, end);
+    ws->plan_shift_xz_mm[0] = ws->plan_shift_xz_mm[1] = 0.0f;
+}
+
+static ws_status_t append(walkscript_t *ws, const ws_action_t *a)
+{
+    if (ws->count >= WS_FIFO_CAPACITY) {
+        return WS_ERR_FULL;
+    }
+    if (!ws->dry_run) {
+        ws->fifo[(ws->head + ws->count) % WS_FIFO_CAPACITY] = *a;
+    }
+    ws->count++;
+    float after[4][3];
+    end_feet(a, ws->plan_feet_mm, after);
+    copy_feet(ws->plan_feet_mm, after);
+    return WS_OK;
+}
+
+static void body_action(ws_action_t *a, const float target[4][3], float turn_rad, ws_kind_t kind)
+{
+    a->who = WS_BODY;
+    a->kind = (uint8_t)kind;
+    a->turn_rad = turn_rad;
+    a->target_mm[0] = (target[0][0] + target[1][0] + target[2][0] + target[3][0]) / 4.0f;
+    a->target_mm[1] = (target[0][1] + target[1][1] + target[2][1] + target[3][1]) / 4.0f;
+    a->target_mm[2] = (target[0][2] + target[1][2] + target[2][2] + target[3][2]) / 4.0f;
+    a->centre_xz_mm[0] = a->centre_xz_mm[1] = 0.0f;
+}
+
+/* Incentre (X, Z) of the three feet other than `skip`: the point of largest stability margin. */
+static void incentre_xz(const float feet[4][3], int skip, float c[2])
+{
+    const float *t[3];
+    int n = 0;
+    for (int i = 0; i < 4; i++) {
+        if (i != skip) {
+            t[n++] = feet[i];
+        }
+    }
+    const float a = hypotf(t[1][0] - t[2][0], t[1][2] - t[2][2]);
+    const float b = hypotf(t[0][0] - t[2][0], t[0][2] - t[2][2]);
+    const float cc = hypotf(t[0][0] - t[1][0], t[0][2] - t[1][2]);
+    const float w = a + b + cc;
+    if (w <= 0.0f) {
+        c[0] = t[0][0];
+        c[1] = t[0][2];
+        return;
+    }
+    c[0] = (a * t[0][0] + b * t[1][0] + cc * t[2][0]) / w;
+    c[1] = (a * t[0][2] + b * t[1][2] + cc * t[2][2]) / w;
+}
+
+static ws_status_t add_leg_step(walkscript_t *ws, int leg, const float nominal_target[3], float turn_rad, ws_kind_t kind)
+{
+    const ws_params_t *p = &ws->params;
+    if (p->body_shift_mm > 0.0f) {
+        /* Classic creep fix: move the CoM towards the incentre of the next support triangle first. */
+        float c[2];
+        incentre_xz(ws->plan_feet_mm, leg, c);
+        const float dist = hypotf(c[0], c[1]);
+        if (dist > 1e-9f) {
+            const float k = fminf(1.0f, p->body_shift_mm / dist);
+            const float delta[2] = {c[0] * k, c[1] * k};
+            float after[4][3];
+            copy_feet(after, ws->plan_feet_mm);
+            for (int i = 0; i < 4; i++) {
+                after[i][0] -= delta[0];
+                after[i][2] -= delta[1];
+            }
+            ws->plan_shift_xz_mm[0] += delta[0];
+            ws->plan_shift_xz_mm[1] += delta[1];
+            ws_action_t shift;
+            body_action(&shift, after, 0.0f, WS_KIND_SHIFT);
+            if (append(ws, &shift) != WS_OK) {
+                return WS_ERR_FULL;
+            }
+        }
+    }
+    const float sx = ws->plan_shift_xz_mm[0], sz = ws->plan_shift_xz_mm[1];
+    ws_action_t a;
+    a.who = (int8_t)leg;
+    a.kind = (uint8_t)kind;
+    a.turn_rad = turn_rad;
+    a.target_mm[0] = nominal_target[0] - sx;
+    a.target_mm[1] = nominal_target[1];
+    a.target_mm[2] = nominal_target[2] - sz;
+    a.centre_xz_mm[0] = -sx;
+    a.centre_xz_mm[1] = -sz;
+    if (append(ws, &a) != WS_OK) {
+        return WS_ERR_FULL;
+    }
+    for (int j = 0; j < 3; j++) {
+        ws->plan_nominal_mm[leg][j] = nominal_target[j];
+    }
+    return WS_OK;
+}
+
+/* A body move that ends with the feet at nominal_after and any body shift undone. */
+static ws_status_t add_body(walkscript_t *ws, const float nominal_after[4][3], float turn_rad)
+{
+    ws->plan_shift_xz_mm[0] = ws->plan_shift_xz_mm[1] = 0.0f;
+    copy_feet(ws->plan_nominal_mm, nominal_after);
+    ws_action_t a;
+    body_action(&a, nominal_after, turn_rad, WS_KIND_BODY);
+    return append(ws, &a);
+}
+
+/* Step every foot that is not at `stance` there, one at a time, back legs first. */
+static ws_status_t reposition(walkscript_t *ws, const float stance[4][3])
+{
+    static const int order[4] = {RB, LB, RF, LF};
+    for (int k = 0; k < 4; k++) {
+        const int leg = order[k];
+        float dmax = 0.0f;
+        for (int j = 0; j < 3; j++) {
+            dmax = fmaxf(dmax, fabsf(ws->plan_nominal_mm[leg][j] - stance[leg][j]));
+        }
+        if (dmax > REPOSITION_TOL_MM && add_leg_step(ws, leg, stance[leg], 0.0f, WS_KIND_REPOSITION) != WS_OK) {
+            return WS_ERR_FULL;
+        }
+    }
+    return WS_OK;
+}
+
+/* The planner state an add may change, so that a failed add changes nothing. */
+typedef struct {
+    uint16_t count;
+    float plan_feet_mm[4][3];
+    float plan_nominal_mm[4][3];
+    float plan_shift_xz_mm[2];
+} plan_snapshot_t;
+
+static void save_plan(const walkscript_t *ws, plan_snapshot_t *s)
+{
+    s->count = ws->count;
+    copy_feet(s->plan_feet_mm, ws->plan_feet_mm);
+    copy_feet(s->plan_nominal_mm, ws->plan_nominal_mm);
+    memcpy(s->plan_shift_xz_mm, ws->plan_shift_xz_mm, sizeof s->plan_shift_xz_mm);
+}
+
+static void restore_plan(walkscript_t *ws, const plan_snapshot_t *s)
+{
+    ws->count = s->count;
+    copy_feet(ws->plan_feet_mm, s->plan_feet_mm);
+    copy_feet(ws->plan_nominal_mm, s->plan_nominal_mm);
+    memcpy(ws->plan_shift_xz_mm, s->plan_shift_xz_mm, sizeof s->plan_shift_xz_mm);
+}
+
+typedef ws_status_t (*planner_fn)(walkscript_t *ws, float amount);
+
+/* All or nothing: plan once without storing (counting only), roll the planner back, and plan for real
+ * only if everything fits, so a refused add writes not one byte. */
+static ws_status_t plan_all_or_nothing(walkscript_t *ws, planner_fn plan, float amount)
+{
+    plan_snapshot_t snap;
+    save_plan(ws, &snap);
+    ws->dry_run = 1;
+    const ws_status_t st = plan(ws, amount);
+    ws->dry_run = 0;
+    restore_plan(ws, &snap);
+    if (st != WS_OK) {
+        return st;
+    }
+    return plan(ws, amount);
+}
+
+static ws_status_t plan_walk_straight(walkscript_t *ws, float distance_dm)
+{
+    const float d_mm = distance_dm * 100.0f;
+    if (!isfinite(d_mm)) {
+        return WS_ERR_NONFINITE;
+    }
+    const float dist_mm = fabsf(d_mm);
+    if (dist_mm < 1e-9f) {
+        return WS_OK;
+    }
+    const ws_params_t *p = &ws->params;
+    const float cycles = ceilf(dist_mm / (2.0f * p->leg_stretch_half_mm) - COUNT_EPS);
+    /* Six actions per cycle: refuse before the count could overflow an int. */
+    if (cycles > (float)WS_FIFO_CAPACITY) {
+        return WS_ERR_FULL;
+    }
+    /* At least one cycle: the slack must not round a tiny distance down to none (unit = d / 0). */
+    const int n = cycles < 1.0f ? 1 : (int)cycles;
+    const float unit = dist_mm / (2.0f * (float)n);
+    const float sign = d_mm > 0.0f ? 1.0f : -1.0f;
+    /* The trailing leg of a side steps first: back legs walking forward, front legs walking back. */
+    int order[4] = {RB, RF, LB, LF};
+    if (sign < 0.0f) {
+        order[0] = RF, order[1] = RB, order[2] = LF, order[3] = LB;
+    }
+    if (!p->right_balanced) {
+        const int a = order[0], b = order[1];
+        order[0] = order[2], order[1] = order[3], order[2] = a, order[3] = b;
+    }
+    /* Creep start (thesis fig. 15): the first side's feet one unit behind, the others at home. */
+    float start[4][3];
+    copy_feet(start, ws->home_mm);
+    start[order[0]][2] -= sign * unit;
+    start[order[1]][2] -= sign * unit;
+    if (reposition(ws, start) != WS_OK) {
+        return WS_ERR_FULL;
+    }
+    for (int c = 0; c < n; c++) {
+        for (int side = 0; side < 2; side++) {
+            for (int k = 0; k < 2; k++) {
+                const int leg = order[2 * side + k];
+                float tgt[3] = {ws->plan_nominal_mm[leg][0], ws->plan_nominal_mm[leg][1], ws->plan_nominal_mm[leg][2]};
+                tgt[2] += 2.0f * sign * unit;
+                if (add_leg_step(ws, leg, tgt, 0.0f, WS_KIND_STEP) != WS_OK) {
+                    return WS_ERR_FULL;
+                }
+            }
+            float after[4][3];
+            copy_feet(after, ws->plan_nominal_mm);
+            for (int i = 0; i < 4; i++) {
+                after[i][2] -= sign * unit;
+            }
+            if (add_body(ws, after, 0.0f) != WS_OK) {
+                return WS_ERR_FULL;
+            }
+        }
+    }
+    return WS_OK;
+}
+
+ws_status_t ws_add_walk_straight(walkscript_t *ws, float distance_dm)
+{
+    return plan_all_or_nothing(ws, plan_walk_straight, distance_dm);
+}
+
+static ws_status_t plan_turn(walkscript_t *ws, float angle_rad)
+{
+    if (!isfinite(angle_rad)) {
+        return WS_ERR_NONFINITE;
+    }
+    if (fabsf(angle_rad) < 1e-12f) {
+        return WS_OK;
+    }
+    const ws_params_t *p = &ws->params;
+    const float cycles = ceilf(fabsf(angle_rad) / p->max_turn_at_once_rad - COUNT_EPS);
+    /* Five actions per cycle: refuse before the count could overflow an int. */
+    if (cycles > (float)WS_FIFO_CAPACITY) {
+        return WS_ERR_FULL;
+    }
+    const int n = cycles < 1.0f ? 1 : (int)cycles;
+    const float phi = angle_rad / (float)n;
+    if (reposition(ws, ws->home_mm) != WS_OK) {
+        return WS_ERR_FULL;
+    }
+    for (int c = 0; c < n; c++) {
+        for (int k = 0; k < 4; k++) {
+            const int leg = p->turn_leg_order[k];
+            float tgt[3];
+            rotate_ground(ws->plan_nominal_mm[leg], phi, tgt);
+            if (add_leg_step(ws, leg, tgt, phi, WS_KIND_STEP) != WS_OK) {
+                return WS_ERR_FULL;
+            }
+        }
+        if (add_body(ws, ws->home_mm, phi) != WS_OK) {
+            return WS_ERR_FULL;
+        }
+    }
+    return WS_OK;
+}
+
+ws_status_t ws_add_turn(walkscript_t *ws, float angle_rad)
+{
+    return plan_all_or_nothing(ws, plan_turn, angle_rad);
+}
+
+static void start_next(walkscript_t *ws)
+{
+    ws->action = ws->fifo[ws->head];
+    ws->head = (uint16_t)((ws->head + 1u) % WS_FIFO_CAPACITY);
+    ws->count--;
+    copy_feet(ws->start_feet_mm, ws->feet_mm);
+    if (ws->action.who == WS_BODY) {
+        body_translation(&ws->action, ws->start_feet_mm, ws->body_t_mm);
+    }
+    ws->time_s = 0.0f;
+    ws->running = 1;
+    ws->action_done = 0;
+    ws->step_index++;
+}
+
+/* Feet at progress s in [0, 1) of the current action. */
+static void pose(const walkscript_t *ws, float s, float feet[4][3])
+{
+    const ws_action_t *a = &ws->action;
+    if (a->who == WS_BODY) {
+        body_pose(a, ws->start_feet_mm, ws->body_t_mm, s, feet);
+        return;
+    }
+    copy_feet(feet, ws->start_feet_mm);
+    const float *p0 = ws->start_feet_mm[a->who];
+    const float *p1 = a->target_mm;
+    float foot[3];
+    if (a->turn_rad != 0.0f) {
+        /* On the circle about the turn centre (a straight line would pass close to the leg's root). */
+        const float cx = a->centre_xz_mm[0], cz = a->centre_xz_mm[1];
+        const float rel0[3] = {p0[0] - cx, p0[1], p0[2] - cz};
+        rotate_ground(rel0, a->turn_rad * s, foot);
+        const float r0 = hypotf(rel0[0], rel0[2]);
+        const float r1 = hypotf(p1[0] - cx, p1[2] - cz);
+        const float k = r0 > 1e-9f ? (r0 + (r1 - r0) * s) / r0 : 1.0f;
+        foot[0] = foot[0] * k + cx;
+        foot[2] = foot[2] * k + cz;
+    } else {
+        for (int j = 0; j < 3; j++) {
+            foot[j] = p0[j] + (p1[j] - p0[j]) * s;
+        }
+    }
+    const float u = 2.0f * s - 1.0f;
+    foot[1] = p0[1] + (p1[1] - p0[1]) * s + (1.0f - u * u) * ws->params.leg_lift_mm;
+    for (int j = 0; j < 3; j++) {
+        feet[a->who][j] = foot[j];
+    }
+}
+
+/* An action that completes stays current for that tick (so ws_moving names it); the next one starts
+ * on the following update. */
+void ws_update(walkscript_t *ws, float dt_s)
+{
+    if (!ws->running || ws->action_done) {
+        if (ws->count == 0) {
+            ws->running = 0;
+            return;
+        }
+        start_next(ws);
+    }
+    ws->time_s += dt_s;
+    const float s = fminf(ws->time_s * ws->params.speed_steps_per_s, 1.0f);
+    if (s >= 1.0f - PROGRESS_EPS) {
+        float end[4][3];
+        end_feet(&ws->action, ws->start_feet_mm, end);
+        copy_feet(ws->feet_mm, end);
+        ws->action_done = 1;
+    } else {
+        float feet[4][3];
+        pose(ws, s, feet);
+        copy_feet(ws->feet_mm, feet);
+    }
+}
+
+int ws_moving(const walkscript_t *ws)
+{
+    return ws->running ? ws->action.who : WS_IDLE;
+}
+
+int ws_idle(const walkscript_t *ws)
+{
+    return ws->count == 0 && (!ws->running || ws->action_done);
+}
+
+int ws_queued(const walkscript_t *ws)
+{
+    return ws->count;
+}

@@ -1,0 +1,203 @@
+/* walkscript.c: FIFO capacity and error codes, all-or-nothing adds, and gait invariants. The tick by
+ * tick agreement with quadsim/gait.py is tested from Python (tests/test_firmware_loop.py). */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <math.h>
+#include <string.h>
+
+#include "walkscript.h"
+
+static walkscript_t ws, before;
+
+static void init(void)
+{
+    ws_params_t p;
+    ws_params_default(&p);
+    ws_init(&ws, &p);
+}
+
+static void run_until_idle(int max_ticks, int *ticks)
+{
+    int n = 0;
+    while (!ws_idle(&ws) && n < max_ticks) {
+        ws_update(&ws, 0.02f);
+        n++;
+    }
+    *ticks = n;
+}
+
+static void assert_feet_near(const float a[4][3], const float b[4][3], float tol_mm)
+{
+    for (int i = 0; i < 4; i++) {
+        for (int j = 0; j < 3; j++) {
+            if (!(fabsf(a[i][j] - b[i][j]) <= tol_mm)) {
+                print_error("foot %d axis %d: %.5f vs %.5f\n", i, j, (double)a[i][j], (double)b[i][j]);
+                fail();
+            }
+        }
+    }
+}
+
+static void test_initial_home_idle(void **state)
+{
+    (void)state;
+    init();
+    assert_true(ws_idle(&ws));
+    assert_int_equal(ws_moving(&ws), WS_IDLE);
+    assert_int_equal(ws.step_index, -1);
+    assert_true(ws.feet_mm[0][0] > 0.0f && ws.feet_mm[0][2] > 0.0f); /* RF: right, front */
+    assert_true(ws.feet_mm[3][0] < 0.0f && ws.feet_mm[3][2] < 0.0f); /* LB: left, back */
+    ws_update(&ws, 0.02f); /* nothing queued: nothing moves */
+    assert_int_equal(ws.step_index, -1);
+}
+
+static void test_walk_action_count_and_duration(void **state)
+{
+    (void)state;
+    init();
+    assert_int_equal(ws_add_walk_straight(&ws, 1.0f), WS_OK);
+    /* 100 mm at 2 x 25 mm per cycle: 2 cycles x 6 actions, plus 2 feet set back to start the creep. */
+    assert_int_equal(ws_queued(&ws), 14);
+    int ticks;
+    run_until_idle(10000, &ticks);
+    /* Each action is 0.5 s = 25 ticks. */
+    assert_int_equal(ticks, 14 * 25);
+    assert_int_equal(ws.step_index, 13);
+}
+
+static void test_turn_returns_to_square(void **state)
+{
+    (void)state;
+    init();
+    assert_int_equal(ws_add_turn(&ws, 2.0f * 3.14159265f), WS_OK);
+    assert_int_equal(ws_queued(&ws), 8 * 5);
+    int ticks;
+    run_until_idle(10000, &ticks);
+    assert_int_equal(ticks, 40 * 25);
+    /* A whole number of 45 deg cycles ends on the home square. */
+    assert_feet_near((const float(*)[3])ws.feet_mm, (const float(*)[3])ws.home_mm, 1e-2f);
+}
+
+static void test_feet_stay_finite_and_three_down(void **state)
+{
+    (void)state;
+    init();
+    assert_int_equal(ws_add_walk_straight(&ws, 0.7f), WS_OK);
+    assert_int_equal(ws_add_turn(&ws, -1.0f), WS_OK);
+    for (int t = 0; t < 3000 && !ws_idle(&ws); t++) {
+        ws_update(&ws, 0.02f);
+        int lifted = 0;
+        for (int i = 0; i < 4; i++) {
+            for (int j = 0; j < 3; j++) {
+                assert_true(isfinite(ws.feet_mm[i][j]));
+            }
+            lifted += ws.feet_mm[i][1] > -ws.params.belly_y_mm + 1e-3f;
+        }
+        assert_true(lifted <= 1); /* creep and turn: at most one foot in the air */
+    }
+    assert_true(ws_idle(&ws));
+}
+
+static void test_fifo_full_is_all_or_nothing(void **state)
+{
+    (void)state;
+    init();
+    assert_int_equal(ws_add_walk_straight(&ws, 2.0f), WS_OK);
+    memcpy(&before, &ws, sizeof ws);
+    /* 4 dm more: 8 cycles = 48 actions on top of 26 does not fit in 64. */
+    assert_int_equal(ws_add_walk_straight(&ws, 4.0f), WS_ERR_FULL);
+    assert_memory_equal(&ws, &before, sizeof ws);
+    assert_int_equal(ws_add_turn(&ws, 12.0f), WS_ERR_FULL);
+    assert_memory_equal(&ws, &before, sizeof ws);
+    assert_int_equal(ws_add_walk_straight(&ws, 1e30f), WS_ERR_FULL);
+    assert_memory_equal(&ws, &before, sizeof ws);
+    assert_int_equal(ws_add_walk_straight(&ws, NAN), WS_ERR_NONFINITE);
+    assert_int_equal(ws_add_turn(&ws, -INFINITY), WS_ERR_NONFINITE);
+    assert_memory_equal(&ws, &before, sizeof ws);
+    /* Filling exactly to capacity works. */
+    int room = WS_FIFO_CAPACITY - ws_queued(&ws);
+    while (room >= 6) {
+        assert_int_equal(ws_add_walk_straight(&ws, 0.5f), WS_OK);
+        room = WS_FIFO_CAPACITY - ws_queued(&ws);
+    }
+    assert_true(ws_queued(&ws) <= WS_FIFO_CAPACITY);
+}
+
+static void test_clear_lets_current_action_finish(void **state)
+{
+    (void)state;
+    init();
+    assert_int_equal(ws_add_walk_straight(&ws, 1.0f), WS_OK);
+    for (int t = 0; t < 10; t++) {
+        ws_update(&ws, 0.02f);
+    }
+    const int leg = ws_moving(&ws);
+    assert_true(leg >= 0 && leg < 4);
+    ws_clear(&ws);
+    assert_int_equal(ws_queued(&ws), 0);
+    int ticks;
+    run_until_idle(1000, &ticks);
+    assert_int_equal(ticks, 25 - 10);
+    /* The foot came down where that action was taking it. */
+    assert_true(fabsf(ws.feet_mm[leg][1] + ws.params.belly_y_mm) < 1e-3f);
+    /* Planning restarts from there: a new walk is accepted and runs to the end. */
+    assert_int_equal(ws_add_walk_straight(&ws, 0.5f), WS_OK);
+    run_until_idle(10000, &ticks);
+    assert_true(ws_idle(&ws));
+}
+
+static void test_body_shift_adds_shift_moves(void **state)
+{
+    (void)state;
+    ws_params_t p;
+    ws_params_default(&p);
+    p.body_shift_mm = 15.0f;
+    ws_init(&ws, &p);
+    assert_int_equal(ws_add_walk_straight(&ws, 0.5f), WS_OK);
+    int shifts = 0;
+    for (int i = 0; i < ws_queued(&ws); i++) {
+        shifts += ws.fifo[(ws.head + i) % WS_FIFO_CAPACITY].kind == WS_KIND_SHIFT;
+    }
+    assert_true(shifts >= 4);
+    int ticks;
+    run_until_idle(10000, &ticks);
+    assert_true(ws_idle(&ws));
+}
+
+/* Found by the fuzzer: a distance far below a step rounded down to zero cycles and divided by zero. */
+static void test_tiny_amounts_stay_finite(void **state)
+{
+    (void)state;
+    const float tiny[] = {9.3e-9f, -1e-8f, 1e-6f};
+    for (size_t i = 0; i < sizeof tiny / sizeof tiny[0]; i++) {
+        init();
+        assert_int_equal(ws_add_walk_straight(&ws, tiny[i]), WS_OK);
+        assert_int_equal(ws_add_turn(&ws, tiny[i] * 1e-3f), WS_OK);
+        int ticks;
+        run_until_idle(10000, &ticks);
+        for (int l = 0; l < 4; l++) {
+            for (int j = 0; j < 3; j++) {
+                assert_true(isfinite(ws.feet_mm[l][j]));
+            }
+        }
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_initial_home_idle),
+        cmocka_unit_test(test_walk_action_count_and_duration),
+        cmocka_unit_test(test_turn_returns_to_square),
+        cmocka_unit_test(test_feet_stay_finite_and_three_down),
+        cmocka_unit_test(test_fifo_full_is_all_or_nothing),
+        cmocka_unit_test(test_clear_lets_current_action_finish),
+        cmocka_unit_test(test_body_shift_adds_shift_moves),
+        cmocka_unit_test(test_tiny_amounts_stay_finite),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,203 @@
+"""Python binding of the C firmware's control loop (``libquadsim_fw``, loaded with cffi, ABI mode).
+
+:class:`FirmwareWalkScript` has the interface of :class:`quadsim.gait.WalkScript` (``update``,
+``add_walk_straight``, ``add_turn``, ``clear``, ``feet_mm``, ``moving``, ``step_index``, ``idle``) and runs
+the C code: each ``update`` is one firmware control tick, which also turns the feet into commanded servo
+angles (``joints_rad``, IK knee up). Frames and units as in the C headers: thesis frame, mm, rad.
+"""
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+
+import numpy as np
+from cffi import FFI
+
+from .gait import GaitParams
+from .robot import REPO_ROOT
+
+FIRMWARE_DIR = REPO_ROOT / "firmware"
+BUILD_DIR = FIRMWARE_DIR / "build"
+LIBRARY = BUILD_DIR / "libquadsim_fw.so"
+
+WS_OK, WS_ERR_NONFINITE, WS_ERR_FULL = 0, 1, 2
+
+_CDEF = """
+size_t fw_api_state_size(void);
+void fw_api_init(void *state, float speed_steps_per_s, float max_turn_at_once_rad, float belly_y_mm,
+                 float leg_lift_mm, float leg_x_pos_mm, float leg_z_retracted_mm, float leg_stretch_half_mm,
+                 int right_balanced, float body_shift_mm, const uint8_t turn_leg_order[4]);
+void fw_api_init_default(void *state);
+int fw_api_add_walk_straight(void *state, float distance_dm);
+int fw_api_add_turn(void *state, float angle_rad);
+void fw_api_clear(void *state);
+int fw_api_tick(void *state, float dt_s);
+void fw_api_feet_mm(const void *state, float out[12]);
+void fw_api_joints_rad(const void *state, float out[12]);
+void fw_api_servo_ticks(const void *state, uint32_t out[12]);
+int fw_api_moving(const void *state);
+int fw_api_step_index(const void *state);
+int fw_api_idle(const void *state);
+int fw_api_running(const void *state);
+int fw_api_queued(const void *state);
+int fw_api_action_kind(const void *state);
+int fw_api_fifo_capacity(void);
+size_t fw_api_parser_size(void);
+void fw_api_parser_init(void *parser);
+size_t fw_api_proto_feed(void *parser, void *state, uint8_t byte, uint32_t now_ms, uint8_t reply[49]);
+int fw_api_kin_forward(int leg, const float theta_rad[3], float p_mm[3]);
+int fw_api_kin_inverse(int leg, const float p_mm[3], float theta_rad[12], uint8_t valid[4]);
+"""
+
+_ffi = FFI()
+_ffi.cdef(_CDEF)
+_lib = None
+
+
+def build_library() -> Path:
+    """Configure and build the host firmware (cmake, firmware/build); a no-op when it is up to date."""
+    if not (BUILD_DIR / "CMakeCache.txt").exists():
+        subprocess.run(["cmake", "-S", str(FIRMWARE_DIR), "-B", str(BUILD_DIR)], check=True,
+                       stdout=subprocess.DEVNULL)
+    subprocess.run(["cmake", "--build", str(BUILD_DIR), "--target", "quadsim_fw"], check=True,
+                   stdout=subprocess.DEVNULL)
+    return LIBRARY
+
+
+def library(path: str | Path | None = None):
+    """The loaded C library (built first if needed)."""
+    global _lib
+    if path is not None:
+        return _ffi.dlopen(str(path))
+    if _lib is None:
+        _lib = _ffi.dlopen(str(build_library()))
+    return _lib
+
+
+def _block(nbytes: int):
+    # double elements: the C structs need 8-byte alignment at most.
+    return _ffi.new("double[]", nbytes // 8 + 1)
+
+
+class FirmwareWalkScript:
+    """The C WalkScript and control tick, with the interface of :class:`quadsim.gait.WalkScript`."""
+
+    def __init__(self, params: GaitParams | None = None, lib=None):
+        self._lib = lib or library()
+        self._state = _block(self._lib.fw_api_state_size())
+        self._parser = _block(self._lib.fw_api_parser_size())
+        self._lib.fw_api_parser_init(self._parser)
+        self.params = params
+        if params is None:
+            self._lib.fw_api_init_default(self._state)
+        else:
+            order = _ffi.new("uint8_t[4]", list(params.turn_leg_order))
+            self._lib.fw_api_init(self._state, params.speed_steps_per_s, params.max_turn_at_once_rad,
+                                  params.belly_y_mm, params.leg_lift_mm, params.leg_x_pos_mm,
+                                  params.leg_z_retracted_mm, params.leg_stretch_half_mm,
+                                  int(params.right_balanced), params.body_shift_mm, order)
+        self.last_tick_status = 0
+
+    @property
+    def fifo_capacity(self) -> int:
+        return int(self._lib.fw_api_fifo_capacity())
+
+    def _check(self, status: int, what: str) -> None:
+        if status == WS_ERR_NONFINITE:
+            raise ValueError(f"{what} must be finite")
+        if status == WS_ERR_FULL:
+            raise OverflowError(f"{what}: the firmware's action FIFO ({self.fifo_capacity}) would overflow; nothing queued")
+
+    def add_walk_straight(self, distance_dm: float) -> None:
+        """Queue a creep walk of ``distance_dm`` decimetres; OverflowError if it does not fit."""
+        self._check(self._lib.fw_api_add_walk_straight(self._state, float(distance_dm)), "distance")
+
+    def add_turn(self, angle_rad: float) -> None:
+        """Queue a turn in place by ``angle_rad`` (positive = left); OverflowError if it does not fit."""
+        self._check(self._lib.fw_api_add_turn(self._state, float(angle_rad)), "angle")
+
+    def clear(self) -> None:
+        self._lib.fw_api_clear(self._state)
+
+    def update(self, dt: float) -> None:
+        """One firmware control tick: WalkScript update, then IK of the feet into ``joints_rad``."""
+        self.last_tick_status = int(self._lib.fw_api_tick(self._state, float(dt)))
+
+    def _floats(self, fn, n: int = 12) -> np.ndarray:
+        out = _ffi.new(f"float[{n}]")
+        fn(self._state, out)
+        return np.frombuffer(_ffi.buffer(out), dtype=np.float32).astype(float).reshape(4, 3)
+
+    @property
+    def feet_mm(self) -> np.ndarray:
+        """(4, 3) current foot targets, mm, body frame, legs RF RB LF LB."""
+        return self._floats(self._lib.fw_api_feet_mm)
+
+    @property
+    def joints_rad(self) -> np.ndarray:
+        """(4, 3) commanded servo angles, rad."""
+        return self._floats(self._lib.fw_api_joints_rad)
+
+    @property
+    def servo_ticks(self) -> np.ndarray:
+        """(4, 3) PWM timer compare values the firmware would write."""
+        out = _ffi.new("uint32_t[12]")
+        self._lib.fw_api_servo_ticks(self._state, out)
+        return np.array(list(out), dtype=np.int64).reshape(4, 3)
+
+    @property
+    def moving(self) -> int:
+        return int(self._lib.fw_api_moving(self._state))
+
+    @property
+    def step_index(self) -> int:
+        return int(self._lib.fw_api_step_index(self._state))
+
+    @property
+    def idle(self) -> bool:
+        return bool(self._lib.fw_api_idle(self._state))
+
+    @property
+    def running(self) -> bool:
+        return bool(self._lib.fw_api_running(self._state))
+
+    @property
+    def queued(self) -> int:
+        return int(self._lib.fw_api_queued(self._state))
+
+    @property
+    def planned_stance(self) -> np.ndarray:
+        """(4,) bool: the feet the controller keeps on the ground now."""
+        s = np.ones(4, dtype=bool)
+        if 0 <= self.moving < 4:
+            s[self.moving] = False
+        return s
+
+    def feed(self, data: bytes, now_ms: int) -> bytes:
+        """Feed serial bytes (all at clock ``now_ms``) to the firmware's protocol handler; returns the replies."""
+        reply = _ffi.new("uint8_t[49]")
+        out = bytearray()
+        for b in bytes(data):
+            n = self._lib.fw_api_proto_feed(self._parser, self._state, b, now_ms % 2**32, reply)
+            out += bytes(_ffi.buffer(reply, n))
+        return bytes(out)
+
+
+def kin_inverse(leg: int, p_mm, lib=None):
+    """The C IK: (theta (4, 3) rad, valid (4,) bool, status) for a foot target p_mm (3,) mm."""
+    lib = lib or library()
+    p = _ffi.new("float[3]", [float(v) for v in p_mm])
+    th = _ffi.new("float[12]")
+    valid = _ffi.new("uint8_t[4]")
+    st = lib.fw_api_kin_inverse(int(leg), p, th, valid)
+    theta = np.frombuffer(_ffi.buffer(th), dtype=np.float32).astype(float).reshape(4, 3)
+    return theta, np.array([bool(v) for v in valid]), int(st)
+
+
+def kin_forward(leg: int, theta_rad, lib=None):
+    """The C FK: foot (3,) mm for thesis joint angles theta (3,) rad."""
+    lib = lib or library()
+    th = _ffi.new("float[3]", [float(v) for v in theta_rad])
+    p = _ffi.new("float[3]")
+    lib.fw_api_kin_forward(int(leg), th, p)
+    return np.array(list(p), dtype=float)

@@ -1,0 +1,96 @@
+"""The C WalkScript and control tick (through libquadsim_fw) against the Python WalkScript, tick by tick."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from quadsim import kinematics
+from quadsim.firmware_loop import FirmwareWalkScript
+from quadsim.gait import GaitParams, WalkScript, load_gait_params
+from quadsim.robot import default_robot
+
+DT_S = 0.02
+TOL_RAD = 1e-3
+
+
+def _params(**kw) -> GaitParams:
+    base = load_gait_params()
+    return GaitParams(**{**base.__dict__, **kw})
+
+
+def _compare(params: GaitParams, commands, max_ticks=20000, clear_at=None):
+    """Run both controllers on the same commands; return the number of ticks and the worst error."""
+    robot = default_robot()
+    py, c = WalkScript(params), FirmwareWalkScript(params)
+    for name, arg in commands:
+        getattr(py, name)(arg)
+        getattr(c, name)(arg)
+    worst, ticks = 0.0, 0
+    while not (py.idle and c.idle):
+        py.update(DT_S)
+        c.update(DT_S)
+        ticks += 1
+        if ticks == clear_at:
+            py.clear()
+            c.clear()
+        q_py = kinematics.servos_from_feet(robot, py.feet_mm, knee="up")
+        err = float(np.max(np.abs(q_py - c.joints_rad)))
+        assert err < TOL_RAD, f"tick {ticks}: joint error {err:.2e} rad"
+        assert c.last_tick_status == 0, f"tick {ticks}: the firmware found no IK solution"
+        assert (py.moving, py.step_index, py.idle) == (c.moving, c.step_index, c.idle), f"tick {ticks}"
+        worst = max(worst, err)
+        assert ticks < max_ticks, "did not finish"
+    return ticks, worst
+
+
+def test_straight_walk_1dm_tick_by_tick():
+    ticks, worst = _compare(load_gait_params(), [("add_walk_straight", 1.0)])
+    assert ticks == 14 * 25  # 2 creep cycles of 6 actions and 2 start steps, 0.5 s each at 50 Hz
+    assert worst < TOL_RAD
+
+
+def test_turn_360deg_tick_by_tick():
+    ticks, worst = _compare(load_gait_params(), [("add_turn", 2 * math.pi)])
+    assert ticks == 8 * 5 * 25
+    assert worst < TOL_RAD
+
+
+@pytest.mark.parametrize("commands", [
+    [("add_walk_straight", -0.73)],
+    [("add_turn", -1.3), ("add_walk_straight", 0.4)],
+    [("add_walk_straight", 1e-8)],
+])
+def test_other_commands_tick_by_tick(commands):
+    _compare(load_gait_params(), commands)
+
+
+def test_body_shift_and_left_balanced_variant():
+    p = _params(body_shift_mm=10.0, right_balanced=False)
+    _compare(p, [("add_walk_straight", 0.5), ("add_turn", math.pi / 4)])
+
+
+def test_clear_mid_action_tick_by_tick():
+    _compare(load_gait_params(), [("add_walk_straight", 1.0)], clear_at=40)
+
+
+def test_overflow_raises_and_queues_nothing():
+    c = FirmwareWalkScript()
+    c.add_walk_straight(1.0)
+    queued = c.queued
+    with pytest.raises(OverflowError):
+        c.add_walk_straight(50.0)
+    assert c.queued == queued
+    with pytest.raises(ValueError):
+        c.add_turn(math.inf)
+
+
+def test_servo_ticks_follow_the_joints():
+    c = FirmwareWalkScript()
+    assert np.all(c.servo_ticks == 1500)  # centred at boot: 1.5 ms at a 1 MHz tick
+    c.add_walk_straight(0.5)
+    for _ in range(30):
+        c.update(DT_S)
+    expected = np.clip(np.floor(1500.0 + c.joints_rad * 1000.0 / math.pi + 0.5), 1000, 2000)
+    np.testing.assert_array_equal(c.servo_ticks, expected)
