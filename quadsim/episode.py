@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import importlib
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -136,6 +137,65 @@ def steps_in_tick(tick: int, physics_hz: float) -> int:
     return int(math.floor((tick + 1) * r + 0.5)) - int(math.floor(tick * r + 0.5))
 
 
+@dataclass
+class ControllerPlan:
+    """What the controller does at every control tick of an episode (it is open loop: the WalkScript
+    reads no sensors, so its whole output is known before the physics runs)."""
+
+    feet_mm: np.ndarray         # (N, 4, 3) foot targets, thesis body frame
+    moving: np.ndarray          # (N,) int
+    step_index: np.ndarray      # (N,) int, -1 idle
+    planned_stance: np.ndarray  # (N, 4) bool
+    command_tick: int
+
+
+def plan_controller(ctrl, gait: str, amount: float) -> ControllerPlan:
+    """Run the controller alone: SETTLE_BEFORE_S holding the home stance, queue the command, update at
+    50 Hz until idle, then SETTLE_AFTER_S more. Raises EpisodeDiverged if it never gets idle."""
+    settle = int(round(SETTLE_BEFORE_S * CONTROL_HZ))
+    after = int(round(SETTLE_AFTER_S * CONTROL_HZ))
+    feet, moving, step, stance = [], [], [], []
+    tick, idle_since = 0, None
+    while True:
+        if tick == settle:
+            if gait == "turn":
+                ctrl.add_turn(math.radians(amount))
+            else:
+                ctrl.add_walk_straight(amount)
+        if tick >= settle:
+            ctrl.update(CONTROL_DT_S)
+        idle = ctrl.idle
+        feet.append(np.array(ctrl.feet_mm, dtype=float))
+        moving.append(int(ctrl.moving))
+        step.append(-1 if idle else int(ctrl.step_index))
+        stance.append(np.array(ctrl.planned_stance, dtype=bool))
+        tick += 1
+        if tick > settle and idle:
+            idle_since = tick if idle_since is None else idle_since
+            if tick - idle_since >= after:
+                break
+        if tick >= MAX_EPISODE_S * CONTROL_HZ:
+            raise EpisodeDiverged(f"controller not idle after {MAX_EPISODE_S:g} s", tick)
+    return ControllerPlan(np.array(feet), np.array(moving), np.array(step), np.array(stance), settle)
+
+
+def _plan_servos(robot, feet_mm: np.ndarray, q_home: np.ndarray) -> tuple[np.ndarray, int]:
+    """Servo commands (N, 4, 3) for the planned feet: one vectorised IK call; if any target is
+    unreachable, tick by tick, holding the last reachable command. Returns (q, unreachable ticks)."""
+    try:
+        return kinematics.servos_from_feet(robot, feet_mm), 0
+    except kinematics.UnreachableError:
+        pass
+    q, last, bad = np.empty_like(feet_mm), q_home, 0
+    for k, f in enumerate(feet_mm):
+        try:
+            last = kinematics.servos_from_feet(robot, f)
+        except kinematics.UnreachableError:
+            bad += 1
+        q[k] = last
+    return q, bad
+
+
 def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", params_file=None, friction=None,
                 seed=0, physics_hz=None, controller="python", scenario=None, gui=False, record=None) -> EpisodeLog:
     """Simulate one command and return its :class:`EpisodeLog` (see :mod:`quadsim.episode_log`).
@@ -194,32 +254,16 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
     frames = []
     try:
         sim.reset_state([0.0, 0.0, stand_z_m + sim.floor_z_max_m], 0.0, bank.joint_from_command(q_home))
-        q_cmd = q_home
-        q_meas = sim.joint_state()[0]
-        settle_ticks = int(round(SETTLE_BEFORE_S * CONTROL_HZ))
-        after_ticks = int(round(SETTLE_AFTER_S * CONTROL_HZ))
-        max_ticks = int(MAX_EPISODE_S * CONTROL_HZ)
+        plan = plan_controller(ctrl, gait, amount)
+        meta["command_tick"] = plan.command_tick
+        q_plan, unreachable = _plan_servos(robot, plan.feet_mm, q_home)
         frame_every = max(1, int(round(CONTROL_HZ / GIF_FPS)))
-        unreachable = 0
-        idle_since = None
-        tick = 0
-        while True:
-            if tick == settle_ticks:
-                if gait == "turn":
-                    ctrl.add_turn(math.radians(amount))
-                else:
-                    ctrl.add_walk_straight(amount)
-                meta["command_tick"] = tick
-            if tick >= settle_ticks:
-                ctrl.update(CONTROL_DT_S)
-                try:
-                    q_cmd = kinematics.servos_from_feet(robot, ctrl.feet_mm)
-                except kinematics.UnreachableError:
-                    unreachable += 1  # the servos keep the last reachable command
-            target, force = bank.update(q_cmd, q_meas)
+        q_meas = sim.joint_state()[0]
+        for tick in range(len(plan.moving)):
+            target, force = bank.update(q_plan[tick], q_meas)
             sim.command_servos(target, force)
             sim.step(steps_in_tick(tick, physics_hz))
-            _sample(sim, rec, tick, q_cmd, ctrl)
+            _sample(sim, rec, tick, q_plan[tick], plan)
             q_meas = rec["q_meas_rad"][-1]
             bad = _diverged(rec)
             if bad:
@@ -227,13 +271,6 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
                                       _finish(rec, meta))
             if record is not None and tick % frame_every == 0:
                 frames.append(sim.render_rgb(*GIF_SIZE, target_m=rec["base_pos_m"][-1]))
-            tick += 1
-            if tick > settle_ticks and ctrl.idle:
-                idle_since = tick if idle_since is None else idle_since
-                if tick - idle_since >= after_ticks:
-                    break
-            if tick >= max_ticks:
-                raise EpisodeDiverged(f"controller not idle after {MAX_EPISODE_S:g} s", tick, _finish(rec, meta))
         meta["unreachable_ticks"] = unreachable
     finally:
         sim.close()
@@ -243,8 +280,12 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
     return log
 
 
-def _sample(sim: Sim, rec: dict, tick: int, q_cmd, ctrl) -> None:
+def _sample(sim: Sim, rec: dict, tick: int, q_cmd, plan: "ControllerPlan") -> None:
     """Append the state at the end of control tick ``tick`` to the record lists."""
+    rec["moving"].append(plan.moving[tick])
+    rec["step_index"].append(plan.step_index[tick])
+    rec["planned_stance"].append(plan.planned_stance[tick])
+    rec["foot_target_mm"].append(plan.feet_mm[tick])
     pos, quat, lin, ang = sim.base_state()
     q, _qd, tau = sim.joint_state()
     com, feet, feet_vel = sim.link_states()
@@ -267,27 +308,24 @@ def _sample(sim: Sim, rec: dict, tick: int, q_cmd, ctrl) -> None:
     rec["foot_friction_n"].append(fc.friction_n)
     rec["body_contact"].append(bool(other.any()))
     rec["body_contact_links"].append(other)
-    rec["moving"].append(int(ctrl.moving))
-    rec["step_index"].append(int(ctrl.step_index) if not ctrl.idle else -1)
-    rec["planned_stance"].append(np.array(ctrl.planned_stance, dtype=bool))
-    rec["foot_target_mm"].append(np.array(ctrl.feet_mm, dtype=float))
     rec.setdefault("_qd", []).append(_qd)
 
 
 def _diverged(rec: dict) -> str:
     """'' if the last sample is sane, else what is wrong."""
     pos, lin, ang, qd = rec["base_pos_m"][-1], rec["base_lin_vel_m_s"][-1], rec["base_ang_vel_rad_s"][-1], rec["_qd"][-1]
-    vals = np.concatenate([pos, lin, ang, qd.reshape(-1), rec["q_meas_rad"][-1].reshape(-1), rec["com_m"][-1]])
-    if not np.all(np.isfinite(vals)):
+    total = float(pos.sum() + lin.sum() + ang.sum() + qd.sum() + rec["q_meas_rad"][-1].sum() + rec["com_m"][-1].sum())
+    if not math.isfinite(total):  # any NaN or inf makes the sum non-finite
         return "non-finite state"
-    if np.linalg.norm(lin) > MAX_LIN_VEL_M_S:
-        return f"base speed {np.linalg.norm(lin):.3g} m/s"
-    if np.linalg.norm(ang) > MAX_ANG_VEL_RAD_S:
-        return f"base angular speed {np.linalg.norm(ang):.3g} rad/s"
-    if np.max(np.abs(qd)) > MAX_JOINT_VEL_RAD_S:
-        return f"joint speed {np.max(np.abs(qd)):.3g} rad/s"
-    if np.linalg.norm(pos) > MAX_BASE_DIST_M:
-        return f"base {np.linalg.norm(pos):.3g} m from the origin"
+    v, w, jv, r = float(lin @ lin), float(ang @ ang), float(np.abs(qd).max()), float(pos @ pos)
+    if v > MAX_LIN_VEL_M_S**2:
+        return f"base speed {math.sqrt(v):.3g} m/s"
+    if w > MAX_ANG_VEL_RAD_S**2:
+        return f"base angular speed {math.sqrt(w):.3g} rad/s"
+    if jv > MAX_JOINT_VEL_RAD_S:
+        return f"joint speed {jv:.3g} rad/s"
+    if r > MAX_BASE_DIST_M**2:
+        return f"base {math.sqrt(r):.3g} m from the origin"
     return ""
 
 

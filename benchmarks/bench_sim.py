@@ -1,0 +1,75 @@
+"""Testbed overhead: the full episode against raw pybullet stepping of the same world.
+
+(a) raw: the same URDF and floor (built by quadsim.sim.Sim), driven directly with pybullet: each 50 Hz
+    tick, the same twelve setJointMotorControl2 calls (replaying the testbed's commanded servo angles), then
+    the physics steps. (b) the testbed: run_episode (controller, IK, servo model, state queries,
+    contacts, CoM, logging) over the same simulated time. Prints physics steps/s for both and the
+    ratio of wall times b/a (goal <= 1.25). Best of several repeats. Last line ``testbed_over_raw: R``.
+
+    .venv/bin/python benchmarks/bench_sim.py
+"""
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pybullet as pb  # the raw baseline talks to pybullet itself, on purpose
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from quadsim import kinematics  # noqa: E402
+from quadsim.episode import run_episode, steps_in_tick  # noqa: E402
+from quadsim.robot import default_robot  # noqa: E402
+from quadsim.servo import motor_position_gain  # noqa: E402
+from quadsim.sim import DEFAULT_PHYSICS_HZ, Sim  # noqa: E402
+
+REPEATS = 5
+
+
+def raw(targets: np.ndarray, hz: float, stand_q: np.ndarray) -> float:
+    """Wall seconds to replay (N, 4, 3) servo targets with plain pybullet calls."""
+    robot = default_robot()
+    sim = Sim(robot, physics_hz=hz)
+    try:
+        feet = kinematics.feet_from_servos(robot, stand_q)
+        sim.reset_state([0, 0, (-feet[:, 1].mean() + robot.foot_radius_mm) / 1000.0], 0.0, stand_q)
+        c, b, joints = sim.cid, sim.body, sim.joint_indices
+        kp, vmax, f = motor_position_gain(sim.servo, 1.0 / hz), sim.servo.no_load_speed_rad_s, sim.servo.stall_torque_nm
+        plan = [(t.reshape(-1).tolist(), steps_in_tick(k, hz)) for k, t in enumerate(targets)]
+        t0 = time.perf_counter()
+        for tgt, n in plan:
+            for j, q in zip(joints, tgt):
+                pb.setJointMotorControl2(b, j, pb.POSITION_CONTROL, targetPosition=q, targetVelocity=0.0, force=f,
+                                         positionGain=kp, velocityGain=1.0, maxVelocity=vmax, physicsClientId=c)
+            for _ in range(n):
+                pb.stepSimulation(physicsClientId=c)
+        return time.perf_counter() - t0
+    finally:
+        sim.close()
+
+
+def main() -> int:
+    hz = DEFAULT_PHYSICS_HZ
+    log = run_episode(gait="turn", amount=90.0, physics_hz=hz)
+    steps = sum(steps_in_tick(k, hz) for k in range(len(log.t_s)))
+    best_a = best_b = float("inf")
+    # Interleaved, best of each: other load on the machine hits both alike.
+    for _ in range(REPEATS):
+        best_a = min(best_a, raw(log.q_cmd_rad, hz, log.q_cmd_rad[0]))
+        t0 = time.perf_counter()
+        run_episode(gait="turn", amount=90.0, physics_hz=hz)
+        best_b = min(best_b, time.perf_counter() - t0)
+    sim_s = float(log.t_s[-1])
+    print(f"default turn, {sim_s:.2f} s simulated at {hz:g} Hz ({steps} physics steps, {len(log.t_s)} control ticks)")
+    print(f"(a) raw pybullet:   {steps / best_a:9.0f} steps/s  ({best_a:.3f} s wall)")
+    print(f"(b) full testbed:   {steps / best_b:9.0f} steps/s  ({best_b:.3f} s wall, incl. setup)")
+    print(f"real-time factor of the testbed: {sim_s / best_b:.1f}x")
+    print(f"testbed_over_raw: {best_b / best_a:.3f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
