@@ -34,6 +34,7 @@ def test_arm_build_fits_the_budget():
     for sym in ("kin_inverse", "ws_update", "proto_feed", "servo_pulse_from_angle"):
         assert re.search(rf"\b{sym}\b", nm), f"{sym} was garbage-collected"
     assert not re.search(r"\b_?v?printf\b", nm), "printf was pulled in"
+    assert not re.search(r"\b(malloc|_malloc_r|free|calloc|realloc)\b", nm), "dynamic memory was pulled in"
 
 
 def test_fuzz_target_replays_the_seed_corpus():
