@@ -1,8 +1,8 @@
 """Testbed overhead: the full episode against raw pybullet stepping of the same world.
 
 (a) raw: the same URDF and floor (built by quadsim.sim.Sim), driven directly with pybullet: each 50 Hz
-    tick, the same twelve setJointMotorControl2 calls (replaying the testbed's commanded servo angles), then
-    the physics steps. (b) the testbed: run_episode (controller, IK, servo model, state queries,
+    physics step, the same joint read and torque call with the bare servo law inline (replaying the
+    testbed's commanded servo angles), then the step. (b) the testbed: run_episode (controller, IK, servo model, state queries,
     contacts, CoM, logging) over the same simulated time. Prints physics steps/s for both and the
     ratio of wall times b/a (goal <= 1.25). Best of several repeats. Last line ``testbed_over_raw: R``.
 
@@ -23,28 +23,36 @@ sys.path.insert(0, str(ROOT))
 from quadsim import kinematics  # noqa: E402
 from quadsim.episode import run_episode, steps_in_tick  # noqa: E402
 from quadsim.robot import default_robot  # noqa: E402
-from quadsim.servo import motor_position_gain  # noqa: E402
+from quadsim.servo import proportional_band_rad  # noqa: E402
 from quadsim.sim import DEFAULT_PHYSICS_HZ, Sim  # noqa: E402
 
 REPEATS = 5
 
 
 def raw(targets: np.ndarray, hz: float, stand_q: np.ndarray) -> float:
-    """Wall seconds to replay (N, 4, 3) servo targets with plain pybullet calls."""
+    """Wall seconds to step the same world with plain pybullet calls, replaying (N, 4, 3) servo targets.
+
+    The testbed's servo model reads the joints and sets twelve torques at every physics step; this
+    loop makes the same pybullet calls with the bare servo law inline (no controller, IK, deadband,
+    state queries or logging), so the robot moves alike and the contact load is the same.
+    """
     robot = default_robot()
     sim = Sim(robot, physics_hz=hz)
     try:
         feet = kinematics.feet_from_servos(robot, stand_q)
         sim.reset_state([0, 0, (-feet[:, 1].mean() + robot.foot_radius_mm) / 1000.0], 0.0, stand_q)
         c, b, joints = sim.cid, sim.body, sim.joint_indices
-        kp, vmax, f = motor_position_gain(sim.servo, 1.0 / hz), sim.servo.no_load_speed_rad_s, sim.servo.stall_torque_nm
-        plan = [(t.reshape(-1).tolist(), steps_in_tick(k, hz)) for k, t in enumerate(targets)]
+        sv = sim.servo
+        f, band, w0, td = sv.stall_torque_nm, proportional_band_rad(sv), sv.no_load_speed_rad_s, sv.derivative_time_s
+        plan = [(t.reshape(-1), steps_in_tick(k, hz)) for k, t in enumerate(targets)]
         t0 = time.perf_counter()
         for tgt, n in plan:
-            for j, q in zip(joints, tgt):
-                pb.setJointMotorControl2(b, j, pb.POSITION_CONTROL, targetPosition=q, targetVelocity=0.0, force=f,
-                                         positionGain=kp, velocityGain=1.0, maxVelocity=vmax, physicsClientId=c)
             for _ in range(n):
+                st = pb.getJointStates(b, joints, physicsClientId=c)
+                q = np.fromiter((s[0] for s in st), float, 12)
+                w = np.fromiter((s[1] for s in st), float, 12)
+                tau = f * (np.clip((tgt - q - td * w) / band, -1.0, 1.0) - w / w0)
+                pb.setJointMotorControlArray(b, joints, pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=c)
                 pb.stepSimulation(physicsClientId=c)
         return time.perf_counter() - t0
     finally:

@@ -64,6 +64,8 @@ class ServoSpec:
     deadband_rad: float
     backlash_rad: float
     mass_g: float
+    armature_kgm2: float
+    derivative_time_s: float
 
 
 @dataclass(frozen=True)
@@ -190,6 +192,8 @@ def parse_robot(data: Any, source: str = "<robot>") -> Robot:
         deadband_rad=math.radians(r.number(sv, "deadband_deg", "servo", nonneg=True)),
         backlash_rad=math.radians(r.number(sv, "backlash_deg", "servo", nonneg=True)),
         mass_g=r.number(sv, "mass_g", "servo", positive=True),
+        armature_kgm2=r.number(sv, "armature_kgm2", "servo", nonneg=True),
+        derivative_time_s=r.number(sv, "derivative_time_s", "servo", nonneg=True),
     )
     if not servo.pulse_min_us < servo.pulse_max_us:
         r.fail("servo.pulse_max_us", "must be greater than servo.pulse_min_us")

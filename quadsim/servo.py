@@ -35,6 +35,8 @@ class ServoParams:
     deadband_rad: float
     backlash_rad: float
     update_hz: float
+    armature_kgm2: float  # rotor inertia reflected through the gears, about the output axis
+    derivative_time_s: float  # the controller's rate feedback: it drives on e - T_d * omega
     lower: tuple  # servo range (3,), rad
     upper: tuple
 
@@ -48,9 +50,20 @@ class ServoParams:
             deadband_rad=sv.deadband_rad,
             backlash_rad=sv.backlash_rad if backlash_rad is None else float(backlash_rad),
             update_hz=sv.update_hz,
+            armature_kgm2=sv.armature_kgm2,
+            derivative_time_s=sv.derivative_time_s,
             lower=tuple(sv.lower),
             upper=tuple(sv.upper),
         )
+
+
+def proportional_band_rad(params: ServoParams) -> float:
+    """Error (rad) at which the servo's drive saturates: omega_0 / gain.
+
+    Inside it the drive is proportional, so a free joint closes its error at ``position_gain_per_s``
+    while a loaded one yields: the holding stiffness is stall torque / band (N m/rad).
+    """
+    return params.no_load_speed_rad_s / params.position_gain_per_s
 
 
 def motor_position_gain(params: ServoParams, physics_dt_s: float) -> float:

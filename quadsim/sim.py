@@ -38,13 +38,13 @@ def _import_pybullet_quietly():
 pb = _import_pybullet_quietly()
 
 from .robot import JOINT_NAMES, LEG_NAMES, Robot
-from .servo import ServoParams, motor_position_gain
+from .servo import proportional_band_rad, ServoParams, motor_position_gain
 from .urdfgen import URDF_FILE
 
 # Default physics rate, Hz: the lowest rate whose turn figures are within 5 % of the finest rate
 # (benchmarks/timestep_study.py, results/timestep_study.md).
-DEFAULT_PHYSICS_HZ = 500.0
-SUPPORTED_PHYSICS_HZ = (240.0, 500.0, 1000.0, 2000.0)
+DEFAULT_PHYSICS_HZ = 1000.0
+SUPPORTED_PHYSICS_HZ = (1000.0, 2000.0, 4000.0)  # the explicit servo law needs <= 1 ms steps
 SOLVER_ITERATIONS = 100
 # Heightfield floor: grid cell size and extent (m); the bumps are smooth random hills.
 HEIGHTFIELD_CELL_M = 0.01
@@ -120,9 +120,13 @@ class Sim:
         self.floor_id, self.floor_z_max_m = self._make_floor()
         self.body = self._load_robot(urdf_text, com_offset_mm, base_pos_m, fixed_base)
         self._index_links()
-        self._set_dynamics(mass_scale)
-        self._kp = motor_position_gain(self.servo, self.dt)
         self._vmax = self.servo.no_load_speed_rad_s
+        self._band = proportional_band_rad(self.servo)
+        self._derivative_s = self.servo.derivative_time_s
+        self._target = None
+        self._tau_max = None
+        self._last_torque = np.zeros(12)
+        self._set_dynamics(mass_scale)
 
     # ---- construction --------------------------------------------------------------------------
     def _make_floor(self) -> tuple[int, float]:
@@ -203,6 +207,13 @@ class Sim:
         self.link_masses_kg = np.array(masses)
         self.total_mass_kg = float(self.link_masses_kg.sum())
         self._base_local_com = np.array(pb.getDynamicsInfo(b, -1, physicsClientId=c)[3])
+        # The servo's gear train: rotor inertia reflected to the output (armature) about each joint axis.
+        arm = self.servo.armature_kgm2
+        for li in self.joint_indices:
+            info = pb.getDynamicsInfo(b, li, physicsClientId=c)
+            axis = np.abs(np.asarray(pb.getJointInfo(b, li, physicsClientId=c)[13]))
+            inertia = np.asarray(info[2]) + arm * axis
+            pb.changeDynamics(b, li, localInertiaDiagonal=inertia.tolist(), physicsClientId=c)
         # Free joints: disable pybullet's default velocity motors so only our servo torque acts.
         pb.setJointMotorControlArray(b, self._child_links, pb.VELOCITY_CONTROL,
                                      forces=[0.0] * len(self._child_links), physicsClientId=c)
@@ -220,17 +231,31 @@ class Sim:
             pb.resetJointState(self.body, j, float(v), 0.0, physicsClientId=self.cid)
 
     def command_servos(self, target_rad, max_torque_nm) -> None:
-        """Servo targets (4, 3) rad and torque limits (4, 3) N m, held until the next call."""
-        b, c, kp, vmax = self.body, self.cid, self._kp, self._vmax
-        for j, t, f in zip(self.joint_indices, np.asarray(target_rad).reshape(-1).tolist(),
-                           np.asarray(max_torque_nm).reshape(-1).tolist()):
-            pb.setJointMotorControl2(b, j, pb.POSITION_CONTROL, targetPosition=t, targetVelocity=0.0, force=f,
-                                     positionGain=kp, velocityGain=1.0, maxVelocity=vmax, physicsClientId=c)
+        """Servo targets (4, 3) rad and torque limits (4, 3) N m, held until the next call (50 Hz)."""
+        self._target = np.asarray(target_rad, dtype=float).reshape(-1).copy()
+        self._tau_max = np.asarray(max_torque_nm, dtype=float).reshape(-1).copy()
 
     def step(self, n: int = 1) -> None:
-        """Advance ``n`` physics steps."""
-        c = self.cid
+        """Advance ``n`` physics steps, the servo torques recomputed at each.
+
+        The SG-90 as a DC motor behind a proportional controller: the drive is proportional to the
+        error inside the band e_b and saturates beyond it, and back-EMF takes torque away with speed:
+        tau = tau_max * (clip(e / e_b, -1, 1) - omega / omega_0). With e_b = omega_0 / gain a free joint
+        runs at the no-load speed and closes the last e_b of error at ``position_gain_per_s``; a loaded
+        joint yields with stiffness tau_max / e_b. The rotor's reflected inertia (armature, added in
+        _set_dynamics) keeps this explicit law stable.
+        """
+        b, c, J = self.body, self.cid, self.joint_indices
+        target, tau_max, inv_band, inv_w0 = self._target, self._tau_max, 1.0 / self._band, 1.0 / self._vmax
+        td = self._derivative_s
         for _ in range(n):
+            if target is not None:
+                st = pb.getJointStates(b, J, physicsClientId=c)
+                q = np.fromiter((s[0] for s in st), float, 12)
+                w = np.fromiter((s[1] for s in st), float, 12)
+                tau = tau_max * (np.clip((target - q - td * w) * inv_band, -1.0, 1.0) - w * inv_w0)
+                pb.setJointMotorControlArray(b, J, pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=c)
+                self._last_torque = tau
             pb.stepSimulation(physicsClientId=c)
 
     # ---- named quantities ----------------------------------------------------------------------
@@ -247,8 +272,9 @@ class Sim:
     def joint_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(angles (4, 3) rad, velocities (4, 3) rad/s, applied motor torques (4, 3) N m)."""
         st = pb.getJointStates(self.body, self.joint_indices, physicsClientId=self.cid)
-        a = np.array([(s[0], s[1], s[3]) for s in st])
-        return a[:, 0].reshape(4, 3), a[:, 1].reshape(4, 3), a[:, 2].reshape(4, 3)
+        a = np.array([(s[0], s[1]) for s in st])
+        # Torque control: the applied torque is the servo model's own output of the last step.
+        return a[:, 0].reshape(4, 3), a[:, 1].reshape(4, 3), self._last_torque.reshape(4, 3).copy()
 
     def link_states(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(whole-robot CoM (3,) m, foot origins (4, 3) m, foot velocities (4, 3) m/s), world frame."""

@@ -64,7 +64,7 @@ def test_stands_in_the_home_stance(variant):
     assert np.hypot(*(s["com"][:2] - s["pos"][:2])) * 1000.0 < 1.0
 
 
-@pytest.mark.parametrize("hz", [240.0, 2000.0])
+@pytest.mark.parametrize("hz", [1000.0, 2000.0])
 def test_stand_height_at_other_rates(hz):
     _check_standing(_stand(np.zeros((4, 3)), seconds=0.6, hz=hz))
 

@@ -32,7 +32,13 @@ servo:
   update_hz: 50.0             # [datasheet] 50 Hz PWM frame; a command holds for 20 ms
   stall_torque_nm: 0.18       # [datasheet] 1.8 kg cm at 4.8 V
   no_load_speed_rad_s: 10.47  # [datasheet] 0.1 s / 60 deg at 4.8 V
-  position_gain_per_s: 60.0   # [estimate] internal P loop bandwidth, chosen so a 60 deg step reaches 90% in ~0.09 s
+  position_gain_per_s: 130.0  # [estimate] internal P loop bandwidth, chosen so a 60 deg step reaches 90% in ~0.1 s;
+                              # the drive saturates beyond no_load_speed / gain = 4.6 deg of error, so the
+                              # holding stiffness is stall torque / 4.6 deg = 2.2 N m/rad (an SG-90 sags
+                              # a few degrees under load)
+  derivative_time_s: 0.010    # [estimate] rate feedback of the servo IC (drive on e - T_d * omega), for a well damped step
+  armature_kgm2: 1.1e-4       # [estimate] rotor ~5e-9 kg m^2 times the gear ratio squared (~150^2: ~1600 rad/s
+                              # motor for 10.5 rad/s output), reflected inertia about the output shaft
   deadband_deg: 1.0           # [spec] a few microseconds, ~1 deg (datasheet dead band width 10 us is an upper bound)
   backlash_deg: 0.0           # [estimate] off by default; scenarios may set ~1-2 deg for worn gears
   mass_g: 9.0                 # [datasheet] 9 g
