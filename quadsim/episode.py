@@ -147,6 +147,9 @@ class ControllerPlan:
     step_index: np.ndarray      # (N,) int, -1 idle
     planned_stance: np.ndarray  # (N, 4) bool
     command_tick: int
+    # (N, 4, 3) servo angles, rad, when the controller solves its own IK (the C firmware); else None.
+    q_cmd_rad: np.ndarray | None = None
+    unreachable_ticks: int = 0  # ticks where that IK failed (the controller held those legs)
 
 
 def plan_controller(ctrl, gait: str, amount: float) -> ControllerPlan:
@@ -154,8 +157,9 @@ def plan_controller(ctrl, gait: str, amount: float) -> ControllerPlan:
     50 Hz until idle, then SETTLE_AFTER_S more. Raises EpisodeDiverged if it never gets idle."""
     settle = int(round(SETTLE_BEFORE_S * CONTROL_HZ))
     after = int(round(SETTLE_AFTER_S * CONTROL_HZ))
-    feet, moving, step, stance = [], [], [], []
-    tick, idle_since = 0, None
+    feet, moving, step, stance, joints = [], [], [], [], []
+    own_ik = hasattr(ctrl, "joints_rad")  # firmware in the loop: its IK, not Python's, commands the servos
+    tick, idle_since, ik_failed = 0, None, 0
     while True:
         if tick == settle:
             if gait == "turn":
@@ -164,7 +168,11 @@ def plan_controller(ctrl, gait: str, amount: float) -> ControllerPlan:
                 ctrl.add_walk_straight(amount)
         if tick >= settle:
             ctrl.update(CONTROL_DT_S)
+            if own_ik and ctrl.last_tick_status != 0:
+                ik_failed += 1
         idle = ctrl.idle
+        if own_ik:
+            joints.append(np.array(ctrl.joints_rad, dtype=float))
         feet.append(np.array(ctrl.feet_mm, dtype=float))
         moving.append(int(ctrl.moving))
         step.append(-1 if idle else int(ctrl.step_index))
@@ -176,7 +184,8 @@ def plan_controller(ctrl, gait: str, amount: float) -> ControllerPlan:
                 break
         if tick >= MAX_EPISODE_S * CONTROL_HZ:
             raise EpisodeDiverged(f"controller not idle after {MAX_EPISODE_S:g} s", tick)
-    return ControllerPlan(np.array(feet), np.array(moving), np.array(step), np.array(stance), settle)
+    return ControllerPlan(np.array(feet), np.array(moving), np.array(step), np.array(stance), settle,
+                          np.array(joints) if own_ik else None, int(ik_failed))
 
 
 def _plan_servos(robot, feet_mm: np.ndarray, q_home: np.ndarray) -> tuple[np.ndarray, int]:
@@ -256,7 +265,10 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
         sim.reset_state([0.0, 0.0, stand_z_m + sim.floor_z_max_m], 0.0, bank.joint_from_command(q_home))
         plan = plan_controller(ctrl, gait, amount)
         meta["command_tick"] = plan.command_tick
-        q_plan, unreachable = _plan_servos(robot, plan.feet_mm, q_home)
+        if plan.q_cmd_rad is None:
+            q_plan, unreachable = _plan_servos(robot, plan.feet_mm, q_home)
+        else:
+            q_plan, unreachable = plan.q_cmd_rad, plan.unreachable_ticks
         frame_every = max(1, int(round(CONTROL_HZ / GIF_FPS)))
         q_meas = sim.joint_state()[0]
         for tick in range(len(plan.moving)):

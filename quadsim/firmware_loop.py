@@ -4,6 +4,9 @@
 ``add_walk_straight``, ``add_turn``, ``clear``, ``feet_mm``, ``moving``, ``step_index``, ``idle``) and runs
 the C code: each ``update`` is one firmware control tick, which also turns the feet into commanded servo
 angles (``joints_rad``, IK knee up). Frames and units as in the C headers: thesis frame, mm, rad.
+
+:func:`make_controller` is the seam of :func:`quadsim.episode.make_controller` ("firmware"): a
+FirmwareWalkScript booted into the home stance, checked against the robot file it is simulated with.
 """
 from __future__ import annotations
 
@@ -13,14 +16,20 @@ from pathlib import Path
 import numpy as np
 from cffi import FFI
 
+from . import kinematics
+from . import protocol
+from .errors import InputError
 from .gait import GaitParams
-from .robot import REPO_ROOT
+from .robot import LEG_NAMES, REPO_ROOT, Robot
 
 FIRMWARE_DIR = REPO_ROOT / "firmware"
 BUILD_DIR = FIRMWARE_DIR / "build"
 LIBRARY = BUILD_DIR / "libquadsim_fw.so"
 
 WS_OK, WS_ERR_NONFINITE, WS_ERR_FULL = 0, 1, 2
+FW_OK, FW_ERR_IK = 0, 1
+# The compiled geometry (robot_params.h) is float32: its FK may differ from the robot file's by rounding only.
+GEOMETRY_TOL_MM = 1e-2
 
 _CDEF = """
 size_t fw_api_state_size(void);
@@ -201,3 +210,35 @@ def kin_forward(leg: int, theta_rad, lib=None):
     p = _ffi.new("float[3]")
     lib.fw_api_kin_forward(int(leg), th, p)
     return np.array(list(p), dtype=float)
+
+
+def check_geometry(robot: Robot, lib=None) -> None:
+    """Raise InputError unless the C firmware's compiled leg geometry gives the FK of ``robot``."""
+    thetas = np.array([[0.3, 0.4, 0.5], [-0.7, -0.2, 1.1], [2.0, 0.9, -0.6]])
+    for leg, name in enumerate(LEG_NAMES):
+        g = robot.leg(name)
+        for th in thetas:
+            want = kinematics.forward(g, th)
+            got = kin_forward(leg, th, lib)
+            err_mm = float(np.max(np.abs(got - want)))
+            if err_mm > GEOMETRY_TOL_MM:
+                raise InputError(robot.source, f"legs.{name}",
+                                 f"the firmware library was built for another geometry (FK differs by {err_mm:.3g} mm); "
+                                 "run `quadsim firmware regen` and `make firmware`")
+
+
+def boot_home(fw: FirmwareWalkScript, now_ms: int = 0) -> None:
+    """Command the home stance (the WalkScript's idle feet) through the firmware's own ``set positions``,
+    as a host does after power-up: the C firmware boots with its servos centred, the simulation spawns standing."""
+    reply = fw.feed(protocol.encode_set(protocol.SET_POSITIONS, fw.feet_mm), now_ms)
+    if reply != bytes([protocol.SET_POSITIONS]):
+        raise RuntimeError(f"the firmware refused its own home stance (reply {reply.hex() or 'none'})")
+
+
+def make_controller(params: GaitParams, robot: Robot) -> FirmwareWalkScript:
+    """The C WalkScript and control tick as an episode controller (``run_episode(controller="firmware")``):
+    gait ``params``, checked against ``robot``'s geometry, commanding the home stance."""
+    check_geometry(robot)
+    fw = FirmwareWalkScript(params)
+    boot_home(fw)
+    return fw

@@ -1,0 +1,54 @@
+"""Firmware in the loop (issue 6): a real episode driven by the C WalkScript and IK against the Python one."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from quadsim import kinematics
+from quadsim.episode import run_episode, summarize_episode
+from quadsim.errors import InputError
+from quadsim.firmware_loop import FirmwareWalkScript, check_geometry, make_controller
+from quadsim.robot import DEFAULT_ROBOT_FILE, default_robot, load_robot
+from quadsim.variants import resolve_params
+
+TOL_RAD = 1e-3
+# float32 vs float64 commands (~1e-6 rad) must not change what the physics does by more than this.
+YAW_TOL_DEG = 1.0
+
+
+@pytest.mark.parametrize("gait, amount", [("straight", 1.0), ("turn", 360.0)])
+def test_firmware_episode_commands_the_python_joints(gait, amount):
+    py = run_episode(gait=gait, amount=amount, controller="python")
+    fw = run_episode(gait=gait, amount=amount, controller="firmware")
+    assert fw.meta["controller"] == "firmware" and fw.meta["unreachable_ticks"] == 0
+    assert fw.q_cmd_rad.shape == py.q_cmd_rad.shape
+    err = np.abs(fw.q_cmd_rad - py.q_cmd_rad).max(axis=(1, 2))
+    assert err.max() < TOL_RAD, f"tick {int(err.argmax())}: {err.max():.2e} rad"
+    # The C IK (float32) commands the servos, not Python's applied to the C feet: the two differ by rounding.
+    assert err.max() > 0.0
+    s_py, s_fw = summarize_episode(py), summarize_episode(fw)
+    assert abs(s_fw["heading_change_deg"] - s_py["heading_change_deg"]) < YAW_TOL_DEG
+    if gait == "turn":
+        assert s_fw["heading_change_deg"] > 180.0  # it really turned
+
+
+def test_make_controller_boots_into_the_home_stance():
+    robot = default_robot()
+    fw = make_controller(resolve_params("thesis", None), robot)
+    assert isinstance(fw, FirmwareWalkScript) and fw.idle
+    np.testing.assert_allclose(fw.joints_rad, kinematics.servos_from_feet(robot, fw.feet_mm), atol=1e-5)
+
+
+def test_make_controller_refuses_another_geometry(tmp_path):
+    text = DEFAULT_ROBOT_FILE.read_text()
+    assert "d2_mm: 40.0" in text
+    other = tmp_path / "robot.yaml"
+    other.write_text(text.replace("d2_mm: 40.0", "d2_mm: 30.0", 1))  # the RF femur 10 mm shorter
+    with pytest.raises(InputError, match="firmware library was built for another geometry"):
+        check_geometry(load_robot(other))
+
+
+def test_run_command_with_the_firmware_controller(cli):
+    r = cli("run", "--gait", "straight", "--amount", "0.5", "--controller", "firmware")
+    assert r.returncode == 0, r.stderr
+    assert "controller firmware" in r.stdout
