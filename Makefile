@@ -10,7 +10,7 @@ SYS_PKGS := liburdfdom-tools libcmocka-dev clang libclang-rt-14-dev gcc-arm-none
 SYS_PROBE := command -v check_urdf && command -v clang && command -v arm-none-eabi-gcc && command -v cmake \
 	&& test -f /usr/include/cmocka.h && test -d /usr/lib/arm-none-eabi/newlib
 
-.PHONY: all setup sysdeps report test test-python firmware firmware-test firmware-arm fuzz urdf check clean
+.PHONY: all setup sysdeps report results test test-python firmware firmware-test firmware-arm fuzz urdf check clean
 
 all: test
 
@@ -37,9 +37,14 @@ sysdeps: $(SYSSTAMP)
 urdf: setup
 	$(BIN)/quadsim urdf
 
+# The main job: the turn-gait report of the `thesis` variant (committed in results/turn-thesis/).
 report: setup
-	$(BIN)/quadsim robot
-	$(BIN)/quadsim urdf --check
+	$(BIN)/quadsim report turn --variant thesis --out results/turn-thesis
+	@echo "report: results/turn-thesis/report.md (plots and report.json beside it)"
+
+# Every committed result that a command regenerates (the long studies are in benchmarks/).
+results: report
+	$(BIN)/quadsim report straight --variant thesis --out results/straight-thesis
 
 # C tests first (seconds), then every pytest test.
 test: setup firmware-test

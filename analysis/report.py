@@ -304,6 +304,9 @@ def _failures(s: dict, th: Thresholds, goal: dict, gait: str) -> list[str]:
     if s["max_slip_mm_per_step"] > th.max_slip_mm_per_step:
         f.append(f"a stance foot slid {s['max_slip_mm_per_step']:.1f} mm in one step, more than "
                  f"{th.max_slip_mm_per_step:g} mm (max_slip_mm_per_step)")
+    if s["max_slip_mm_per_stance_phase"] > th.max_slip_mm_per_stance_phase:
+        f.append(f"a foot slid {s['max_slip_mm_per_stance_phase']:.1f} mm in one stance phase, more than "
+                 f"{th.max_slip_mm_per_stance_phase:g} mm (max_slip_mm_per_stance_phase)")
     if s["total_slip_mm"] > th.max_total_slip_mm:
         f.append(f"the feet slid {s['total_slip_mm']:.1f} mm in total, more than {th.max_total_slip_mm:g} mm "
                  "(max_total_slip_mm)")
@@ -356,6 +359,7 @@ def build_report(log, thresholds: Thresholds | None = None) -> dict:
         "total_slip_mm": _r(inc.sum(), _MM),
         "slip_per_foot_mm": {LEG_LABELS[f]: _r(inc[:, f].sum(), _MM) for f in range(4)},
         "max_slip_mm_per_step": _r(max(step_slips) if step_slips else 0.0, _MM),
+        "max_slip_mm_per_stance_phase": _r(max((p.slip_mm for p in a["slip"].phases), default=0.0), _MM),
         "max_friction_use": _r(a["slip"].friction_use.max(), _RATIO),
         "belly_contact": bool(a["body_contact"].any()),
         "body_contact_s": _r(a["body_contact"].sum() * dt, _S),
@@ -595,6 +599,8 @@ def report_markdown(report: dict) -> str:
         f"| CoM outside support | {s['com_outside_support_s']:.2f} s | |",
         f"| total slip | {s['total_slip_mm']:.1f} mm | <= {report['thresholds']['max_total_slip_mm']:g} mm |",
         f"| max slip in one step | {s['max_slip_mm_per_step']:.1f} mm | <= {report['thresholds']['max_slip_mm_per_step']:g} mm |",
+        f"| max slip in one stance phase | {s['max_slip_mm_per_stance_phase']:.1f} mm | "
+        f"<= {report['thresholds']['max_slip_mm_per_stance_phase']:g} mm |",
         f"| max friction use | {100 * s['max_friction_use']:.0f}% | <= {100 * report['thresholds']['max_friction_use']:.0f}% |",
         f"| belly contact | {'yes' if s['belly_contact'] else 'no'} ({s['body_contact_s']:.2f} s) | "
         f"{'allowed' if report['thresholds']['allow_body_contact'] else 'none'} |",
@@ -767,13 +773,26 @@ def render_plots(report: dict, log=None) -> dict[str, bytes]:
     return out
 
 
+def report_files(report: dict, log) -> dict:
+    """File name -> bytes/str of everything a report folder holds (what write_report writes)."""
+    files = {"report.json": report_json(report), "report.md": report_markdown(report)}
+    files.update(render_plots(report, log))
+    return files
+
+
+def stale_report_files(report: dict, log, out_dir) -> list[Path]:
+    """The files of ``out_dir`` that differ from (or are missing in) a fresh rendering of ``report``."""
+    from quadsim.fileio import is_stale
+
+    out = Path(out_dir)
+    return [out / name for name, data in report_files(report, log).items() if is_stale(out / name, data)]
+
+
 def write_report(report: dict, log, out_dir) -> list[Path]:
     """Write report.json, report.md and the plots into ``out_dir`` (each atomically); returns paths."""
     out = Path(out_dir)
-    files = {"report.json": report_json(report), "report.md": report_markdown(report)}
-    files.update(render_plots(report, log))
     paths = []
-    for name, data in files.items():
+    for name, data in report_files(report, log).items():
         write_atomic(out / name, data)
         paths.append(out / name)
     return paths

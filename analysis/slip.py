@@ -2,8 +2,10 @@
 
 Slip is measured on the floor: the motion of a foot's contact point (``foot_contact_point_m``, the
 normal-force weighted mean of its contact points) while the foot stays in contact. That is what a
-robot builder sees as "the feet slid apart". It also counts the rolling of the rounded tip (at most
-r * dphi, 0.07 mm per degree of tibia rotation for the 4 mm tip), which is well below any pass limit.
+robot builder sees as "the feet slid apart". The rounded tip also rolls as the leg changes its
+angle (r * dphi, 0.07 mm per degree for the 4 mm tip), which moves the contact point without any
+sliding; when the log has the feet's orientations and radius, that rolling is taken out first
+(:func:`rolling_corrected_xy_mm`).
 
 Noise floor: the contact point of a foot standing still jitters by micrometres from tick to tick.
 Summing |dp| over ticks would turn that jitter into distance, and dropping ticks with |dp| below a
@@ -47,6 +49,34 @@ def runs(mask) -> list[tuple[int, int]]:
     starts = np.flatnonzero(edges == 1)
     ends = np.flatnonzero(edges == -1) - 1
     return list(zip(starts.tolist(), ends.tolist()))
+
+
+def rolling_corrected_xy_mm(contact_xy_mm, foot_quat_xyzw, contact, radius_mm: float) -> np.ndarray:
+    """Contact points (N, F, 2) mm with the rolling of the round tips taken out.
+
+    A sphere of radius r that turns by the rotation vector dphi without slipping moves its contact
+    point by (dphi x r z)_xy over the floor; that is rolling, not slip. Subtracting the accumulated
+    rolling over each stance phase leaves the material slip, which the odometer then measures.
+    """
+    from scipy.spatial.transform import Rotation
+
+    p = np.asarray(contact_xy_mm, dtype=float).copy()
+    q = np.asarray(foot_quat_xyzw, dtype=float)
+    c = np.asarray(contact, dtype=bool)
+    n, nf = c.shape
+    if n < 2:
+        return p
+    rot = Rotation.from_quat(q.reshape(-1, 4))
+    r = rot.as_matrix().reshape(n, nf, 3, 3)
+    # World rotation vector of each foot from tick k to k + 1: R_{k+1} R_k^T.
+    rel = np.einsum("kfij,kflj->kfil", r[1:], r[:-1])
+    dphi = Rotation.from_matrix(rel.reshape(-1, 3, 3)).as_rotvec().reshape(n - 1, nf, 3)
+    roll = np.stack([dphi[..., 1] * radius_mm, -dphi[..., 0] * radius_mm], axis=-1)  # dphi x (0, 0, r)
+    for f in range(nf):
+        for start, end in runs(c[:, f]):
+            if end > start:
+                p[start + 1:end + 1, f] -= np.cumsum(roll[start:end, f], axis=0)
+    return p
 
 
 def slip_increments_mm(contact_xy_mm, contact, noise_floor_mm: float = DEFAULT_NOISE_FLOOR_MM) -> np.ndarray:
@@ -132,6 +162,9 @@ def analyse_slip(log, mu: float, noise_floor_mm: float = DEFAULT_NOISE_FLOOR_MM,
     """Slip and friction use of an :class:`~quadsim.episode_log.EpisodeLog` with floor friction ``mu``."""
     xy = ground_xy_mm(log.foot_contact_point_m)
     contact = np.asarray(log.foot_contact, dtype=bool)
+    radius = float(log.meta.get("foot_radius_mm", 0.0) or 0.0)
+    if radius > 0.0 and "foot_quat_xyzw" in log.arrays:
+        xy = rolling_corrected_xy_mm(xy, log.foot_quat_xyzw, contact, radius)
     t = np.asarray(log.t_s, dtype=float)
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.02
     inc = slip_increments_mm(xy, contact, noise_floor_mm)

@@ -164,6 +164,7 @@ class SyntheticEpisode:
             base_pos_m=base_pos, base_quat_xyzw=quat, base_rpy_rad=rpy,
             base_lin_vel_m_s=vel(base_pos), base_ang_vel_rad_s=vel(rpy), com_m=com,
             foot_pos_m=foot_pos, foot_vel_m_s=vel(foot_pos),
+            foot_quat_xyzw=np.array([x.get("foot_quat", [[0.0, 0.0, 0.0, 1.0]] * 4) for x in r]).reshape(n, 4, 4),
             foot_contact=np.array([x["foot_contact"] for x in r], dtype=bool).reshape(n, 4),
             foot_contact_point_m=contact_pt,
             foot_normal_force_n=np.array([x["fn"] for x in r]).reshape(n, 4),

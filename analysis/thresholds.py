@@ -25,6 +25,8 @@ class Thresholds:
     min_stability_margin_mm: float = 5.0
     # Slip: no stance foot may slide more than this during one gait step.
     max_slip_mm_per_step: float = 2.0
+    # Slip: no foot may slide more than this between touchdown and lift-off (one stance phase).
+    max_slip_mm_per_stance_phase: float = 5.0
     # Slip: all feet together over the whole episode.
     max_total_slip_mm: float = 10.0
     # Friction: |F_t| / (mu F_n) of any stance foot; 1 is sliding, keep a reserve.
@@ -52,7 +54,7 @@ class Thresholds:
         return dataclasses.asdict(self)
 
 
-_NONNEG = {"max_slip_mm_per_step", "max_total_slip_mm", "max_friction_use", "max_tilt_deg",
+_NONNEG = {"max_slip_mm_per_step", "max_slip_mm_per_stance_phase", "max_total_slip_mm", "max_friction_use", "max_tilt_deg",
            "max_yaw_error_deg", "max_position_error_mm", "fall_tilt_deg", "slip_noise_floor_mm",
            "min_normal_force_n", "contact_gap_mm"}
 

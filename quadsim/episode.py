@@ -32,7 +32,7 @@ import numpy as np
 from . import kinematics
 from .episode_log import ARRAY_FIELDS, EpisodeLog
 from .errors import InputError
-from .fileio import write_atomic
+from .fileio import repo_relative, write_atomic
 from .gait import WalkScript
 from .robot import DEFAULT_ROBOT_FILE, default_robot, load_robot
 from .servo import ServoBank, ServoParams
@@ -205,6 +205,24 @@ def _plan_servos(robot, feet_mm: np.ndarray, q_home: np.ndarray) -> tuple[np.nda
     return q, bad
 
 
+def urdf_text_for(robot_file) -> str | None:
+    """The URDF of a robot file other than the default one (None: the committed URDF serves)."""
+    if robot_file is not None and Path(robot_file).resolve() != DEFAULT_ROBOT_FILE.resolve():
+        from .urdfgen import render_urdf
+        return render_urdf(robot_file)
+    return None
+
+
+def home_stance(robot, feet_mm) -> tuple[np.ndarray, float]:
+    """Servo angles (4, 3) rad of the controller's idle feet ``feet_mm`` (4, 3), and the body origin's
+    height (m) above the floor when standing on them."""
+    q_home = kinematics.servos_from_feet(robot, feet_mm)
+    feet_home = kinematics.feet_from_servos(robot, q_home)
+    # Feet sphere bottoms on the floor: the body origin is one foot radius above the lowest tip point.
+    stand_z_m = (-float(feet_home[:, 1].mean()) + robot.foot_radius_mm) / 1000.0
+    return q_home, stand_z_m
+
+
 def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", params_file=None, friction=None,
                 seed=0, physics_hz=None, controller="python", scenario=None, gui=False, record=None) -> EpisodeLog:
     """Simulate one command and return its :class:`EpisodeLog` (see :mod:`quadsim.episode_log`).
@@ -236,28 +254,22 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
     backlash = _scenario_value(scn, "backlash_deg", None)
     servo = ServoParams.from_robot(robot, torque_scale=_scenario_value(scn, "torque_scale", 1.0, positive=True),
                                    backlash_rad=None if backlash is None else math.radians(backlash))
-    urdf_text = None
-    if robot_file is not None and Path(robot_file).resolve() != DEFAULT_ROBOT_FILE.resolve():
-        from .urdfgen import render_urdf
-        urdf_text = render_urdf(robot_file)
+    urdf_text = urdf_text_for(robot_file)
 
     ctrl = make_controller(controller, params, robot)
     bank = ServoBank.from_robot(robot, servo, _scenario_value(scn, "assembly_error_rad", None, shape=(4, 3)))
-    q_home = kinematics.servos_from_feet(robot, ctrl.feet_mm)
-    feet_home = kinematics.feet_from_servos(robot, q_home)
-    # Feet sphere bottoms on the floor: the body origin is one foot radius above the lowest tip point.
-    stand_z_m = (-float(feet_home[:, 1].mean()) + robot.foot_radius_mm) / 1000.0
+    q_home, stand_z_m = home_stance(robot, ctrl.feet_mm)
 
     sim = Sim(robot, urdf_text=urdf_text, physics_hz=physics_hz, floor=floor, gui=gui, servo=servo,
               mass_scale=_scenario_value(scn, "mass_scale", 1.0, positive=True),
               com_offset_mm=_scenario_value(scn, "com_offset_mm", np.zeros(3), shape=(3,)))
     meta = {
-        "robot_file": str(robot_file or DEFAULT_ROBOT_FILE), "total_mass_kg": sim.total_mass_kg, "friction": mu,
+        "robot_file": repo_relative(robot_file or DEFAULT_ROBOT_FILE), "total_mass_kg": sim.total_mass_kg, "friction": mu,
         "physics_hz": physics_hz, "control_hz": CONTROL_HZ, "seed": int(seed), "gait": gait, "amount": amount,
         "variant": variant, "params": params.to_dict(), "link_names": list(sim.other_link_names),
         "commanded": amount if gait == "turn" else amount * 100.0, "scenario": _jsonable(scenario) if scenario else None,
         "controller": controller, "settle_before_s": SETTLE_BEFORE_S, "settle_after_s": SETTLE_AFTER_S,
-        "stand_height_mm": stand_z_m * 1000.0, "floor_seed": floor_seed,
+        "stand_height_mm": stand_z_m * 1000.0, "floor_seed": floor_seed, "foot_radius_mm": robot.foot_radius_mm,
     }
     rec = {k: [] for k in ARRAY_FIELDS}
     frames = []
@@ -314,6 +326,7 @@ def _sample(sim: Sim, rec: dict, tick: int, q_cmd, plan: "ControllerPlan") -> No
     rec["com_m"].append(com)
     rec["foot_pos_m"].append(feet)
     rec["foot_vel_m_s"].append(feet_vel)
+    rec["foot_quat_xyzw"].append(sim.foot_quats())
     rec["foot_contact"].append(fc.contact)
     rec["foot_contact_point_m"].append(fc.point_m)
     rec["foot_normal_force_n"].append(fc.normal_force_n)

@@ -23,6 +23,7 @@ Arrays (N = number of control ticks; sample k is taken at the end of tick k, tim
     com_m                  (N,3)      whole-robot centre of mass from the link masses, world
     foot_pos_m             (N,4,3)    foot link origin (= foot sphere centre), world
     foot_vel_m_s           (N,4,3)    foot link origin velocity, world
+    foot_quat_xyzw         (N,4,4)    foot link orientation, world (how far the round tip has rolled)
     foot_contact           (N,4)      bool, the foot touches the floor
     foot_contact_point_m   (N,4,3)    normal-force weighted mean of its contact points on the floor
                                       (world); the foot position projected on z=0 when no contact
@@ -38,7 +39,8 @@ Arrays (N = number of control ticks; sample k is taken at the end of tick k, tim
 ``meta`` (JSON-serialisable dict): ``robot_file``, ``total_mass_kg``, ``friction``, ``physics_hz``,
 ``control_hz``, ``seed``, ``gait`` ("turn"/"straight"), ``amount`` (deg or dm), ``variant``,
 ``params`` (gait parameters dict), ``link_names`` (the L non-foot links), ``commanded`` (deg for
-turn, mm for straight), ``scenario`` (dict or None), ``controller`` ("python" or "firmware").
+turn, mm for straight), ``scenario`` (dict or None), ``controller`` ("python" or "firmware"),
+``foot_radius_mm`` (the round tip's radius, for telling rolling from slip).
 """
 from __future__ import annotations
 
@@ -52,7 +54,7 @@ from .fileio import write_atomic
 
 ARRAY_FIELDS = (
     "t_s", "q_cmd_rad", "q_meas_rad", "joint_torque_nm", "base_pos_m", "base_quat_xyzw", "base_rpy_rad",
-    "base_lin_vel_m_s", "base_ang_vel_rad_s", "com_m", "foot_pos_m", "foot_vel_m_s", "foot_contact",
+    "base_lin_vel_m_s", "base_ang_vel_rad_s", "com_m", "foot_pos_m", "foot_vel_m_s", "foot_quat_xyzw", "foot_contact",
     "foot_contact_point_m", "foot_normal_force_n", "foot_friction_n", "body_contact", "body_contact_links",
     "moving", "step_index", "planned_stance", "foot_target_mm",
 )

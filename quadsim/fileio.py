@@ -16,6 +16,8 @@ def write_atomic(path: str | Path, data: str | bytes) -> None:
     raw = data.encode() if isinstance(data, str) else data
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        # mkstemp makes the file private (0600); a generated file is as readable as any other.
+        os.fchmod(fd, 0o644)
         with os.fdopen(fd, "wb") as f:
             f.write(raw)
         os.replace(tmp, path)
@@ -35,3 +37,14 @@ def is_stale(path: str | Path, expected: str | bytes) -> bool:
         return path.read_bytes() != raw
     except FileNotFoundError:
         return True
+
+
+def repo_relative(path: str | Path) -> str:
+    """``path`` relative to the repository when it lies inside it (so outputs match in every clone)."""
+    from .robot import REPO_ROOT
+
+    p = Path(path).resolve()
+    try:
+        return p.relative_to(REPO_ROOT).as_posix()
+    except ValueError:
+        return str(p)

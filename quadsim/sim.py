@@ -287,6 +287,11 @@ class Sim:
         vel = np.array([ls[li][6] for li in self.foot_links])
         return com, feet, vel
 
+    def foot_quats(self) -> np.ndarray:
+        """Foot link orientations (4, 4), quaternion xyzw, world frame (the rolling of the round tips)."""
+        ls = pb.getLinkStates(self.body, self.foot_links, physicsClientId=self.cid)
+        return np.array([s[5] for s in ls])
+
     def contacts(self, foot_pos_m: np.ndarray | None = None) -> tuple[FootContacts, np.ndarray]:
         """Per-foot contacts and the (L,) bool contact flags of the other links with the floor
         (order ``other_link_names``). ``foot_pos_m`` (4, 3) gives the no-contact points."""

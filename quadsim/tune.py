@@ -32,9 +32,12 @@ SEARCH_BOUNDS = {
     "leg_x_pos_mm": (70.0, 95.0),
     "speed_steps_per_s": (1.0, 3.0),
 }
-# What the tuned turn must achieve (issue 5): a stricter pass than the report's defaults.
-TUNE_THRESHOLDS = {"min_stability_margin_mm": 15.0, "max_slip_mm_per_step": 1.0, "max_yaw_error_deg": 5.0,
-                   "allow_body_contact": False}
+# What the tuned turn must achieve (issue 5): margin >= 15 mm, no body contact, <= 1 mm of slip per
+# stance phase, yaw within 5 deg; no tipping. The report's other limits (friction use, total slip,
+# drift) are not criteria here, so they are set out of the way.
+TUNE_THRESHOLDS = {"min_stability_margin_mm": 15.0, "max_slip_mm_per_stance_phase": 1.0, "max_slip_mm_per_step": 1.0,
+                   "max_yaw_error_deg": 5.0, "allow_body_contact": False, "max_friction_use": 10.0,
+                   "max_total_slip_mm": 1e6, "max_position_error_mm": 1e6}
 UNREACHABLE_COST = 100.0
 
 
@@ -79,7 +82,7 @@ def episode_cost(summary: dict) -> float:
     relu = lambda v: max(0.0, float(v))  # noqa: E731
     margin = summary["min_stability_margin_mm"]
     c = relu(TUNE_THRESHOLDS["min_stability_margin_mm"] + 2.0 - margin) / 15.0
-    c += relu(summary["max_slip_mm_per_step"] - 0.8) / 1.0
+    c += relu(summary["max_slip_mm_per_stance_phase"] - 0.8) / 1.0
     c += relu(abs(summary["yaw_error_deg"]) - 4.0) / 5.0
     c += 2.0 * bool(summary["belly_contact"]) + 2.0 * bool(summary["tipped"])
     c += 0.5 * (summary["verdict"] != "pass")
@@ -210,7 +213,8 @@ def _figures(ev: dict, label: str) -> dict:
         s = r["summary"]
         rows.append({"scenario": r["scenario"], "verdict": s["verdict"],
                      "min_stability_margin_mm": s["min_stability_margin_mm"],
-                     "max_slip_mm_per_step": s["max_slip_mm_per_step"], "total_slip_mm": s["total_slip_mm"],
+                     "max_slip_mm_per_step": s["max_slip_mm_per_step"],
+                     "max_slip_mm_per_stance_phase": s["max_slip_mm_per_stance_phase"], "total_slip_mm": s["total_slip_mm"],
                      "belly_contact": s["belly_contact"], "tipped": s["tipped"],
                      "achieved_deg": s["achieved"], "yaw_error_deg": s["yaw_error_deg"]})
     return {"label": label, "score": round(float(ev["score"]), 4), "passed": ev["passed"],
@@ -223,7 +227,7 @@ def tune_report_md(record: dict, before: dict, after: dict, scenarios: list[dict
              f"Search: differential evolution over {len(record['bounds'])} parameters, "
              f"{record['evaluations']} candidates x {record['scenarios']} scenarios, seed {record['seed']}. "
              f"Pass = min margin >= {TUNE_THRESHOLDS['min_stability_margin_mm']:g} mm, slip per stance phase <= "
-             f"{TUNE_THRESHOLDS['max_slip_mm_per_step']:g} mm, yaw within {TUNE_THRESHOLDS['max_yaw_error_deg']:g} deg, "
+             f"{TUNE_THRESHOLDS['max_slip_mm_per_stance_phase']:g} mm, yaw within {TUNE_THRESHOLDS['max_yaw_error_deg']:g} deg, "
              "no body contact, no tipping.", "",
              f"- `thesis`: passes {before['passed']}/{len(scenarios)} scenarios, score {before['score']:.3f}",
              f"- tuned: passes {after['passed']}/{len(scenarios)} scenarios, score {after['score']:.3f}", "",
@@ -233,7 +237,7 @@ def tune_report_md(record: dict, before: dict, after: dict, scenarios: list[dict
         b = record["bounds"].get(k)
         lines.append(f"| {k} | {base[k]} | {v} | {'' if b is None else f'[{b[0]:g}, {b[1]:g}]'} |")
     lines += ["", "## Per scenario", "",
-              "| scenario | gait | verdict | min margin mm | max slip/step mm | total slip mm | yaw achieved deg | belly | tipped |",
+              "| scenario | gait | verdict | min margin mm | max slip/stance phase mm | total slip mm | yaw achieved deg | belly | tipped |",
               "|---|---|---|---:|---:|---:|---:|---|---|"]
     for label, ev in (("thesis", record["before"]), ("tuned", record["after"])):
         for e in ev["episodes"]:
@@ -242,7 +246,7 @@ def tune_report_md(record: dict, before: dict, after: dict, scenarios: list[dict
                 lines.append(f"| {e['scenario']} ({describe(s)}) | {label} | error: {e['reason']} | | | | | | |")
                 continue
             lines.append(f"| {e['scenario']} ({describe(s)}) | {label} | {e['verdict']} | "
-                         f"{e['min_stability_margin_mm']:.1f} | {e['max_slip_mm_per_step']:.2f} | "
+                         f"{e['min_stability_margin_mm']:.1f} | {e['max_slip_mm_per_stance_phase']:.2f} | "
                          f"{e['total_slip_mm']:.1f} | {e['achieved_deg']:.1f} | {e['belly_contact']} | {e['tipped']} |")
     return "\n".join(lines) + "\n"
 

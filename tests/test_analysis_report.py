@@ -83,6 +83,7 @@ def test_the_thesis_like_turn_reports_its_flaws():
 def test_thresholds_change_the_verdict():
     log = thesis_like_turn_log()
     lenient = Thresholds(min_stability_margin_mm=-20.0, max_slip_mm_per_step=10.0, max_friction_use=1.0,
+                         max_slip_mm_per_stance_phase=20.0,
                          allow_body_contact=True, max_yaw_error_deg=20.0)
     assert build_report(log, lenient)["summary"]["verdict"] == "pass"
 

@@ -47,7 +47,7 @@ def test_log_fills_every_array_of_the_contract(episodes):
     L = len(log.meta["link_names"])
     shapes = {"t_s": (n,), "q_cmd_rad": (n, 4, 3), "q_meas_rad": (n, 4, 3), "joint_torque_nm": (n, 4, 3),
               "base_pos_m": (n, 3), "base_quat_xyzw": (n, 4), "base_rpy_rad": (n, 3), "base_lin_vel_m_s": (n, 3),
-              "base_ang_vel_rad_s": (n, 3), "com_m": (n, 3), "foot_pos_m": (n, 4, 3), "foot_vel_m_s": (n, 4, 3),
+              "base_ang_vel_rad_s": (n, 3), "com_m": (n, 3), "foot_pos_m": (n, 4, 3), "foot_vel_m_s": (n, 4, 3), "foot_quat_xyzw": (n, 4, 4),
               "foot_contact": (n, 4), "foot_contact_point_m": (n, 4, 3), "foot_normal_force_n": (n, 4),
               "foot_friction_n": (n, 4, 3), "body_contact": (n,), "body_contact_links": (n, L), "moving": (n,),
               "step_index": (n,), "planned_stance": (n, 4), "foot_target_mm": (n, 4, 3)}

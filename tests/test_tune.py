@@ -44,7 +44,7 @@ def test_reachability_check_catches_unreachable_candidates():
 
 
 def test_cost_is_zero_only_with_room():
-    good = {"min_stability_margin_mm": 20.0, "max_slip_mm_per_step": 0.5, "yaw_error_deg": 1.0,
+    good = {"min_stability_margin_mm": 20.0, "max_slip_mm_per_stance_phase": 0.5, "yaw_error_deg": 1.0,
             "belly_contact": False, "tipped": False, "verdict": "pass"}
     assert episode_cost(good) == 0.0
     assert episode_cost({**good, "min_stability_margin_mm": 10.0}) > 0

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
 from ..errors import InputError
@@ -27,6 +28,8 @@ def register(sub) -> None:
                    help="analyse a saved episode log (.npz) instead of simulating")
     p.add_argument("--save-log", action="store_true", dest="save_log", help="also write episode.npz to --out")
     p.add_argument("--strict", action="store_true", help="exit 1 when the verdict is fail")
+    p.add_argument("--check", action="store_true",
+                   help="write nothing; exit 1 if the files in --out differ from a fresh run (committed reports)")
     p.set_defaults(func=run)
 
 
@@ -57,12 +60,19 @@ def _episode(args):
 
 
 def run(args) -> int:
-    from analysis.report import build_report, write_report
+    from analysis.report import build_report, stale_report_files, write_report
 
     th = _thresholds(args)  # a bad thresholds file fails before a long simulation
     log = _episode(args)
     report = build_report(log, th)
     out = Path(args.out)
+    if args.check:
+        stale = stale_report_files(report, log, out)
+        for p in stale:
+            print(f"{p}: stale; regenerate with `quadsim report {args.gait} --out {args.out}`", file=sys.stderr)
+        if not stale:
+            print(f"{out}: up to date")
+        return 1 if stale else 0
     paths = write_report(report, log, out)
     if args.save_log:
         log.save(out / "episode.npz")
