@@ -16,6 +16,8 @@ COMMAND_MODULES = (
     "quadsim.commands.run_cmd",
     "quadsim.commands.firmware_cmd",
     "quadsim.commands.report_cmd",
+    "quadsim.commands.client_cmd",
+    "quadsim.commands.serve_cmd",
 )
 
 

@@ -1,0 +1,51 @@
+"""``quadsim serve``: the simulated robot on a pty or TCP port, answered by the C firmware."""
+from __future__ import annotations
+
+import argparse
+import signal
+
+from .common import add_robot_arg
+
+
+def register(sub) -> None:
+    p = sub.add_parser("serve", help="serve the simulated robot on a serial pty or TCP port (C firmware in the loop)")
+    where = p.add_mutually_exclusive_group(required=True)
+    where.add_argument("--pty", action="store_true", help="open a pseudo-terminal; its device path is printed first")
+    where.add_argument("--tcp", type=int, metavar="PORT",
+                       help="listen on a TCP port (0: any free one); prints the socket:// URL first")
+    p.add_argument("--host", default="127.0.0.1", help="address to listen on with --tcp (default 127.0.0.1 only)")
+    add_robot_arg(p)
+    p.add_argument("--variant", default="thesis", help="gait variant name (gaits/variants.yaml)")
+    p.add_argument("--params", metavar="FILE", default=None, help="gait parameter file (default gaits/default.yaml)")
+    p.add_argument("--friction", type=float, default=None, metavar="MU",
+                   help="floor lateral friction (default: the robot file's floor.friction)")
+    p.add_argument("--gui", action="store_true", help="open the pybullet GUI")
+    p.add_argument("--realtime", action=argparse.BooleanOptionalAction, default=True,
+                   help="pace the 50 Hz ticks to the wall clock (default); --no-realtime runs them back to back")
+    p.add_argument("--status-file", metavar="FILE", default=None,
+                   help="debug: JSON snapshot of the simulated robot (base pose, joints) after every tick")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    # Imported here: pybullet loads only when a simulation runs.
+    from ..serve import PtyLink, Server, TcpLink
+
+    link = PtyLink() if args.pty else TcpLink(args.tcp, args.host)
+    try:
+        server = Server(link, robot_file=args.robot, variant=args.variant, params_file=args.params,
+                        friction=args.friction, gui=args.gui, status_file=args.status_file)
+    except BaseException:
+        link.close()
+        raise
+    stop = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.append(True))
+    print(link.url, flush=True)
+    try:
+        server.serve(lambda: bool(stop), realtime=args.realtime)
+    finally:
+        summary = server.summary()
+        server.close()
+    print(summary, flush=True)
+    return 0

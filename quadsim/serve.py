@@ -1,0 +1,245 @@
+"""The simulated robot behind a serial port, answered by the C firmware itself (firmware in the loop).
+
+``quadsim serve`` runs :class:`Server`: the robot spawned standing in the home stance (as
+:func:`quadsim.episode.run_episode` spawns it), and the firmware (``libquadsim_fw`` through
+:class:`quadsim.firmware_loop.FirmwareWalkScript`: its protocol parser and dispatcher, WalkScript and IK)
+behind a :class:`PtyLink` (a pseudo-terminal, so any serial program can open it) or a :class:`TcpLink`
+(``socket://host:port`` for pyserial). The loop mirrors the firmware's main loop (``firmware/src/app.c``):
+
+- every byte that arrives is fed to the protocol handler at once, stamped with the firmware clock (ms of
+  wall time since start: the 100 ms frame timeout is about the wire, which runs in wall time), and its
+  reply written back;
+- every 20 ms control tick: the firmware tick (WalkScript, IK), then the simulated servos get what the
+  firmware's PWM compare values say (so ``set offsets`` over the wire moves them too), then 20 ms of physics.
+
+Real-time pacing by default (a person can watch with ``gui``); without it the ticks run back to back, so the
+simulated robot moves faster than the wall clock. ``status_file``: a JSON snapshot of the simulated robot
+written (atomically) after every tick, for tests and tools; it is not part of the wire protocol.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import select
+import socket
+import time
+import tty
+from pathlib import Path
+
+import numpy as np
+
+from .episode import CONTROL_DT_S, home_stance, steps_in_tick, urdf_text_for
+from .errors import InputError
+from .fileio import write_atomic
+from .firmware_loop import make_controller
+from .robot import Robot, default_robot, load_robot
+from .servo import ServoBank, ServoParams
+from .sim import DEFAULT_PHYSICS_HZ, FloorSpec, Sim, quat_to_rpy
+from .variants import resolve_params
+
+# A real-time loop more than this far behind (a paused GUI, a slow machine) restarts its schedule
+# instead of running a burst of ticks to catch up.
+MAX_LAG_S = 0.2
+READ_CHUNK_BYTES = 4096
+
+
+class PtyLink:
+    """A pseudo-terminal: the server holds the master, clients open :attr:`path` (the slave) as a serial port."""
+
+    def __init__(self):
+        self._master, self._slave = os.openpty()
+        tty.setraw(self._slave)  # no echo, no line editing: bytes pass through untouched
+        os.set_blocking(self._master, False)
+        self.path = os.ttyname(self._slave)
+        self.url = self.path
+
+    def fds(self) -> list[int]:
+        return [self._master]
+
+    def read(self) -> bytes:
+        try:
+            return os.read(self._master, READ_CHUNK_BYTES)
+        except (BlockingIOError, InterruptedError):
+            return b""
+        except OSError:  # EIO: no client has the slave open just now
+            return b""
+
+    def write(self, data: bytes) -> None:
+        view = memoryview(data)
+        while view:
+            try:
+                view = view[os.write(self._master, view):]
+            except BlockingIOError:
+                return  # nobody reads: like a UART's TX into a dead line, the rest is lost
+            except OSError:
+                return
+
+    def close(self) -> None:
+        os.close(self._master)
+        os.close(self._slave)
+
+
+class TcpLink:
+    """A TCP socket, one client at a time (a newer connection replaces the older one)."""
+
+    def __init__(self, port: int, host: str = "127.0.0.1"):
+        try:
+            self._server = socket.create_server((host, int(port)))
+        except (OSError, OverflowError) as exc:  # OverflowError: a port outside 0-65535
+            raise InputError("serve", "--tcp", f"cannot listen on {host}:{port}: {getattr(exc, 'strerror', None) or exc}") from None
+        self._server.setblocking(False)
+        self._conn: socket.socket | None = None
+        self.host, self.port = self._server.getsockname()[:2]
+        self.url = f"socket://{self.host}:{self.port}"
+
+    def fds(self) -> list:
+        return [self._server] + ([self._conn] if self._conn else [])
+
+    def read(self) -> bytes:
+        try:
+            conn, _ = self._server.accept()
+        except (BlockingIOError, InterruptedError):
+            pass
+        else:
+            if self._conn:
+                self._conn.close()
+            conn.setblocking(False)
+            conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)  # replies are tiny: send them now
+            self._conn = conn
+        if not self._conn:
+            return b""
+        try:
+            data = self._conn.recv(READ_CHUNK_BYTES)
+        except (BlockingIOError, InterruptedError):
+            return b""
+        except OSError:
+            data = b""
+        if not data:  # the client hung up
+            self._conn.close()
+            self._conn = None
+        return data
+
+    def write(self, data: bytes) -> None:
+        if self._conn:
+            try:
+                self._conn.sendall(data)
+            except OSError:
+                self._conn.close()
+                self._conn = None
+
+    def close(self) -> None:
+        if self._conn:
+            self._conn.close()
+        self._server.close()
+
+
+def servo_command_from_ticks(robot: Robot, bank: ServoBank, ticks) -> np.ndarray:
+    """The command (4, 3) rad to give :class:`ServoBank` so its servos hold what PWM compare values
+    ``ticks`` (4, 3) ask for: ticks -> pulse (us) -> pulse angle, then the bank's calibration model undone."""
+    pulse_us = np.asarray(ticks, dtype=float) * 1e6 / robot.pwm_timer_tick_hz
+    lo, hi = robot.servo.pulse_min_us, robot.servo.pulse_max_us
+    pulse_angle_rad = (pulse_us - 0.5 * (lo + hi)) * math.pi / (hi - lo)
+    # The bank turns a command c into the pulse angle dir * (c + offset); dir is +-1, so this inverts it.
+    return bank.direction * pulse_angle_rad - bank.offset
+
+
+class Server:
+    """The simulated robot and its firmware; :meth:`serve` answers ``link`` until told to stop."""
+
+    def __init__(self, link, robot_file=None, variant: str = "thesis", params_file=None, friction=None,
+                 gui: bool = False, physics_hz: float | None = None, status_file=None):
+        self.link = link
+        self.robot = default_robot() if robot_file is None else load_robot(robot_file)
+        robot = self.robot
+        mu = robot.floor_friction if friction is None else float(friction)
+        if not (math.isfinite(mu) and mu > 0):
+            raise InputError("serve", "--friction", f"must be > 0, got {friction}")
+        self.physics_hz = float(DEFAULT_PHYSICS_HZ if physics_hz is None else physics_hz)
+        self.status_file = None if status_file is None else Path(status_file)
+        self.fw = make_controller(resolve_params(variant, params_file), robot)
+        servo = ServoParams.from_robot(robot)
+        self.bank = ServoBank.from_robot(robot, servo)
+        q_home, stand_z_m = home_stance(robot, self.fw.feet_mm)
+        floor = FloorSpec(mu, robot.floor_spinning_friction, robot.floor_rolling_friction)
+        self.sim = Sim(robot, urdf_text=urdf_text_for(robot_file), physics_hz=self.physics_hz, floor=floor,
+                       gui=gui, servo=servo)
+        self.sim.reset_state([0.0, 0.0, stand_z_m + self.sim.floor_z_max_m], 0.0,
+                             self.bank.joint_from_command(q_home))
+        self.q_meas_rad = self.sim.joint_state()[0]
+        self.q_servo_cmd_rad = q_home
+        self.tick = 0
+        self.ik_error_ticks = 0
+        self.yaw_rad = 0.0  # unwrapped: a full turn reads 2 pi, not 0
+        self._t0_s = time.monotonic()
+
+    # ---- the firmware's main loop --------------------------------------------------------------------
+    def now_ms(self) -> int:
+        """The firmware's millisecond clock (wall time since start, 32-bit like the MCU's)."""
+        return int((time.monotonic() - self._t0_s) * 1000.0) % 2**32
+
+    def poll_link(self) -> int:
+        """Feed the bytes waiting on the link to the firmware, write its replies; returns bytes read."""
+        data = self.link.read()
+        if data:
+            reply = self.fw.feed(data, self.now_ms())
+            if reply:
+                self.link.write(reply)
+        return len(data)
+
+    def control_tick(self) -> None:
+        """One 20 ms tick: firmware tick, the servos commanded from its PWM, physics, status."""
+        self.fw.update(CONTROL_DT_S)
+        if self.fw.last_tick_status != 0:
+            self.ik_error_ticks += 1
+        self.q_servo_cmd_rad = servo_command_from_ticks(self.robot, self.bank, self.fw.servo_ticks)
+        target, force = self.bank.update(self.q_servo_cmd_rad, self.q_meas_rad)
+        self.sim.command_servos(target, force)
+        self.sim.step(steps_in_tick(self.tick, self.physics_hz))
+        self.tick += 1
+        self.q_meas_rad = self.sim.joint_state()[0]
+        _, quat, _, _ = self.sim.base_state()
+        yaw = float(quat_to_rpy(quat)[2])
+        self.yaw_rad += math.remainder(yaw - self.yaw_rad, 2.0 * math.pi)
+        if self.status_file is not None:
+            write_atomic(self.status_file, json.dumps(self.status()))
+
+    def status(self) -> dict:
+        """The simulated robot now: base pose (world frame, m, rad), servo commands and joints (rad)."""
+        pos, quat, _, _ = self.sim.base_state()
+        rpy = quat_to_rpy(quat)
+        return {
+            "tick": self.tick, "sim_time_s": self.tick * CONTROL_DT_S, "base_pos_m": [float(v) for v in pos],
+            "base_roll_rad": float(rpy[0]), "base_pitch_rad": float(rpy[1]), "base_yaw_rad": self.yaw_rad,
+            "idle": self.fw.idle, "moving": self.fw.moving, "ik_error_ticks": self.ik_error_ticks,
+            "servo_command_rad": np.asarray(self.q_servo_cmd_rad).tolist(), "joint_rad": self.q_meas_rad.tolist(),
+        }
+
+    def serve(self, should_stop, realtime: bool = True) -> None:
+        """Answer the link and tick until ``should_stop()`` is true (checked at least every 20 ms)."""
+        next_tick_s = time.monotonic()
+        while not should_stop():
+            fds = self.link.fds()  # a TCP link's set changes as clients come and go
+            wait_s = max(0.0, next_tick_s - time.monotonic()) if realtime else 0.0
+            # Wait for bytes until the tick is due: replies go out as soon as a frame is complete.
+            ready, _, _ = select.select(fds, [], [], wait_s)
+            if ready:
+                self.poll_link()
+            now_s = time.monotonic()
+            if realtime and now_s < next_tick_s:
+                continue
+            self.control_tick()
+            next_tick_s += CONTROL_DT_S
+            if now_s - next_tick_s > MAX_LAG_S:
+                next_tick_s = now_s
+
+    def close(self) -> None:
+        self.sim.close()
+        self.link.close()
+
+    def summary(self) -> str:
+        """One line about where the simulated robot ended up."""
+        s = self.status()
+        x, y, _ = s["base_pos_m"]
+        return (f"served {self.tick} ticks ({s['sim_time_s']:.2f} s simulated); base at x {x * 1000:+.1f} mm, "
+                f"y {y * 1000:+.1f} mm, yaw {math.degrees(self.yaw_rad):+.1f} deg")
