@@ -35,9 +35,9 @@ ROBOT = default_robot()
 PULSE_STEP_RAD = math.pi / 1000  # 1 us of the 1-2 ms servo pulse
 
 
-def _start_server(tmp_path, *where):
+def _start_server(tmp_path, *where, pacing="--no-realtime"):
     status = tmp_path / "status.json"
-    proc = subprocess.Popen([sys.executable, "-m", "quadsim", "serve", *where, "--no-realtime",
+    proc = subprocess.Popen([sys.executable, "-m", "quadsim", "serve", *where, pacing,
                              "--status-file", str(status)], cwd=ROOT, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env=dict(os.environ, PYTHONHASHSEED="0"))
     ready, _, _ = select.select([proc.stdout], [], [], STARTUP_LIMIT_S)
@@ -51,8 +51,8 @@ def _start_server(tmp_path, *where):
     return proc, url, status
 
 
-def _stop_server(proc) -> str:
-    proc.send_signal(signal.SIGINT)
+def _stop_server(proc, sig=signal.SIGINT) -> str:
+    proc.send_signal(sig)
     out, err = proc.communicate(timeout=STARTUP_LIMIT_S)
     assert proc.returncode == 0, err
     return out
@@ -235,11 +235,21 @@ def test_turn_over_tcp_turns_the_simulated_robot(tmp_path):
             s1 = _read_status(status, _read_status(status)["tick"], lambda s: s["idle"])
             np.testing.assert_allclose(c.get_joints(), _home_joints(), atol=1e-3)  # back on the square
     finally:
-        out = _stop_server(proc)
+        out = _stop_server(proc, signal.SIGTERM)  # a clean exit on SIGTERM too
     assert abs(s0["base_yaw_rad"]) < math.radians(2.0)
     yaw_deg = math.degrees(s1["base_yaw_rad"] - s0["base_yaw_rad"])
     assert 45.0 < yaw_deg < 100.0, yaw_deg  # commanded 90 deg; the thesis gait slips some
     assert "yaw" in out
+
+
+def test_real_time_server_answers_and_ticks(tmp_path):
+    proc, url, status = _start_server(tmp_path, "--pty", pacing="--realtime")
+    try:
+        with Client(url, timeout_s=5.0) as c:
+            np.testing.assert_allclose(c.get_joints(), _home_joints(), atol=1e-5)
+            assert _read_status(status)["idle"]
+    finally:
+        _stop_server(proc)
 
 
 # ---- the client's own failures, against a scripted fake robot on a pty ---------------------------------
