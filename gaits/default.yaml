@@ -13,3 +13,4 @@ leg_stretch_half_mm: 25.0     # half of the longest step; the creep stride is 2 
 right_balanced: true          # the right side steps first (mirror image when false)
 body_shift_mm: 0.0            # thesis: no body shift before a lift
 turn_leg_order: [rb, rf, lf, lb]   # thesis: start with one back leg, end with the other
+sag_compensation: 0.0         # thesis: none (1.0 commands each stance leg past its planned sag)

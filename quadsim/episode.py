@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from . import kinematics
+from . import kinematics, sag
 from .episode_log import ARRAY_FIELDS, EpisodeLog
 from .errors import InputError
 from .fileio import repo_relative, write_atomic
@@ -279,6 +279,8 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
         meta["command_tick"] = plan.command_tick
         if plan.q_cmd_rad is None:
             q_plan, unreachable = _plan_servos(robot, plan.feet_mm, q_home)
+            # Planned loads are known ahead, so each stance leg can be commanded past its sag.
+            q_plan = sag.compensate(robot, q_plan, plan.feet_mm, plan.planned_stance, params.sag_compensation)
         else:
             q_plan, unreachable = plan.q_cmd_rad, plan.unreachable_ticks
         frame_every = max(1, int(round(CONTROL_HZ / GIF_FPS)))

@@ -48,6 +48,7 @@ class GaitParams:
     right_balanced: bool = True
     body_shift_mm: float = 0.0
     turn_leg_order: tuple = (RB, RF, LF, LB)
+    sag_compensation: float = 0.0  # 0: the thesis; 1: command each stance leg past its target by its planned sag
 
     def to_dict(self) -> dict:
         """YAML-style dict (degrees for the turn, leg names for the order)."""
@@ -76,6 +77,7 @@ PARAM_BOUNDS: dict[str, tuple[float, float]] = {
     "leg_z_retracted_mm": (0.0, 120.0),
     "leg_stretch_half_mm": (1.0, 50.0),
     "body_shift_mm": (0.0, 60.0),
+    "sag_compensation": (0.0, 1.5),
 }
 BOOL_KEYS = ("right_balanced",)
 PARAM_KEYS = tuple(PARAM_BOUNDS) + BOOL_KEYS + ("turn_leg_order",)

@@ -57,6 +57,22 @@ class ServoParams:
         )
 
 
+def servo_torque_nm(target, q, omega, tau_max, band_rad: float, omega0: float, derivative_s: float,
+                    deadband_rad: float) -> np.ndarray:
+    """The SG-90's output torque (N m): a DC motor behind a proportional controller with a deadband.
+
+    The controller drives on the error e = target - q - T_d * omega (rate feedback); inside half the
+    deadband it does not drive at all, beyond it the drive grows over the proportional band and
+    saturates; back-EMF takes torque away with speed:
+    tau = tau_max * (clip(dz(e) / band, -1, 1) - omega / omega0), dz(e) = sign(e) max(|e| - db/2, 0).
+    Arrays of any matching shape, rad and rad/s.
+    """
+    e = target - q - derivative_s * omega
+    if deadband_rad > 0.0:
+        e = np.sign(e) * np.maximum(np.abs(e) - 0.5 * deadband_rad, 0.0)
+    return tau_max * (np.clip(e / band_rad, -1.0, 1.0) - omega / omega0)
+
+
 def proportional_band_rad(params: ServoParams) -> float:
     """Error (rad) at which the servo's drive saturates: omega_0 / gain.
 
@@ -113,20 +129,14 @@ class ServoBank:
         """A 50 Hz servo frame: new (target (4, 3) rad, max torque (4, 3) N m) from the command and the
         measured joint angles (4, 3) rad.
 
-        Deadband: a servo whose error is below half the deadband keeps its previous target.
         Backlash (width b): the output floats within +-b/2 of the gear's position; the motor holds the
         gap edge nearest to the output, and inside the gap only a friction torque acts.
         """
         p = self.params
         want = self.joint_from_command(q_cmd)
         q_meas = np.asarray(q_meas, dtype=float).reshape(4, 3)
-        if self.target is None:
-            self.target = want.copy()
-        elif p.deadband_rad > 0.0:
-            act = np.abs(want - q_meas) >= 0.5 * p.deadband_rad
-            self.target = np.where(act, want, self.target)
-        else:
-            self.target = want
+        # The deadband acts on the error inside the servo's loop (servo_torque_nm), not on the command.
+        self.target = want
         if p.backlash_rad > 0.0:
             half = 0.5 * p.backlash_rad
             rel = q_meas - self.target

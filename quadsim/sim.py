@@ -38,7 +38,7 @@ def _import_pybullet_quietly():
 pb = _import_pybullet_quietly()
 
 from .robot import JOINT_NAMES, LEG_NAMES, Robot
-from .servo import proportional_band_rad, ServoParams, motor_position_gain
+from .servo import proportional_band_rad, servo_torque_nm, ServoParams, motor_position_gain
 from .urdfgen import URDF_FILE
 
 # Default physics rate, Hz: the lowest rate whose turn figures are within 5 % of the finest rate
@@ -238,22 +238,21 @@ class Sim:
     def step(self, n: int = 1) -> None:
         """Advance ``n`` physics steps, the servo torques recomputed at each.
 
-        The SG-90 as a DC motor behind a proportional controller: the drive is proportional to the
-        error inside the band e_b and saturates beyond it, and back-EMF takes torque away with speed:
-        tau = tau_max * (clip(e / e_b, -1, 1) - omega / omega_0). With e_b = omega_0 / gain a free joint
-        runs at the no-load speed and closes the last e_b of error at ``position_gain_per_s``; a loaded
-        joint yields with stiffness tau_max / e_b. The rotor's reflected inertia (armature, added in
-        _set_dynamics) keeps this explicit law stable.
+        The torque is :func:`quadsim.servo.servo_torque_nm`: the SG-90 as a DC motor behind a
+        proportional controller with a deadband. With the band e_b = omega_0 / gain a free joint runs at
+        the no-load speed and closes the last e_b of error at ``position_gain_per_s``; a loaded joint
+        yields with stiffness tau_max / e_b. The rotor's reflected inertia (armature, added in
+        _set_dynamics) keeps this explicit law stable at 1 kHz and above.
         """
         b, c, J = self.body, self.cid, self.joint_indices
-        target, tau_max, inv_band, inv_w0 = self._target, self._tau_max, 1.0 / self._band, 1.0 / self._vmax
-        td = self._derivative_s
+        target, tau_max, band, w0 = self._target, self._tau_max, self._band, self._vmax
+        td, db = self._derivative_s, self.servo.deadband_rad
         for _ in range(n):
             if target is not None:
                 st = pb.getJointStates(b, J, physicsClientId=c)
                 q = np.fromiter((s[0] for s in st), float, 12)
                 w = np.fromiter((s[1] for s in st), float, 12)
-                tau = tau_max * (np.clip((target - q - td * w) * inv_band, -1.0, 1.0) - w * inv_w0)
+                tau = servo_torque_nm(target, q, w, tau_max, band, w0, td, db)
                 pb.setJointMotorControlArray(b, J, pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=c)
                 self._last_torque = tau
             pb.stepSimulation(physicsClientId=c)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from quadsim.robot import default_robot
-from quadsim.servo import ServoBank, ServoParams, motor_position_gain
+from quadsim.servo import ServoBank, ServoParams, motor_position_gain, proportional_band_rad, servo_torque_nm
 from quadsim.sim import SUPPORTED_PHYSICS_HZ, Sim
 
 
@@ -36,18 +36,25 @@ def test_calibration_offset_direction_and_true_error():
     assert j[1, 0] == pytest.approx(math.pi / 2 - 0.1)
 
 
-def test_deadband_keeps_the_previous_target():
+def test_deadband_is_a_dead_zone_in_the_servo_loop():
+    """No drive inside half the deadband; beyond it the drive grows over the band from zero."""
     p = _params()
+    band = proportional_band_rad(p)
+    args = (band, p.no_load_speed_rad_s, p.derivative_time_s, p.deadband_rad)
+    half = 0.5 * p.deadband_rad
+    small = servo_torque_nm(np.array([0.9 * half, -0.9 * half]), 0.0, 0.0, p.stall_torque_nm, *args)
+    np.testing.assert_array_equal(small, 0.0)
+    mid = servo_torque_nm(np.array([half + 0.5 * band]), 0.0, 0.0, p.stall_torque_nm, *args)
+    np.testing.assert_allclose(mid, 0.5 * p.stall_torque_nm)
+    big = servo_torque_nm(np.array([1.0, -1.0]), 0.0, 0.0, p.stall_torque_nm, *args)
+    np.testing.assert_allclose(big, [p.stall_torque_nm, -p.stall_torque_nm])
+    # back-EMF: no torque left at the no-load speed, however large the error
+    np.testing.assert_allclose(servo_torque_nm(1.0, 0.0, p.no_load_speed_rad_s, p.stall_torque_nm, band,
+                                               p.no_load_speed_rad_s, 0.0, p.deadband_rad), 0.0, atol=1e-12)
+    # the command itself is passed on unchanged: the dead zone lives in the loop
     bank = ServoBank(p)
-    q0 = np.zeros((4, 3))
-    bank.update(q0, q0)
-    small = np.full((4, 3), 0.4 * p.deadband_rad)
-    target, _ = bank.update(small, q0)
-    np.testing.assert_array_equal(target, q0)
-    big = np.full((4, 3), 0.6 * p.deadband_rad)
-    target, force = bank.update(big, q0)
-    np.testing.assert_array_equal(target, big)
-    np.testing.assert_allclose(force, p.stall_torque_nm)
+    target, _ = bank.update(np.full((4, 3), 0.4 * p.deadband_rad), np.zeros((4, 3)))
+    np.testing.assert_allclose(target, 0.4 * p.deadband_rad)
 
 
 def test_backlash_floats_inside_the_gap():
@@ -70,10 +77,17 @@ def test_motor_gain_scales_with_the_step():
     assert motor_position_gain(p, 0.002) == pytest.approx(p.position_gain_per_s * 0.002)
 
 
-def _step_response(hz: float, leg: int, joint: int, step_deg: float = 60.0):
-    """Joint angle (deg) after each physics step for a step command, robot hung in the air."""
+def _step_response(hz: float, leg: int, joint: int, step_deg: float = 60.0, deadband: bool = False):
+    """Joint angle (deg) after each physics step for a step command, robot hung in the air.
+
+    The datasheet's step is the servo's dynamics; by default the deadband (a separate, +-0.5 deg
+    effect tested on its own) is off so that overshoot and settling are measured to 0.1 deg.
+    """
     robot = default_robot()
-    sim = Sim(robot, physics_hz=hz, fixed_base=True, base_pos_m=(0.0, 0.0, 0.5))
+    servo = ServoParams.from_robot(robot)
+    if not deadband:
+        servo = ServoParams(**{**servo.__dict__, "deadband_rad": 0.0})
+    sim = Sim(robot, physics_hz=hz, fixed_base=True, base_pos_m=(0.0, 0.0, 0.5), servo=servo)
     try:
         q = np.zeros((4, 3))
         sim.reset_state([0.0, 0.0, 0.5], 0.0, q)
@@ -101,6 +115,8 @@ def _step_response(hz: float, leg: int, joint: int, step_deg: float = 60.0):
 def test_60_deg_step_reaches_90_percent_in_90_ms_without_overshoot(hz, leg, joint):
     """The leg hung in the air; the tibia carries only the foot piece (the unloaded case).
 
+    With the deadband on, the same step settles within half the deadband of the target.
+
     The femur, which swings the whole tibia, overshoots by under 1 deg and is not held to this.
     """
     t, y = _step_response(hz, leg, joint)
@@ -113,3 +129,12 @@ def test_60_deg_step_reaches_90_percent_in_90_ms_without_overshoot(hz, leg, join
     top = np.max(np.diff(y)) * hz
     w0 = math.degrees(default_robot().servo.no_load_speed_rad_s)
     assert 0.9 * w0 <= top <= 1.05 * w0
+
+
+@pytest.mark.parametrize("leg,joint", [(0, 0), (3, 2)], ids=["rf_coxa", "lb_tibia"])
+def test_with_the_deadband_the_step_settles_within_half_of_it(leg, joint):
+    half_deg = math.degrees(default_robot().servo.deadband_rad) / 2
+    t, y = _step_response(1000.0, leg, joint, deadband=True)
+    assert 0.07 <= t[np.argmax(y >= 54.0)] <= 0.11
+    assert abs(y[-1] - 60.0) <= half_deg + 0.1
+    assert y.max() <= 60.0 + half_deg

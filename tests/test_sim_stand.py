@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from quadsim import kinematics
+from quadsim import kinematics, sag
 from quadsim.episode import steps_in_tick
 from quadsim.gait import home_stance
 from quadsim.robot import default_robot
@@ -17,13 +17,19 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def _stand(q, seconds=1.0, hz=DEFAULT_PHYSICS_HZ, **kw):
-    """Spawn at the predicted height with the servos holding q (4, 3); state after ``seconds``."""
+    """Spawn at the rigid kinematic height with the servos holding q (4, 3); state after ``seconds``.
+
+    The predicted height is forward kinematics of the joints the servos settle at under the weight
+    (quadsim.sag: holding torque / stiffness + half the deadband): an SG-90 yields a few degrees.
+    """
     robot = default_robot()
     feet = kinematics.feet_from_servos(robot, q)
-    predicted_mm = -feet[:, 1].mean() + robot.foot_radius_mm
+    rigid_mm = -feet[:, 1].mean() + robot.foot_radius_mm
+    sagged = kinematics.feet_from_servos(robot, q - sag.expected_sag_rad(robot, q, feet, np.ones(4, dtype=bool)))
+    predicted_mm = -sagged[:, 1].mean() + robot.foot_radius_mm
     sim = Sim(robot, physics_hz=hz, **kw)
     try:
-        sim.reset_state([0.0, 0.0, predicted_mm / 1000.0], 0.0, q)
+        sim.reset_state([0.0, 0.0, rigid_mm / 1000.0], 0.0, q)
         bank = ServoBank.from_robot(robot, sim.servo)
         for tick in range(int(seconds * 50)):
             target, force = bank.update(q, sim.joint_state()[0])
@@ -32,7 +38,7 @@ def _stand(q, seconds=1.0, hz=DEFAULT_PHYSICS_HZ, **kw):
         pos, quat, lin, ang = sim.base_state()
         com, feet_w, _ = sim.link_states()
         fc, other = sim.contacts(feet_w)
-        return dict(predicted_mm=predicted_mm, z_mm=pos[2] * 1000.0, pos=pos, lin=lin, fc=fc, other=other,
+        return dict(predicted_mm=predicted_mm, rigid_mm=rigid_mm, z_mm=pos[2] * 1000.0, pos=pos, lin=lin, fc=fc, other=other,
                     com=com, feet=feet_w, mass=sim.total_mass_kg, names=sim.other_link_names)
     finally:
         sim.close()
@@ -50,6 +56,8 @@ def _check_standing(s):
 def test_stands_with_servos_centred():
     s = _stand(np.zeros((4, 3)))
     _check_standing(s)
+    # The servos yield, so the body sits below the rigid prediction, by a few millimetres only.
+    assert 0.5 < s["rigid_mm"] - s["z_mm"] < 8.0
     # Feet stand on their sphere bottoms: centres one radius above the floor.
     np.testing.assert_allclose(s["feet"][:, 2] * 1000.0, default_robot().foot_radius_mm, atol=0.3)
 

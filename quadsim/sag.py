@@ -1,0 +1,85 @@
+"""Sag compensation: command each stance leg a little past its target so that it sags onto it.
+
+An SG-90 holds its angle with a finite stiffness (stall torque over its proportional band), so a leg
+carrying load ends short of the commanded pose. With four feet down the stance is statically
+indeterminate: as the body moves, the loads shift between the legs, the sags change, and the feet
+(held by friction) are pushed sideways until they slide. If every stance leg is commanded the angle
+at which it will sag exactly onto its target under the load it is planned to carry, the loads need
+no sideways forces at all.
+
+Pure numpy. Thesis frame (X right, Y up, Z forward), mm, N, N m, rad; leg order RF RB LF LB.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .robot import LEG_NAMES, Robot
+
+G_M_S2 = 9.81
+
+
+def stance_loads_n(feet_mm, weights, weight_n: float, com_xz_mm=(0.0, 0.0)) -> np.ndarray:
+    """Vertical load (N) on each foot (..., 4): the weighted least-norm split of the weight that puts
+    the centre of pressure under the CoM (minimise sum f^2 / w); a foot of weight 0 carries nothing
+    and none is negative.
+
+    feet_mm (..., 4, 3) body frame; weights (..., 4) in [0, 1] (or stance bools); com_xz_mm: the CoM's
+    (X, Z) in the body frame.
+    """
+    feet = np.asarray(feet_mm, dtype=float)
+    w = np.asarray(weights, dtype=float)
+    # Rows: sum F = W, sum F x = W xc, sum F z = W zc; scaled columns give the weighted solution.
+    a = np.stack([np.ones(feet.shape[:-1]), feet[..., 0] - com_xz_mm[0], feet[..., 2] - com_xz_mm[1]], axis=-2)
+    sw = np.sqrt(w)
+    b = np.zeros(feet.shape[:-2] + (3,))
+    b[..., 0] = weight_n
+    f = sw * np.einsum("...ij,...j->...i", np.linalg.pinv(a * sw[..., None, :]), b)
+    f = np.where(w > 0, np.maximum(f, 0.0), 0.0)
+    total = f.sum(axis=-1, keepdims=True)
+    return np.where(total > 0, f * weight_n / np.where(total > 0, total, 1.0), 0.0)
+
+
+def holding_torques_nm(robot: Robot, q, loads_n) -> np.ndarray:
+    """Motor torques (..., 4, 3) N m that hold each leg against a vertical ground force ``loads_n``.
+
+    With the ground pushing the foot up by F, tau = -J^T (0, F, 0); only the femur and tibia rows
+    of the foot's Y Jacobian are non-zero: (0, C23 d3 + C2 d2, C23 d3) * F.
+    """
+    q = np.asarray(q, dtype=float)
+    loads = np.asarray(loads_n, dtype=float)
+    tau = np.zeros(q.shape)
+    for i, n in enumerate(LEG_NAMES):
+        g = robot.leg(n)
+        t2 = q[..., i, 1] + g.alpha[1]
+        t23 = t2 + q[..., i, 2] + g.alpha[2]
+        c23d3 = np.cos(t23) * g.d3_mm
+        tau[..., i, 1] = loads[..., i] * (c23d3 + np.cos(t2) * g.d2_mm) / 1000.0
+        tau[..., i, 2] = loads[..., i] * c23d3 / 1000.0
+    return tau
+
+
+def servo_stiffness_nm_per_rad(robot: Robot) -> float:
+    """Holding stiffness of the servo model: stall torque over the proportional band."""
+    sv = robot.servo
+    return sv.stall_torque_nm * sv.position_gain_per_s / sv.no_load_speed_rad_s
+
+
+def expected_sag_rad(robot: Robot, q, feet_mm, stance) -> np.ndarray:
+    """How far (..., 4, 3) rad each joint will yield under its planned load: the holding torque over
+    the servo stiffness, plus half the deadband (inside it the servo does not drive at all)."""
+    loads = stance_loads_n(feet_mm, stance, robot.total_mass_kg * G_M_S2)
+    tau = holding_torques_nm(robot, q, loads)
+    return tau / servo_stiffness_nm_per_rad(robot) + np.sign(tau) * 0.5 * robot.servo.deadband_rad
+
+
+def compensate(robot: Robot, q, feet_mm, stance, gain: float = 1.0) -> np.ndarray:
+    """Servo commands (..., 4, 3) rad: ``q`` plus ``gain`` times the sag each leg's planned load causes.
+
+    feet_mm (..., 4, 3): the controller's foot targets (body frame); stance (..., 4): its planned
+    stance feet. A stepping leg sheds its load at once: measured, that slips less than fading it out
+    over the first millimetres of the lift.
+    """
+    q = np.asarray(q, dtype=float)
+    if gain == 0.0:
+        return q.copy()
+    return q + gain * expected_sag_rad(robot, q, feet_mm, stance)
