@@ -34,7 +34,7 @@ def test_candidates_keep_a_square_stance_and_bounds():
     lo = [b[0] for b in SEARCH_BOUNDS.values()]
     p = params_from_vector(lo, GaitParams())
     assert p.leg_x_pos_mm == pytest.approx(p.leg_z_retracted_mm + p.leg_stretch_half_mm)
-    assert p.body_shift_mm == 0.0 and p.max_turn_at_once_rad == pytest.approx(math.radians(15))
+    assert p.body_shift_mm == 10.0 and p.max_turn_at_once_rad == pytest.approx(math.radians(20))
 
 
 def test_reachability_check_catches_unreachable_candidates():

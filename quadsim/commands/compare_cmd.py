@@ -18,6 +18,8 @@ def register(sub) -> None:
     p.add_argument("--physics-hz", type=float, default=None)
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
                    help="send the episodes to a Dask distributed scheduler (extra quadsim[cluster])")
+    p.add_argument("--thresholds", metavar="FILE", default=None,
+                   help="pass criteria (YAML of analysis.thresholds names), e.g. gaits/turn_pass.yaml")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -30,9 +32,13 @@ def run(args) -> int:
     if args.workers < 1:
         raise InputError("--workers", "workers", f"must be >= 1, got {args.workers}")
     load_variants_file(args.variants_file)  # refuse bad input before anything runs
+    if args.thresholds is not None:
+        from analysis.thresholds import load_thresholds
+
+        load_thresholds(args.thresholds)
     rows = compare(args.variants_file, args.gait, args.out, amount=args.amount, scenarios=args.scenarios,
                    seed=args.seed, workers=args.workers, scheduler=args.scheduler, physics_hz=args.physics_hz,
-                   progress=not args.no_progress)
+                   progress=not args.no_progress, thresholds_file=args.thresholds)
     for r in rows:
         print(f"{r['rank']:>3}  {r['variant']:<40} pass {r['passed']}/{r['episodes']}  "
               f"worst margin {r['worst_margin_mm']:.1f} mm  worst slip/step {r['worst_slip_per_step_mm']:.2f} mm")
