@@ -106,7 +106,9 @@ def evaluate(params: GaitParams, scenarios: list[dict], gait: str, amount: float
         results.append(run_task(task, th))
     costs = [episode_cost(r["summary"]) if r["status"] == "ok" else 10.0 for r in results]
     passed = sum(1 for r in results if r["status"] == "ok" and r["summary"]["verdict"] == "pass")
-    return {"score": float(np.mean(costs)), "unreachable_ticks": 0, "results": results, "passed": passed}
+    # The nominal robot (scenario 0) weighs as much as all the drawn imperfections together.
+    score = costs[0] if len(costs) == 1 else 0.5 * costs[0] + 0.5 * float(np.mean(costs[1:]))
+    return {"score": float(score), "unreachable_ticks": 0, "results": results, "passed": passed}
 
 
 class _Objective:
