@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import kinematics
+from . import kinematics, sag
 from .errors import InputError
 from .robot import DEFAULT_ROBOT_FILE, JOINT_NAMES, LEG_NAMES, REPO_ROOT, Robot, load_robot
 
@@ -23,6 +23,7 @@ ROBOT_HEADER = FIRMWARE_DIR / "include" / "robot_params.h"
 WALK_HEADER = FIRMWARE_DIR / "include" / "walk_params.h"
 KIN_VECTORS = FIRMWARE_DIR / "tests" / "vectors" / "kinematics_vectors.h"
 PROTO_VECTORS = FIRMWARE_DIR / "tests" / "vectors" / "protocol_vectors.txt"
+SAG_VECTORS = FIRMWARE_DIR / "tests" / "vectors" / "sag_vectors.h"
 DEFAULT_GAIT_FILE = REPO_ROOT / "gaits" / "default.yaml"
 GENERATOR = "quadsim/firmware.py"
 
@@ -112,6 +113,12 @@ def render_robot_header(robot_file: str | Path = DEFAULT_ROBOT_FILE) -> str:
            "[leg][joint] assembly offset added to the commanded servo angle (rad)")
     define("ROBOT_ASSEMBLY_DIR", _init([robot.assembly[n].direction for n in LEG_NAMES], fmt=str),
            "[leg][joint] servo direction, +1 or -1")
+    # Sag compensation (quadsim/sag.py): the weight the stance feet carry and how far a loaded servo yields.
+    define("ROBOT_TOTAL_MASS_KG", f32(robot.total_mass_kg), "total mass of the robot (kg), the robot file's estimates summed")
+    define("ROBOT_GRAVITY_M_S2", f32(sag.G_M_S2), "gravity (m/s^2), as quadsim/sag.py")
+    define("ROBOT_SERVO_STIFFNESS_NM_PER_RAD", f32(sag.servo_stiffness_nm_per_rad(robot)),
+           "servo holding stiffness (N m/rad): stall torque * position gain / no-load speed")
+    define("ROBOT_SERVO_DEADBAND_RAD", f32(sv.deadband_rad), "servo deadband (rad); a loaded servo yields half of it more")
     out.append("\n".join(d))
     out.append(f"\n#endif /* {g} */\n")
     return "".join(out)
@@ -150,6 +157,7 @@ _WALK_COMMENTS = {
     "right_balanced": "1: the right side steps first; 0: the mirror image",
     "body_shift_mm": "body shift towards the next support triangle before a lift (mm); 0 in the thesis",
     "turn_leg_order": "order of the legs in a turn cycle (RF=0, RB=1, LF=2, LB=3)",
+    "sag_compensation": "gain on each stance joint's planned sag added to its command (quadsim/sag.py); 0 in the thesis",
 }
 
 
@@ -312,11 +320,89 @@ def render_kinematics_vectors(robot_file: str | Path = DEFAULT_ROBOT_FILE) -> st
     return "".join(o)
 
 
+# --------------------------------------------------------------------------- sag compensation vectors
+
+# A vector keeps its loaded feet this far (fraction of the weight) from zero load and its loaded joints this
+# far (N m) from zero torque: there the deadband term jumps, and float32 and float64 could land either side.
+_SAG_LOAD_MARGIN = 1e-3
+_SAG_TORQUE_MARGIN_NM = 1e-4
+
+
+def _sag_robust(robot: Robot, q, feet, stance) -> bool:
+    weight = robot.total_mass_kg * sag.G_M_S2
+    f = np.asarray(feet, dtype=float)
+    w = np.asarray(stance, dtype=float)
+    a = np.stack([np.ones(4), f[:, 0], f[:, 2]]) * np.sqrt(w)
+    raw = np.sqrt(w) * (np.linalg.pinv(a) @ np.array([weight, 0.0, 0.0]))
+    # One foot: the pinv's tiny positive share renormalises to the whole weight, whatever its size.
+    if w.sum() != 1 and np.any((w > 0) & (np.abs(raw) < _SAG_LOAD_MARGIN * weight)):
+        return False
+    loads = sag.stance_loads_n(feet, stance, weight)
+    tau = sag.holding_torques_nm(robot, q, loads)[:, 1:]
+    return not np.any((loads[:, None] > 0) & (np.abs(tau) < _SAG_TORQUE_MARGIN_NM))
+
+
+def sag_cases(robot: Robot):
+    """Sag compensation cases from quadsim/sag.py (float64) for float32 inputs: (label, feet, stance, gain,
+    q, loads, compensated q). Stances of 4, 3, 2, 1 and 0 feet; home, body-shifted, turned and jittered feet."""
+    from .gait import GaitParams, home_stance, load_gait_params, rotate_ground
+
+    rng = np.random.default_rng(20181127)
+    base = load_gait_params()
+    tuned = GaitParams(**{**base.__dict__, "body_shift_mm": 22.0, "belly_y_mm": 55.0, "leg_x_pos_mm": 80.0,
+                          "leg_z_retracted_mm": 55.0, "leg_lift_mm": 12.0})
+    stances = [(1, 1, 1, 1), (0, 1, 1, 1), (1, 0, 1, 1), (1, 1, 0, 1), (1, 1, 1, 0)]
+    few = [(1, 0, 0, 1), (1, 1, 0, 0), (0, 0, 1, 0), (0, 0, 0, 0)]
+    poses = []
+    for pname, params in (("default", base), ("tuned", tuned)):
+        home = home_stance(params)
+        poses.append((f"{pname} home", home))
+        for dx, dz in ((12.0, 0.0), (-9.0, 14.0), (15.0, -15.0), (-20.0, -6.0)):
+            poses.append((f"{pname} shifted ({dx:g}, {dz:g})", home - np.array([dx, 0.0, dz])))
+        poses.append((f"{pname} turned 20 deg", rotate_ground(home, math.radians(20.0))))
+        for k in range(3):
+            poses.append((f"{pname} jitter {k}", home + rng.uniform(-10.0, 10.0, size=(4, 3))))
+    cases = []
+    for label, feet in poses:
+        feet = _r32(feet)
+        try:
+            q = _r32(kinematics.servos_from_feet(robot, feet))
+        except kinematics.UnreachableError:
+            continue
+        for st in stances + (few if label.endswith("home") or "shifted" in label else []):
+            stance = np.array(st, dtype=bool)
+            for gain in (1.0, 0.5):
+                if not _sag_robust(robot, q, feet, stance):
+                    continue
+                loads = sag.stance_loads_n(feet, stance, robot.total_mass_kg * sag.G_M_S2)
+                out = sag.compensate(robot, q, feet, stance, gain)
+                cases.append((f"{label} stance {''.join(map(str, st))} gain {gain:g}", feet, st, gain, q, loads, out))
+    return cases
+
+
+def render_sag_vectors(robot_file: str | Path = DEFAULT_ROBOT_FILE) -> str:
+    """The C header of sag compensation vectors the cmocka tests check firmware/src/sag.c against."""
+    robot = load_robot(robot_file)
+    g = _guard(SAG_VECTORS)
+    o = [banner("quadsim firmware vectors", [robot_file]), f"#ifndef {g}\n#define {g}\n\n"]
+    o.append("/* Reference values from quadsim/sag.py (float64) for float32 inputs; leg order RF RB LF LB. */\n")
+    o.append("typedef struct {\n    const char *label;\n    float feet_mm[4][3];\n    unsigned char stance[4];\n"
+             "    float gain;\n    float q_rad[4][3];\n    float loads_n[4];\n    float out_rad[4][3];\n} sag_vector_t;\n\n")
+    o.append("static const sag_vector_t SAG_VECTORS[] = {\n")
+    for label, feet, st, gain, q, loads, out in sag_cases(robot):
+        o.append(f"    {{\"{label}\",\n     {_init(feet)}, {{{', '.join(map(str, st))}}}, {f32(gain)},\n"
+                 f"     {_init(q)},\n     {_init(loads)},\n     {_init(out)}}},\n")
+    o.append("};\n\n#define SAG_VECTOR_COUNT (sizeof SAG_VECTORS / sizeof SAG_VECTORS[0])\n")
+    o.append(f"\n#endif /* {g} */\n")
+    return "".join(o)
+
+
 def render_vectors(robot_file=DEFAULT_ROBOT_FILE) -> dict[Path, str]:
     """Every committed vectors file, rendered fully before anything is written."""
     from .protocol_model import render_protocol_vectors
 
-    return {KIN_VECTORS: render_kinematics_vectors(robot_file), PROTO_VECTORS: render_protocol_vectors(robot_file)}
+    return {KIN_VECTORS: render_kinematics_vectors(robot_file), PROTO_VECTORS: render_protocol_vectors(robot_file),
+            SAG_VECTORS: render_sag_vectors(robot_file)}
 
 
 __all__ = [
@@ -325,6 +411,7 @@ __all__ = [
     "render_walk_header",
     "render_headers",
     "render_kinematics_vectors",
+    "render_sag_vectors",
     "render_vectors",
     "servo_pulse_us",
     "servo_compare_ticks",

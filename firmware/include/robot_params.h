@@ -117,4 +117,16 @@
 /* [leg][joint] servo direction, +1 or -1 */
 #define ROBOT_ASSEMBLY_DIR {{1, 1, 1}, {1, 1, 1}, {1, 1, 1}, {1, 1, 1}}
 
+/* total mass of the robot (kg), the robot file's estimates summed */
+#define ROBOT_TOTAL_MASS_KG 0.291000009f
+
+/* gravity (m/s^2), as quadsim/sag.py */
+#define ROBOT_GRAVITY_M_S2 9.81000042f
+
+/* servo holding stiffness (N m/rad): stall torque * position gain / no-load speed */
+#define ROBOT_SERVO_STIFFNESS_NM_PER_RAD 2.23495698f
+
+/* servo deadband (rad); a loaded servo yields half of it more */
+#define ROBOT_SERVO_DEADBAND_RAD 0.0174532924f
+
 #endif /* QUADSIM_ROBOT_PARAMS_H */

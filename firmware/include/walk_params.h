@@ -37,7 +37,7 @@
 #define WALK_TURN_LEG_ORDER_COUNT 4
 #define WALK_TURN_LEG_ORDER {1, 0, 2, 3}
 
-/* sag_compensation */
+/* gain on each stance joint's planned sag added to its command (quadsim/sag.py); 0 in the thesis */
 #define WALK_SAG_COMPENSATION 0.0f
 
 #endif /* QUADSIM_WALK_PARAMS_H */
