@@ -3,7 +3,8 @@
 :class:`FirmwareWalkScript` has the interface of :class:`quadsim.gait.WalkScript` (``update``,
 ``add_walk_straight``, ``add_turn``, ``clear``, ``feet_mm``, ``moving``, ``step_index``, ``idle``) and runs
 the C code: each ``update`` is one firmware control tick, which also turns the feet into commanded servo
-angles (``joints_rad``, IK knee up). Frames and units as in the C headers: thesis frame, mm, rad.
+angles (``joints_rad``: IK knee up, plus the sag compensation of ``params.sag_compensation``, as
+:func:`quadsim.sag.compensate` with the planned stance). Frames and units as in the C headers: thesis frame, mm, rad.
 
 :func:`make_controller` is the seam of :func:`quadsim.episode.make_controller` ("firmware"): a
 FirmwareWalkScript booted into the home stance, checked against the robot file it is simulated with.
@@ -35,7 +36,8 @@ _CDEF = """
 size_t fw_api_state_size(void);
 void fw_api_init(void *state, float speed_steps_per_s, float max_turn_at_once_rad, float belly_y_mm,
                  float leg_lift_mm, float leg_x_pos_mm, float leg_z_retracted_mm, float leg_stretch_half_mm,
-                 int right_balanced, float body_shift_mm, const uint8_t turn_leg_order[4]);
+                 int right_balanced, float body_shift_mm, const uint8_t turn_leg_order[4],
+                 float sag_compensation);
 void fw_api_init_default(void *state);
 int fw_api_add_walk_straight(void *state, float distance_dm);
 int fw_api_add_turn(void *state, float angle_rad);
@@ -104,7 +106,8 @@ class FirmwareWalkScript:
             self._lib.fw_api_init(self._state, params.speed_steps_per_s, params.max_turn_at_once_rad,
                                   params.belly_y_mm, params.leg_lift_mm, params.leg_x_pos_mm,
                                   params.leg_z_retracted_mm, params.leg_stretch_half_mm,
-                                  int(params.right_balanced), params.body_shift_mm, order)
+                                  int(params.right_balanced), params.body_shift_mm, order,
+                                  params.sag_compensation)
         self.last_tick_status = 0
 
     @property
@@ -144,7 +147,7 @@ class FirmwareWalkScript:
 
     @property
     def joints_rad(self) -> np.ndarray:
-        """(4, 3) commanded servo angles, rad."""
+        """(4, 3) commanded servo angles, rad (sag-compensated when the gait's sag_compensation is on)."""
         return self._floats(self._lib.fw_api_joints_rad)
 
     @property
@@ -229,7 +232,8 @@ def check_geometry(robot: Robot, lib=None) -> None:
 
 def boot_home(fw: FirmwareWalkScript, now_ms: int = 0) -> None:
     """Command the home stance (the WalkScript's idle feet) through the firmware's own ``set positions``,
-    as a host does after power-up: the C firmware boots with its servos centred, the simulation spawns standing."""
+    as a host does after power-up: the C firmware boots with its servos centred, the simulation spawns standing.
+    With sag compensation on, the firmware commands that stance past its sag (all four feet loaded)."""
     reply = fw.feed(protocol.encode_set(protocol.SET_POSITIONS, fw.feet_mm), now_ms)
     if reply != bytes([protocol.SET_POSITIONS]):
         raise RuntimeError(f"the firmware refused its own home stance (reply {reply.hex() or 'none'})")

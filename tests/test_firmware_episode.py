@@ -1,12 +1,16 @@
 """Firmware in the loop (issue 6): a real episode driven by the C WalkScript and IK against the Python one."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
+import yaml
 
 from quadsim import kinematics
 from quadsim.episode import run_episode, summarize_episode
 from quadsim.errors import InputError
+from quadsim.gait import GaitParams, load_gait_params
 from quadsim.firmware_loop import FirmwareWalkScript, check_geometry, make_controller
 from quadsim.robot import DEFAULT_ROBOT_FILE, default_robot, load_robot
 from quadsim.variants import resolve_params
@@ -30,6 +34,38 @@ def test_firmware_episode_commands_the_python_joints(gait, amount):
     assert abs(s_fw["heading_change_deg"] - s_py["heading_change_deg"]) < YAW_TOL_DEG
     if gait == "turn":
         assert s_fw["heading_change_deg"] > 180.0  # it really turned
+
+
+# A tuned gait that uses the sag compensation (the brief's example).
+SAG_GAIT = dict(body_shift_mm=22.0, speed_steps_per_s=1.0, belly_y_mm=55.0, leg_x_pos_mm=80.0,
+                leg_z_retracted_mm=55.0, leg_lift_mm=12.0, max_turn_at_once_rad=math.radians(30.0),
+                sag_compensation=1.0)
+
+
+@pytest.fixture(scope="module")
+def sag_gait_file(tmp_path_factory):
+    params = GaitParams(**{**load_gait_params().__dict__, **SAG_GAIT})
+    path = tmp_path_factory.mktemp("gait") / "sag.yaml"
+    path.write_text(yaml.safe_dump(params.to_dict()))
+    assert load_gait_params(path) == params
+    return path
+
+
+@pytest.mark.parametrize("gait, amount", [("turn", 90.0), ("straight", 0.5)])
+def test_firmware_episode_commands_the_sag_compensated_python_joints(sag_gait_file, gait, amount):
+    """With sag_compensation = 1 the C firmware commands what run_episode commands for the Python
+    controller (its IK plus the planned sag) at every tick, the settle ticks of the home stance included."""
+    py = run_episode(gait=gait, amount=amount, controller="python", params_file=sag_gait_file)
+    fw = run_episode(gait=gait, amount=amount, controller="firmware", params_file=sag_gait_file)
+    assert py.meta["params"]["sag_compensation"] == fw.meta["params"]["sag_compensation"] == 1.0
+    assert fw.meta["unreachable_ticks"] == 0 and fw.q_cmd_rad.shape == py.q_cmd_rad.shape
+    err = np.abs(fw.q_cmd_rad - py.q_cmd_rad).max(axis=(1, 2))
+    assert err.max() < TOL_RAD, f"tick {int(err.argmax())}: {err.max():.2e} rad"
+    # The compensation is really on: the commands are well away from the plain IK of the feet.
+    q_plain = kinematics.servos_from_feet(default_robot(), fw.foot_target_mm)
+    assert np.abs(fw.q_cmd_rad - q_plain).max() > 0.02
+    s_py, s_fw = summarize_episode(py), summarize_episode(fw)
+    assert abs(s_fw["heading_change_deg"] - s_py["heading_change_deg"]) < YAW_TOL_DEG
 
 
 def test_make_controller_boots_into_the_home_stance():

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from quadsim import kinematics
+from quadsim import kinematics, sag
 from quadsim.firmware_loop import FirmwareWalkScript
 from quadsim.gait import GaitParams, WalkScript, load_gait_params
 from quadsim.robot import default_robot
@@ -36,6 +36,8 @@ def _compare(params: GaitParams, commands, max_ticks=20000, clear_at=None):
             py.clear()
             c.clear()
         q_py = kinematics.servos_from_feet(robot, py.feet_mm, knee="up")
+        # As run_episode commands the Python controller: its IK compensated for the planned sag.
+        q_py = sag.compensate(robot, q_py, py.feet_mm, py.planned_stance, params.sag_compensation)
         err = float(np.max(np.abs(q_py - c.joints_rad)))
         assert err < TOL_RAD, f"tick {ticks}: joint error {err:.2e} rad"
         assert c.last_tick_status == 0, f"tick {ticks}: the firmware found no IK solution"
@@ -69,6 +71,41 @@ def test_other_commands_tick_by_tick(commands):
 def test_body_shift_and_left_balanced_variant():
     p = _params(body_shift_mm=10.0, right_balanced=False)
     _compare(p, [("add_walk_straight", 0.5), ("add_turn", math.pi / 4)])
+
+
+# A tuned gait that uses the sag compensation (body shift, so three feet always carry the weight well inside).
+SAG_GAIT = dict(body_shift_mm=22.0, speed_steps_per_s=1.0, belly_y_mm=55.0, leg_x_pos_mm=80.0,
+                leg_z_retracted_mm=55.0, leg_lift_mm=12.0, max_turn_at_once_rad=math.radians(30.0),
+                sag_compensation=1.0)
+
+
+@pytest.mark.parametrize("commands", [
+    [("add_turn", math.pi / 2)],
+    [("add_walk_straight", 1.0)],
+    [("add_turn", -1.0), ("add_walk_straight", 0.3)],
+])
+def test_sag_compensation_tick_by_tick(commands):
+    ticks, worst = _compare(_params(**SAG_GAIT), commands)
+    assert ticks > 0 and worst < TOL_RAD
+
+
+def test_sag_compensation_changes_the_command():
+    """With the gain on, every stance femur is commanded past the plain IK; a stepping leg is not."""
+    robot = default_robot()
+    c = FirmwareWalkScript(_params(**SAG_GAIT))
+    c.add_turn(math.pi / 4)
+    seen = set()
+    while not c.idle:
+        c.update(DT_S)
+        q_plan = kinematics.servos_from_feet(robot, c.feet_mm, knee="up")
+        d = c.joints_rad - q_plan
+        for leg in range(4):
+            if leg == c.moving:
+                assert abs(d[leg]).max() < 1e-5
+                seen.add(leg)
+            else:
+                assert d[leg, 1] > 5e-3  # the femur pushed down past its target, ~0.01-0.04 rad
+    assert seen == {0, 1, 2, 3}
 
 
 def test_clear_mid_action_tick_by_tick():

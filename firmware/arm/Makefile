@@ -12,7 +12,7 @@ CFLAGS := $(ARCH) -Os -std=c99 -Wall -Wextra -Werror -Wdouble-promotion -Wfloat-
 LDFLAGS := $(ARCH) --specs=nano.specs --specs=nosys.specs -nostartfiles -Wl,--gc-sections \
 	-Wl,-T,stm32l476.ld -Wl,-Map,$(OUT)/quadsim.map
 
-CORE := kinematics servo robot walkscript fw_state protocol app
+CORE := kinematics servo robot walkscript sag fw_state protocol app
 CORE_OBJ := $(CORE:%=$(OUT)/%.o)
 IMAGE_OBJ := $(OUT)/startup.o $(OUT)/main.o $(OUT)/hal_stm32l476.o
 

@@ -13,15 +13,22 @@ typedef enum {
 } fw_status_t;
 
 typedef struct {
-    float q_rad[4][3];      /* commanded servo angles, leg order RF RB LF LB */
+    float q_rad[4][3];      /* commanded servo angles, leg order RF RB LF LB (sag compensation included) */
+    float q_plan_rad[4][3]; /* the IK of the foot targets before sag compensation (= q_rad when it is off) */
     float offset_rad[4][3]; /* assembly offsets added to the commanded angles */
     walkscript_t ws;
 } fw_state_t;
 
 /* Servos centred, offsets from robot_params.h, an empty WalkScript with `params`. */
 void fw_init(fw_state_t *fw, const ws_params_t *params);
-/* Advance the WalkScript by dt_s; while it runs, q_rad follows the IK (knee up) of its feet. */
+/* Advance the WalkScript by dt_s; while it runs, q_plan_rad follows the IK (knee up) of its feet and
+ * q_rad the sag-compensated command of them (fw_command). */
 fw_status_t fw_control_tick(fw_state_t *fw, float dt_s);
+/* The planned stance: every foot down except the WalkScript's stepping leg. */
+void fw_planned_stance(const fw_state_t *fw, uint8_t stance[4]);
+/* Command planned servo angles q_plan (the IK of foot targets feet_mm): q_plan_rad = q_plan and
+ * q_rad = q_plan plus sag_compensation times the sag of the planned stance's loads (sag.h). */
+void fw_command(fw_state_t *fw, const float q_plan[4][3], const float feet_mm[4][3]);
 /* Timer compare values for all twelve servos: angle + offset, direction, pulse, ticks. */
 void fw_servo_ticks(const fw_state_t *fw, uint32_t ticks[4][3]);
 

@@ -33,6 +33,7 @@ typedef struct {
     uint8_t right_balanced;
     float body_shift_mm;
     uint8_t turn_leg_order[4];
+    float sag_compensation; /* not used by the WalkScript: fw_command's gain on the planned sag (sag.h) */
 } ws_params_t;
 
 /* One action. A leg step keeps its foot target and its arc centre; a body move keeps only the mean

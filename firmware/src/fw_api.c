@@ -14,7 +14,8 @@ size_t fw_api_state_size(void)
 
 void fw_api_init(void *state, float speed_steps_per_s, float max_turn_at_once_rad, float belly_y_mm,
                  float leg_lift_mm, float leg_x_pos_mm, float leg_z_retracted_mm, float leg_stretch_half_mm,
-                 int right_balanced, float body_shift_mm, const uint8_t turn_leg_order[4])
+                 int right_balanced, float body_shift_mm, const uint8_t turn_leg_order[4],
+                 float sag_compensation)
 {
     ws_params_t p;
     p.speed_steps_per_s = speed_steps_per_s;
@@ -27,6 +28,7 @@ void fw_api_init(void *state, float speed_steps_per_s, float max_turn_at_once_ra
     p.right_balanced = right_balanced ? 1u : 0u;
     p.body_shift_mm = body_shift_mm;
     memcpy(p.turn_leg_order, turn_leg_order, 4);
+    p.sag_compensation = sag_compensation;
     fw_init((fw_state_t *)state, &p);
 }
 

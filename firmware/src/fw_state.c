@@ -5,6 +5,7 @@
 
 #include "kinematics.h"
 #include "robot.h"
+#include "sag.h"
 #include "servo.h"
 
 void fw_init(fw_state_t *fw, const ws_params_t *params)
@@ -26,12 +27,30 @@ fw_status_t fw_control_tick(fw_state_t *fw, float dt_s)
     for (int leg = 0; leg < ROBOT_LEG_COUNT; leg++) {
         float theta[3];
         if (kin_solve(&robot_legs[leg], fw->ws.feet_mm[leg], KIN_KNEE_UP, theta) != KIN_OK) {
-            st = FW_ERR_IK;
+            st = FW_ERR_IK; /* this leg keeps its previous plan */
             continue;
         }
-        (void)kin_servo_from_joint(&robot_legs[leg], theta, fw->q_rad[leg]);
+        (void)kin_servo_from_joint(&robot_legs[leg], theta, fw->q_plan_rad[leg]);
     }
+    fw_command(fw, (const float(*)[3])fw->q_plan_rad, (const float(*)[3])fw->ws.feet_mm);
     return st;
+}
+
+void fw_planned_stance(const fw_state_t *fw, uint8_t stance[4])
+{
+    const int moving = ws_moving(&fw->ws);
+    for (int leg = 0; leg < ROBOT_LEG_COUNT; leg++) {
+        stance[leg] = leg != moving;
+    }
+}
+
+void fw_command(fw_state_t *fw, const float q_plan[4][3], const float feet_mm[4][3])
+{
+    uint8_t stance[4];
+    memmove(fw->q_plan_rad, q_plan, sizeof fw->q_plan_rad);
+    fw_planned_stance(fw, stance);
+    sag_compensate(robot_legs, (const float(*)[3])fw->q_plan_rad, feet_mm, stance, fw->ws.params.sag_compensation,
+                   fw->q_rad);
 }
 
 void fw_servo_ticks(const fw_state_t *fw, uint32_t ticks[4][3])

@@ -108,7 +108,9 @@ size_t proto_handle_frame(fw_state_t *fw, const uint8_t *frame, size_t len, uint
                 return nak(reply);
             }
         }
+        /* Servo angles as given: the host commands the servos directly, no sag compensation. */
         memcpy(fw->q_rad, v, sizeof v);
+        memcpy(fw->q_plan_rad, v, sizeof v);
         return ack(cmd, reply);
     case PROTO_SET_OFFSETS:
         get_array(frame + 1, v);
@@ -129,7 +131,8 @@ size_t proto_handle_frame(fw_state_t *fw, const uint8_t *frame, size_t len, uint
         if (kin_servos_from_feet(robot_legs, (const float(*)[3])v, KIN_KNEE_UP, q) != KIN_OK) {
             return nak(reply);
         }
-        memcpy(fw->q_rad, q, sizeof q);
+        /* Foot targets, like the WalkScript's: sag-compensated for the planned stance (fw_command). */
+        fw_command(fw, (const float(*)[3])q, (const float(*)[3])v);
         return ack(cmd, reply);
     }
     case PROTO_WALK_STRAIGHT:

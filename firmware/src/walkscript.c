@@ -31,6 +31,7 @@ void ws_params_default(ws_params_t *params)
     params->right_balanced = WALK_RIGHT_BALANCED;
     params->body_shift_mm = WALK_BODY_SHIFT_MM;
     memcpy(params->turn_leg_order, order, sizeof order);
+    params->sag_compensation = WALK_SAG_COMPENSATION;
 }
 
 static void copy_feet(float dst[4][3], const float src[4][3])
