@@ -353,11 +353,7 @@ def summary_md(rows: list[dict], variants: list[Variant], scenarios: list[dict],
     return "\n".join(lines) + "\n"
 
 
-def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount: float | None = None,
-            scenarios: int = 1, seed: int = 0, workers: int = 2, scheduler: str | None = None,
-            physics_hz: float | None = None, progress: bool = True, runner=run_task,
-            thresholds_file: str | Path | None = None) -> list[dict]:
-    """The whole ``quadsim compare`` job; returns the ranked summary rows."""
+def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, thresholds_file):
     variants = load_variants_file(variants_file)
     th = None
     if thresholds_file is not None:
@@ -368,10 +364,48 @@ def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount
         amount = 90.0 if gait == "turn" else 1.0
     scns = draw_scenarios(scenarios, seed)
     tasks = make_tasks(variants, scns, gait, float(amount), seed, physics_hz, thresholds=th)
+    return variants, float(amount), scns, tasks
+
+
+def _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file) -> dict:
+    return {"summary.csv": summary_csv(rows),
+            "summary.md": summary_md(rows, variants, scns, gait, amount, results, Path(variants_file).name,
+                                     thresholds_file)}
+
+
+def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount: float | None = None,
+            scenarios: int = 1, seed: int = 0, workers: int = 2, scheduler: str | None = None,
+            physics_hz: float | None = None, progress: bool = True, runner=run_task,
+            thresholds_file: str | Path | None = None) -> list[dict]:
+    """The whole ``quadsim compare`` job; returns the ranked summary rows."""
+    variants, amount, scns, tasks = _prepare(variants_file, gait, amount, scenarios, seed, physics_hz,
+                                             thresholds_file)
     results = run_batch(tasks, out_dir, workers=workers, scheduler=scheduler, progress=progress, runner=runner)
     rows = summarise(results, variants)
     out = Path(out_dir)
-    write_atomic(out / "summary.csv", summary_csv(rows))
-    write_atomic(out / "summary.md", summary_md(rows, variants, scns, gait, float(amount), results,
-                                                Path(variants_file).name, thresholds_file))
+    for name, text in _summary_files(rows, variants, scns, gait, amount, results, variants_file,
+                                     thresholds_file).items():
+        write_atomic(out / name, text)
     return rows
+
+
+def stale_compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount: float | None = None,
+                  scenarios: int = 1, seed: int = 0, physics_hz: float | None = None,
+                  thresholds_file: str | Path | None = None) -> list[str]:
+    """Why a committed comparison is stale, without running anything: episodes missing or made from
+    other inputs (a variant, scenario, threshold or the code's task hash changed), or summaries that
+    differ from the episodes'. Empty when current."""
+    from .fileio import is_stale
+
+    variants, amount, scns, tasks = _prepare(variants_file, gait, amount, scenarios, seed, physics_hz,
+                                             thresholds_file)
+    out = Path(out_dir)
+    done = read_results(out / EPISODES_FILE) if (out / EPISODES_FILE).exists() else {}
+    why = [f"{out / EPISODES_FILE}: episode {t['key']} missing or made from other inputs"
+           for t in tasks if done.get(t["key"], {}).get("hash") != t["hash"]]
+    if why:
+        return why
+    results = [done[t["key"]] for t in tasks]
+    rows = summarise(results, variants)
+    files = _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file)
+    return [f"{out / n}: differs from its episodes" for n, text in files.items() if is_stale(out / n, text)]

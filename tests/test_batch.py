@@ -195,3 +195,22 @@ def test_scenarios_seeded_and_nominal_first():
     for s in a[1:]:
         assert 0.2 <= s["friction"] <= 0.8 and 0.8 <= s["mass_scale"] <= 1.2 and 0.7 <= s["torque_scale"] <= 1.0
         assert max(abs(v) for row in s["assembly_error_rad"] for v in row) <= 0.0524
+
+
+def test_check_mode_runs_nothing_and_catches_staleness(reference, tmp_path):
+    import shutil
+
+    f, ref_out, _ = reference
+    args = ["compare", f, "--gait", "turn", "--amount", AMOUNT, "--scenarios", 2, "--check"]
+    out = tmp_path / "copy"
+    shutil.copytree(ref_out, out)
+    r = _cli(*args, "--out", out)
+    assert r.returncode == 0, r.stderr
+    (out / "summary.csv").write_text((out / "summary.csv").read_text().replace("thesis", "thesys"))
+    r = _cli(*args, "--out", out)
+    assert r.returncode == 1 and "summary.csv: differs from its episodes" in r.stderr
+    # a third scenario was never run: the check says so and runs nothing
+    before = (out / EPISODES_FILE).read_bytes()
+    r = _cli("compare", f, "--gait", "turn", "--amount", AMOUNT, "--scenarios", 3, "--check", "--out", out)
+    assert r.returncode == 1 and "thesis#2 missing" in r.stderr
+    assert (out / EPISODES_FILE).read_bytes() == before

@@ -49,3 +49,14 @@ def test_cost_is_zero_only_with_room():
     assert episode_cost(good) == 0.0
     assert episode_cost({**good, "min_stability_margin_mm": 10.0}) > 0
     assert episode_cost({**good, "belly_contact": True, "verdict": "fail"}) >= 2.5
+
+
+def test_tune_check_rerenders_without_simulating(cli, tmp_path):
+    out = tmp_path / "t"
+    assert cli("tune", "turn", "--out", out, "--budget", 1, "--scenarios", 1, "--amount", 10,
+               "--no-progress").returncode == 0
+    assert cli("tune", "turn", "--out", out, "--check").returncode == 0
+    md = out / "report.md"
+    md.write_text(md.read_text() + "edited\n")
+    r = cli("tune", "turn", "--out", out, "--check")
+    assert r.returncode == 1 and "report.md: stale" in r.stderr

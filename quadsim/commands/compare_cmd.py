@@ -21,6 +21,8 @@ def register(sub) -> None:
     p.add_argument("--thresholds", metavar="FILE", default=None,
                    help="pass criteria (YAML of analysis.thresholds names), e.g. gaits/turn_pass.yaml")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--check", action="store_true",
+                   help="run nothing; exit 1 if DIR's episodes or summaries are not what these inputs give")
     p.set_defaults(func=run)
 
 
@@ -36,6 +38,16 @@ def run(args) -> int:
         from analysis.thresholds import load_thresholds
 
         load_thresholds(args.thresholds)
+    if args.check:
+        from ..batch import stale_compare
+
+        why = stale_compare(args.variants_file, args.gait, args.out, amount=args.amount, scenarios=args.scenarios,
+                            seed=args.seed, physics_hz=args.physics_hz, thresholds_file=args.thresholds)
+        for line in why:
+            print(f"{line}; regenerate with `quadsim compare` and the same arguments", file=sys.stderr)
+        if not why:
+            print(f"{args.out}: up to date")
+        return 1 if why else 0
     rows = compare(args.variants_file, args.gait, args.out, amount=args.amount, scenarios=args.scenarios,
                    seed=args.seed, workers=args.workers, scheduler=args.scheduler, physics_hz=args.physics_hz,
                    progress=not args.no_progress, thresholds_file=args.thresholds)

@@ -16,11 +16,23 @@ def register(sub) -> None:
     p.add_argument("--params", metavar="FILE", default=None, help="base gait file (default gaits/default.yaml)")
     p.add_argument("--physics-hz", type=float, default=None)
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--check", action="store_true",
+                   help="run nothing; exit 1 if DIR/report.md or tuned.yaml differ from a rendering of DIR/tuned.yaml")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    from ..tune import tune
+    import sys
+
+    from ..tune import stale_tuned_files, tune
+
+    if args.check:
+        stale = stale_tuned_files(args.out)
+        for p in stale:
+            print(f"{p}: stale; regenerate with `quadsim tune {args.gait} --out {args.out}`", file=sys.stderr)
+        if not stale:
+            print(f"{args.out}: up to date")
+        return 1 if stale else 0
 
     for name in ("budget", "scenarios", "workers"):
         if getattr(args, name) < 1:
