@@ -12,9 +12,8 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, Mapping
 
-import yaml
-
 from quadsim.errors import InputError
+from quadsim.fileio import read_yaml
 
 
 @dataclass(frozen=True)
@@ -99,16 +98,7 @@ def with_overrides(base: Thresholds, overrides: Mapping[str, Any], source: str =
 def load_thresholds(path: str | Path, base: Thresholds | None = None) -> Thresholds:
     """Thresholds from a YAML file of ``name: value`` on top of ``base`` (default: the defaults)."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise InputError(str(path), "(file)", f"cannot read: {exc.strerror or exc}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark else "(file)"
-        raise InputError(str(path), where, f"invalid YAML: {getattr(exc, 'problem', exc)}") from None
+    data = read_yaml(path)
     if data is None:
         data = {}
     if not isinstance(data, Mapping):

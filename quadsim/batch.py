@@ -22,7 +22,7 @@ from typing import Callable, Iterable
 import yaml
 
 from .errors import InputError
-from .fileio import write_atomic
+from .fileio import read_yaml, write_atomic
 from .gait import DEFAULT_GAIT_FILE, GaitParams, load_gait_params, params_from_mapping
 from .scenarios import describe, draw_scenarios
 from .variants import VARIANTS_FILE, load_variants
@@ -54,12 +54,7 @@ def load_variants_file(path: str | Path) -> list[Variant]:
     """
     path = Path(path)
     src = str(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise InputError(src, "(file)", f"cannot read: {exc.strerror or exc}") from None
-    except yaml.YAMLError as exc:
-        raise InputError(src, "(file)", f"invalid YAML: {getattr(exc, 'problem', exc)}") from None
+    data = read_yaml(path)
     if not isinstance(data, dict):
         raise InputError(src, "(top level)", "must be a mapping with 'variants', 'include' or 'grids'")
     unknown = set(data) - {"variants", "include", "grids"}

@@ -48,3 +48,22 @@ def repo_relative(path: str | Path) -> str:
         return p.relative_to(REPO_ROOT).as_posix()
     except ValueError:
         return str(p)
+
+
+def read_yaml(path: str | Path):
+    """Parse a YAML file; a missing/unreadable file or bad YAML is an InputError naming the file."""
+    import yaml
+
+    from .errors import InputError
+
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise InputError(str(path), "(file)", f"cannot read: {exc.strerror or exc}") from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark else "(file)"
+        raise InputError(str(path), where, f"invalid YAML: {getattr(exc, 'problem', exc)}") from None

@@ -21,9 +21,9 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
-import yaml
 
 from .errors import InputError
+from .fileio import read_yaml
 from .robot import LEG_NAMES, REPO_ROOT
 
 DEFAULT_GAIT_FILE = REPO_ROOT / "gaits" / "default.yaml"
@@ -131,12 +131,7 @@ def params_from_mapping(data: Mapping, source: str, base: GaitParams | None = No
 def load_gait_params(path: str | Path = DEFAULT_GAIT_FILE) -> GaitParams:
     """Load a complete gait parameter file (or a tuned.yaml); raises InputError naming file and key."""
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise InputError(str(path), "(file)", f"cannot read: {exc.strerror or exc}") from None
-    except yaml.YAMLError as exc:
-        raise InputError(str(path), "(file)", f"invalid YAML: {getattr(exc, 'problem', exc)}") from None
+    data = read_yaml(path)
     if isinstance(data, Mapping) and isinstance(data.get("params"), Mapping):
         # A tuned.yaml of `quadsim tune`: the parameters sit under `params`, next to the search record.
         return params_from_mapping(data["params"], str(path), require_all=True, prefix="params.")

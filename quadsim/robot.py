@@ -12,7 +12,6 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
-import yaml
 
 from .errors import InputError
 
@@ -274,18 +273,9 @@ def parse_robot(data: Any, source: str = "<robot>") -> Robot:
 
 def load_robot(path: str | Path = DEFAULT_ROBOT_FILE) -> Robot:
     """Load and validate a robot YAML file; raises :class:`InputError` naming file and field."""
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise InputError(str(path), "(file)", f"cannot read: {exc.strerror or exc}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark else "(file)"
-        raise InputError(str(path), where, f"invalid YAML: {getattr(exc, 'problem', exc)}") from None
-    return parse_robot(data, str(path))
+    from .fileio import read_yaml
+
+    return parse_robot(read_yaml(path), str(path))
 
 
 @lru_cache(maxsize=None)

@@ -1,8 +1,7 @@
-"""The SG-90 servo model, pure-Python part: command -> joint target, deadband, backlash, calibration.
+"""The SG-90 servo model, pure part: command -> joint target, calibration, backlash, the torque law.
 
-No pybullet here; :mod:`quadsim.sim` turns :meth:`ServoBank.update`'s targets into motor calls
-(pybullet POSITION_CONTROL: the motor drives the joint at velocity ``gain * error``, clamped to the
-no-load speed, with at most the stall torque; see :func:`motor_position_gain`).
+No pybullet here; :mod:`quadsim.sim` holds :meth:`ServoBank.update`'s targets for 20 ms and applies
+:func:`servo_torque_nm` to every joint at every physics step.
 
 Angles are radians, shape (4, 3) in leg order RF RB LF LB and joint order coxa, femur, tibia.
 Chain from the firmware's commanded servo angle ``q_cmd`` to the physical joint:
@@ -80,15 +79,6 @@ def proportional_band_rad(params: ServoParams) -> float:
     while a loaded one yields: the holding stiffness is stall torque / band (N m/rad).
     """
     return params.no_load_speed_rad_s / params.position_gain_per_s
-
-
-def motor_position_gain(params: ServoParams, physics_dt_s: float) -> float:
-    """pybullet positionGain giving the loop gain ``position_gain_per_s`` at any physics rate.
-
-    pybullet's motor asks for joint velocity ``kp * error / dt + kd * (0 - v) + v``; with kd = 1
-    that is ``(kp / dt) * error``, so kp = gain * dt makes the response independent of dt.
-    """
-    return params.position_gain_per_s * physics_dt_s
 
 
 class ServoBank:

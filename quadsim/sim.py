@@ -38,7 +38,7 @@ def _import_pybullet_quietly():
 pb = _import_pybullet_quietly()
 
 from .robot import JOINT_NAMES, LEG_NAMES, Robot
-from .servo import proportional_band_rad, servo_torque_nm, ServoParams, motor_position_gain
+from .servo import ServoParams, proportional_band_rad, servo_torque_nm
 from .urdfgen import URDF_FILE
 
 # Default physics rate, Hz: the lowest rate whose turn figures are within 5 % of the finest rate
@@ -187,7 +187,7 @@ class Sim:
         self._child_links = list(range(pb.getNumJoints(b, physicsClientId=c)))
 
     def _set_dynamics(self, mass_scale: float) -> None:
-        c, b, f = self.cid, self.body, self.floor
+        c, b = self.cid, self.body
         masses = []
         for li in self.all_links:
             info = pb.getDynamicsInfo(b, li, physicsClientId=c)

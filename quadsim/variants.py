@@ -3,9 +3,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import yaml
-
 from .errors import InputError
+from .fileio import read_yaml
 from .gait import DEFAULT_GAIT_FILE, GaitParams, load_gait_params, params_from_mapping
 from .robot import REPO_ROOT
 
@@ -15,12 +14,7 @@ VARIANTS_FILE = REPO_ROOT / "gaits" / "variants.yaml"
 def load_variants(path: str | Path = VARIANTS_FILE) -> dict[str, dict]:
     """Variant name -> {"description": str, "params": {overrides}} from a variants YAML file."""
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise InputError(str(path), "(file)", f"cannot read: {exc.strerror or exc}") from None
-    except yaml.YAMLError as exc:
-        raise InputError(str(path), "(file)", f"invalid YAML: {getattr(exc, 'problem', exc)}") from None
+    data = read_yaml(path)
     if not isinstance(data, dict) or not isinstance(data.get("variants"), dict):
         raise InputError(str(path), "variants", "must be a mapping of variant names")
     out = {}

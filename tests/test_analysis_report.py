@@ -9,7 +9,6 @@ import math
 import os
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from analysis.report import (GENERATOR, PLOT_FILES, build_report, render_plots, report_json, report_markdown,

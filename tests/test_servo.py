@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from quadsim.robot import default_robot
-from quadsim.servo import ServoBank, ServoParams, motor_position_gain, proportional_band_rad, servo_torque_nm
+from quadsim.servo import ServoBank, ServoParams, proportional_band_rad, servo_torque_nm
 from quadsim.sim import SUPPORTED_PHYSICS_HZ, Sim
 
 
@@ -70,11 +70,6 @@ def test_backlash_floats_inside_the_gap():
     target, force = bank.update(q0, meas)
     np.testing.assert_allclose(target, math.radians(1.0))
     np.testing.assert_allclose(force, p.stall_torque_nm)
-
-
-def test_motor_gain_scales_with_the_step():
-    p = _params()
-    assert motor_position_gain(p, 0.002) == pytest.approx(p.position_gain_per_s * 0.002)
 
 
 def _step_response(hz: float, leg: int, joint: int, step_deg: float = 60.0, deadband: bool = False):

@@ -1,6 +1,4 @@
 """Whole episodes in real pybullet: walking and turning results, determinism, the log contract, CLI."""
-import math
-
 import numpy as np
 import pytest
 

@@ -7,8 +7,6 @@ import yaml
 from quadsim.gait import GaitParams, load_gait_params
 from quadsim.tune import SEARCH_BOUNDS, episode_cost, params_from_vector, unreachable_ticks
 
-from .conftest import ROOT
-
 
 def test_tiny_search_end_to_end(cli, tmp_path):
     out = tmp_path / "tuned"

@@ -1,8 +1,6 @@
 """The generated URDF: where yourdfpy puts the feet, pybullet and check_urdf accept it, --check."""
-import math
 import shutil
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
