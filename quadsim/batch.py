@@ -25,6 +25,7 @@ from .errors import InputError
 from .fileio import read_yaml, write_atomic
 from .gait import DEFAULT_GAIT_FILE, GaitParams, load_gait_params, params_from_mapping
 from .scenarios import describe, draw_scenarios
+from .robot import REPO_ROOT
 from .variants import VARIANTS_FILE, load_variants
 
 EPISODES_FILE = "episodes.jsonl"
@@ -48,6 +49,7 @@ def load_variants_file(path: str | Path) -> list[Variant]:
 
         variants:                      # by list
           NAME: {description: ..., base: REGISTERED_NAME, params: {KEY: VALUE, ...}}
+          NAME2: {params_from: results/tuned-turn/tuned.yaml}   # a complete gait file
         include: [thesis, body_shift]  # registered variants (gaits/variants.yaml) by name
         grids:                         # by grid: one variant per combination
           - {name: PREFIX, base: REGISTERED_NAME, params: {KEY: [V1, V2], ...}}
@@ -85,10 +87,17 @@ def load_variants_file(path: str | Path) -> list[Variant]:
         field = f"variants.{name}"
         if not isinstance(spec, dict):
             raise InputError(src, field, "must be a mapping with 'params'")
-        bad = set(spec) - {"description", "base", "params"}
+        bad = set(spec) - {"description", "base", "params", "params_from"}
         if bad:
-            raise InputError(src, f"{field}.{sorted(bad)[0]}", "unknown key; expected description, base, params")
-        ov = {**base_of(spec, f"{field}.base"), **(spec.get("params") or {})}
+            raise InputError(src, f"{field}.{sorted(bad)[0]}",
+                             "unknown key; expected description, base, params, params_from")
+        whole = {}
+        if "params_from" in spec:
+            gait_file = REPO_ROOT / str(spec["params_from"])
+            if not gait_file.is_file():
+                raise InputError(src, f"{field}.params_from", f"no such gait file: {spec['params_from']}")
+            whole = load_gait_params(gait_file).to_dict()
+        ov = {**base_of(spec, f"{field}.base"), **whole, **(spec.get("params") or {})}
         out.append(Variant(str(name), str(spec.get("description", "")),
                            params_from_mapping(ov, src, base=defaults, prefix=f"{field}.params."), ov))
     for gi, grid in enumerate(data.get("grids") or []):

@@ -12,7 +12,11 @@ VARIANTS_FILE = REPO_ROOT / "gaits" / "variants.yaml"
 
 
 def load_variants(path: str | Path = VARIANTS_FILE) -> dict[str, dict]:
-    """Variant name -> {"description": str, "params": {overrides}} from a variants YAML file."""
+    """Variant name -> {"description": str, "params": {overrides}} from a variants YAML file.
+
+    A variant gives ``params`` (overrides over gaits/default.yaml) or ``params_from`` (a complete gait
+    file, e.g. a tuned.yaml, repo-relative), so a tuned gait is registered without copying it.
+    """
     path = Path(path)
     data = read_yaml(path)
     if not isinstance(data, dict) or not isinstance(data.get("variants"), dict):
@@ -22,7 +26,17 @@ def load_variants(path: str | Path = VARIANTS_FILE) -> dict[str, dict]:
     for name, spec in data["variants"].items():
         if not isinstance(spec, dict):
             raise InputError(str(path), f"variants.{name}", "must be a mapping")
-        params = spec.get("params", {}) or {}
+        bad = set(spec) - {"description", "params", "params_from"}
+        if bad:
+            raise InputError(str(path), f"variants.{name}.{sorted(bad)[0]}",
+                             "unknown key; expected description, params or params_from")
+        if "params_from" in spec:
+            src = REPO_ROOT / str(spec["params_from"])
+            if not src.is_file():
+                raise InputError(str(path), f"variants.{name}.params_from", f"no such gait file: {spec['params_from']}")
+            params = load_gait_params(src).to_dict()
+        else:
+            params = spec.get("params", {}) or {}
         params_from_mapping(params, str(path), base=base, prefix=f"variants.{name}.params.")
         out[str(name)] = {"description": str(spec.get("description", "")), "params": dict(params)}
     return out
