@@ -15,3 +15,6 @@ variants:
   small_turn:
     description: at most 22.5 deg per turn cycle instead of 45
     params: {max_turn_at_once_deg: 22.5}
+  sag_compensated:
+    description: the thesis' gait with each stance leg commanded past its planned sag (quadsim/sag.py)
+    params: {sag_compensation: 1.0}
