@@ -40,7 +40,16 @@ SEARCH_START = {"body_shift_mm": 22.0, "max_turn_at_once_deg": 30.0, "belly_y_mm
 # What the tuned turn must achieve (issue 5), in one file shared with the committed comparison.
 TURN_PASS_FILE = REPO_ROOT / "gaits" / "turn_pass.yaml"
 UNREACHABLE_COST = 100.0
-NOMINAL_WEIGHT = 0.8
+
+
+def lexicographic_score(costs: list[float], nominal_passes: bool) -> float:
+    """Lower is better. A gait that passes on the nominal robot (scenario 0) always beats one that
+    does not; among those that do, the drawn scenarios decide; among those that do not, the nominal
+    robot's shortfall does. Scores: [0, 0.5) when the nominal passes, > 1 when it does not."""
+    m = float(np.mean(costs[1:])) if len(costs) > 1 else 0.0
+    if nominal_passes:
+        return 0.5 * m / (1.0 + m)
+    return 1.0 + costs[0] + 0.1 * m / (1.0 + m)
 
 
 def tune_thresholds():
@@ -107,8 +116,7 @@ def evaluate(params: GaitParams, scenarios: list[dict], gait: str, amount: float
         results.append(run_task(task, th))
     costs = [episode_cost(r["summary"]) if r["status"] == "ok" else 10.0 for r in results]
     passed = sum(1 for r in results if r["status"] == "ok" and r["summary"]["verdict"] == "pass")
-    # The nominal robot (scenario 0) must pass first: it weighs 80 %, the drawn imperfections 20 %.
-    score = costs[0] if len(costs) == 1 else NOMINAL_WEIGHT * costs[0] + (1.0 - NOMINAL_WEIGHT) * float(np.mean(costs[1:]))
+    score = lexicographic_score(costs, results[0]["status"] == "ok" and results[0]["summary"]["verdict"] == "pass")
     return {"score": float(score), "unreachable_ticks": 0, "results": results, "passed": passed}
 
 
@@ -251,7 +259,8 @@ def tune_report_md(record: dict, scenarios: list[dict]) -> str:
              f"# Tuned {record['gait']} gait vs `thesis` ({record['amount']:g} deg)", "",
              f"Search: differential evolution over {len(record['bounds'])} parameters, "
              f"{record['evaluations']} candidates x {record['scenarios']} scenarios, seed {record['seed']}; "
-             f"score = {NOMINAL_WEIGHT:g} x the nominal robot's cost + {1 - NOMINAL_WEIGHT:g} x the other scenarios' mean. "
+             "a candidate that passes on the nominal robot always scores better than one that does not "
+             "(below 0.5 against above 1), the other scenarios rank the rest. "
              f"Pass (gaits/turn_pass.yaml) = min margin >= {th['min_stability_margin_mm']:g} mm, slip per stance phase <= "
              f"{th['max_slip_mm_per_stance_phase']:g} mm, yaw within {th['max_yaw_error_deg']:g} deg, "
              "no body contact, no tipping.", "",

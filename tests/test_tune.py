@@ -58,3 +58,11 @@ def test_tune_check_rerenders_without_simulating(cli, tmp_path):
     md.write_text(md.read_text() + "edited\n")
     r = cli("tune", "turn", "--out", out, "--check")
     assert r.returncode == 1 and "report.md: stale" in r.stderr
+
+
+def test_a_nominal_pass_always_wins():
+    from quadsim.tune import lexicographic_score
+
+    assert lexicographic_score([0.1, 50.0, 80.0], True) < lexicographic_score([0.6, 0.0, 0.0], False)
+    assert lexicographic_score([0.0, 1.0], True) < lexicographic_score([0.0, 2.0], True) < 0.5
+    assert 1.0 < lexicographic_score([0.5, 9.0], False) < lexicographic_score([0.9, 0.0], False)
