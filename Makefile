@@ -47,7 +47,7 @@ report: setup
 COMPARE_ARGS := gaits/variants.yaml --gait turn --amount 360 --scenarios 20 --thresholds gaits/turn_pass.yaml --out results/compare-turn
 results: report
 	$(BIN)/quadsim report straight --variant thesis --out results/straight-thesis
-	$(BIN)/quadsim tune turn --out results/tuned-turn --budget 42 --scenarios 3 --amount 360
+	$(BIN)/quadsim tune turn --out results/tuned-turn --budget 28 --scenarios 3 --amount 360
 	$(BIN)/quadsim compare $(COMPARE_ARGS)
 	$(BIN)/python benchmarks/timestep_study.py
 
