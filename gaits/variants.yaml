@@ -18,3 +18,6 @@ variants:
   sag_compensated:
     description: the thesis' gait with each stance leg commanded past its planned sag (quadsim/sag.py)
     params: {sag_compensation: 1.0}
+  tuned:
+    description: found by `quadsim tune turn` (body shift, sag compensation, slower and smaller steps)
+    params_from: results/tuned-turn/tuned.yaml

@@ -1,0 +1,50 @@
+"""The variant registry: overrides, complete gait files, bad entries."""
+import pytest
+import yaml
+
+from quadsim.errors import InputError
+from quadsim.gait import GaitParams, load_gait_params
+from quadsim.variants import VARIANTS_FILE, load_variants, resolve_params
+
+from .conftest import ROOT
+
+
+def _registry(tmp_path, variants):
+    f = tmp_path / "v.yaml"
+    f.write_text(yaml.safe_dump({"variants": variants}))
+    return f
+
+
+def test_registered_variants_are_what_the_issue_asks_for():
+    reg = load_variants()
+    assert list(reg)[0] == "thesis" and reg["thesis"]["params"] == {}
+    assert {"thesis", "body_shift", "diagonal_order", "small_turn"} <= set(reg)
+    assert resolve_params("thesis") == GaitParams()
+    assert resolve_params("body_shift").body_shift_mm > 0
+    assert resolve_params("small_turn").max_turn_at_once_rad < GaitParams().max_turn_at_once_rad
+    assert resolve_params("diagonal_order").turn_leg_order != GaitParams().turn_leg_order
+
+
+def test_tuned_variant_is_the_committed_tuned_gait():
+    reg = yaml.safe_load(VARIANTS_FILE.read_text())["variants"]
+    if "tuned" not in reg:
+        pytest.fail("gaits/variants.yaml registers no `tuned` variant")
+    tuned_file = ROOT / reg["tuned"]["params_from"]
+    assert resolve_params("tuned") == load_gait_params(tuned_file)
+
+
+def test_params_from_a_gait_file(tmp_path):
+    f = _registry(tmp_path, {"mine": {"params_from": "gaits/default.yaml"}})
+    assert load_variants(f)["mine"]["params"] == GaitParams().to_dict()
+
+
+@pytest.mark.parametrize("spec,field,problem", [
+    ({"params_from": "gaits/nope.yaml"}, "variants.x.params_from", "no such gait file"),
+    ({"parms": {}}, "variants.x.parms", "unknown key"),
+    ({"params": {"leg_lift_mm": -1}}, "variants.x.params.leg_lift_mm", "outside its bounds"),
+])
+def test_bad_registry_entries(tmp_path, spec, field, problem):
+    f = _registry(tmp_path, {"x": spec})
+    with pytest.raises(InputError) as exc:
+        load_variants(f)
+    assert str(exc.value).startswith(f"{f}: {field}: ") and problem in str(exc.value)
