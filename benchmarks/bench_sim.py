@@ -43,16 +43,19 @@ def raw(targets: np.ndarray, hz: float, stand_q: np.ndarray) -> float:
         sim.reset_state([0, 0, (-feet[:, 1].mean() + robot.foot_radius_mm) / 1000.0], 0.0, stand_q)
         c, b, joints = sim.cid, sim.body, sim.joint_indices
         sv = sim.servo
-        f, band, w0, td = sv.stall_torque_nm, proportional_band_rad(sv), sv.no_load_speed_rad_s, sv.derivative_time_s
-        plan = [(t.reshape(-1), steps_in_tick(k, hz)) for k, t in enumerate(targets)]
+        f, td = sv.stall_torque_nm, sv.derivative_time_s
+        hdb, ib, iw = 0.5 * sv.deadband_rad, 1.0 / proportional_band_rad(sv), 1.0 / sv.no_load_speed_rad_s
+        plan = [(t.reshape(-1).tolist(), steps_in_tick(k, hz)) for k, t in enumerate(targets)]
         t0 = time.perf_counter()
         for tgt, n in plan:
             for _ in range(n):
-                st = pb.getJointStates(b, joints, physicsClientId=c)
-                q = np.fromiter((s[0] for s in st), float, 12)
-                w = np.fromiter((s[1] for s in st), float, 12)
-                tau = f * (np.clip((tgt - q - td * w) / band, -1.0, 1.0) - w / w0)
-                pb.setJointMotorControlArray(b, joints, pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=c)
+                tau = []
+                for (q, w, _f, _m), t in zip(pb.getJointStates(b, joints, physicsClientId=c), tgt):
+                    e = t - q - td * w
+                    d = (abs(e) - hdb) * ib
+                    d = 0.0 if d <= 0.0 else (1.0 if d >= 1.0 else d)
+                    tau.append(f * ((d if e >= 0.0 else -d) - w * iw))
+                pb.setJointMotorControlArray(b, joints, pb.TORQUE_CONTROL, forces=tau, physicsClientId=c)
                 pb.stepSimulation(physicsClientId=c)
         return time.perf_counter() - t0
     finally:

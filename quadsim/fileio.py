@@ -62,7 +62,8 @@ def read_yaml(path: str | Path):
     except OSError as exc:
         raise InputError(str(path), "(file)", f"cannot read: {exc.strerror or exc}") from None
     try:
-        return yaml.safe_load(text)
+        # LibYAML when the wheel has it: parsing the gait and variant files is part of every episode.
+        return yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark else "(file)"

@@ -67,9 +67,8 @@ def servo_torque_nm(target, q, omega, tau_max, band_rad: float, omega0: float, d
     Arrays of any matching shape, rad and rad/s.
     """
     e = target - q - derivative_s * omega
-    if deadband_rad > 0.0:
-        e = np.sign(e) * np.maximum(np.abs(e) - 0.5 * deadband_rad, 0.0)
-    return tau_max * (np.clip(e / band_rad, -1.0, 1.0) - omega / omega0)
+    drive = np.minimum(np.maximum((np.abs(e) - 0.5 * deadband_rad) / band_rad, 0.0), 1.0)
+    return tau_max * (np.copysign(drive, e) - omega / omega0)
 
 
 def proportional_band_rad(params: ServoParams) -> float:

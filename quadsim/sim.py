@@ -38,7 +38,7 @@ def _import_pybullet_quietly():
 pb = _import_pybullet_quietly()
 
 from .robot import JOINT_NAMES, LEG_NAMES, Robot
-from .servo import ServoParams, proportional_band_rad, servo_torque_nm
+from .servo import ServoParams, proportional_band_rad
 from .urdfgen import URDF_FILE
 
 # Default physics rate, Hz: the lowest rate whose turn figures are within 5 % of the finest rate
@@ -245,17 +245,26 @@ class Sim:
         _set_dynamics) keeps this explicit law stable at 1 kHz and above.
         """
         b, c, J = self.body, self.cid, self.joint_indices
-        target, tau_max, band, w0 = self._target, self._tau_max, self._band, self._vmax
-        td, db = self._derivative_s, self.servo.deadband_rad
+        if n <= 0:
+            return
+        if self._target is None:
+            for _ in range(n):
+                pb.stepSimulation(physicsClientId=c)
+            return
+        # servo_torque_nm, inlined in plain Python (twelve floats: cheaper than numpy's call overhead)
+        # because it runs at every physics step; tests check that both agree.
+        td, hdb, ib, iw = self._derivative_s, 0.5 * self.servo.deadband_rad, 1.0 / self._band, 1.0 / self._vmax
+        law = list(zip(self._target.tolist(), self._tau_max.tolist()))
         for _ in range(n):
-            if target is not None:
-                st = pb.getJointStates(b, J, physicsClientId=c)
-                q = np.fromiter((s[0] for s in st), float, 12)
-                w = np.fromiter((s[1] for s in st), float, 12)
-                tau = servo_torque_nm(target, q, w, tau_max, band, w0, td, db)
-                pb.setJointMotorControlArray(b, J, pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=c)
-                self._last_torque = tau
+            tau = []
+            for (q, w, _f, _m), (t, m) in zip(pb.getJointStates(b, J, physicsClientId=c), law):
+                e = t - q - td * w
+                d = (abs(e) - hdb) * ib
+                d = 0.0 if d <= 0.0 else (1.0 if d >= 1.0 else d)
+                tau.append(m * ((d if e >= 0.0 else -d) - w * iw))
+            pb.setJointMotorControlArray(b, J, pb.TORQUE_CONTROL, forces=tau, physicsClientId=c)
             pb.stepSimulation(physicsClientId=c)
+        self._last_torque = np.array(tau)
 
     # ---- named quantities ----------------------------------------------------------------------
     def base_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -275,8 +284,9 @@ class Sim:
         # Torque control: the applied torque is the servo model's own output of the last step.
         return a[:, 0].reshape(4, 3), a[:, 1].reshape(4, 3), self._last_torque.reshape(4, 3).copy()
 
-    def link_states(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(whole-robot CoM (3,) m, foot origins (4, 3) m, foot velocities (4, 3) m/s), world frame."""
+    def link_states(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(whole-robot CoM (3,) m, foot origins (4, 3) m, foot velocities (4, 3) m/s, foot orientations
+        (4, 4) quaternion xyzw), world frame; one pybullet query for all links."""
         c, b = self.cid, self.body
         ls = pb.getLinkStates(b, self._child_links, computeLinkVelocity=1, physicsClientId=c)
         com_base = pb.getBasePositionAndOrientation(b, physicsClientId=c)[0]
@@ -284,12 +294,8 @@ class Sim:
         com = self.link_masses_kg @ coms / self.total_mass_kg
         feet = np.array([ls[li][4] for li in self.foot_links])
         vel = np.array([ls[li][6] for li in self.foot_links])
-        return com, feet, vel
-
-    def foot_quats(self) -> np.ndarray:
-        """Foot link orientations (4, 4), quaternion xyzw, world frame (the rolling of the round tips)."""
-        ls = pb.getLinkStates(self.body, self.foot_links, physicsClientId=self.cid)
-        return np.array([s[5] for s in ls])
+        quat = np.array([ls[li][5] for li in self.foot_links])
+        return com, feet, vel, quat
 
     def contacts(self, foot_pos_m: np.ndarray | None = None) -> tuple[FootContacts, np.ndarray]:
         """Per-foot contacts and the (L,) bool contact flags of the other links with the floor

@@ -24,3 +24,22 @@ def test_check_names_a_stale_file_and_writes_nothing(cli, tmp_path):
     assert r.returncode == 1
     assert "report.md: stale" in r.stderr and "report.json" not in r.stderr
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+
+
+def test_committed_comparison_matches_its_inputs(cli):
+    """results/compare-turn holds every (variant, scenario) episode of today's registry and inputs."""
+    r = cli("compare", "gaits/variants.yaml", "--gait", "turn", "--amount", 360, "--scenarios", 20,
+            "--thresholds", "gaits/turn_pass.yaml", "--out", ROOT / "results" / "compare-turn", "--check")
+    assert r.returncode == 0, r.stderr
+
+
+def test_committed_tuned_gait_is_current_and_passes_on_the_nominal_robot(cli):
+    import yaml
+
+    out = ROOT / "results" / "tuned-turn"
+    assert cli("tune", "turn", "--out", out, "--check").returncode == 0
+    rec = yaml.safe_load((out / "tuned.yaml").read_text())
+    nominal = next(e for e in rec["after"]["episodes"] if e["scenario"] == 0)
+    assert nominal["verdict"] == "pass" and rec["amount"] == 360.0
+    assert nominal["min_stability_margin_mm"] >= 15.0 and nominal["max_slip_mm_per_stance_phase"] <= 1.0
+    assert abs(nominal["yaw_error_deg"]) <= 5.0 and not nominal["belly_contact"]

@@ -133,3 +133,23 @@ def test_with_the_deadband_the_step_settles_within_half_of_it(leg, joint):
     assert 0.07 <= t[np.argmax(y >= 54.0)] <= 0.11
     assert abs(y[-1] - 60.0) <= half_deg + 0.1
     assert y.max() <= 60.0 + half_deg
+
+
+def test_the_simulator_applies_exactly_the_servo_law():
+    """Sim.step inlines servo_torque_nm for speed; both must give the same torques."""
+    robot = default_robot()
+    sim = Sim(robot, physics_hz=1000.0, fixed_base=True, base_pos_m=(0.0, 0.0, 0.5))
+    try:
+        sim.reset_state([0.0, 0.0, 0.5], 0.0, np.zeros((4, 3)))
+        target = np.linspace(-0.3, 0.3, 12).reshape(4, 3)
+        force = np.full((4, 3), robot.servo.stall_torque_nm)
+        sim.command_servos(target, force)
+        for _ in range(5):
+            q, w, _ = sim.joint_state()
+            sim.step(1)
+            p = sim.servo
+            want = servo_torque_nm(target, q, w, force, proportional_band_rad(p), p.no_load_speed_rad_s,
+                                   p.derivative_time_s, p.deadband_rad)
+            np.testing.assert_allclose(sim.joint_state()[2], want, rtol=1e-12, atol=1e-15)
+    finally:
+        sim.close()

@@ -36,7 +36,7 @@ def _stand(q, seconds=1.0, hz=DEFAULT_PHYSICS_HZ, **kw):
             sim.command_servos(target, force)
             sim.step(steps_in_tick(tick, hz))
         pos, quat, lin, ang = sim.base_state()
-        com, feet_w, _ = sim.link_states()
+        com, feet_w, _, _ = sim.link_states()
         fc, other = sim.contacts(feet_w)
         return dict(predicted_mm=predicted_mm, rigid_mm=rigid_mm, z_mm=pos[2] * 1000.0, pos=pos, lin=lin, fc=fc, other=other,
                     com=com, feet=feet_w, mass=sim.total_mass_kg, names=sim.other_link_names)
