@@ -17,7 +17,7 @@ def register(sub) -> None:
                    help="gait parameter YAML (default: gaits/default.yaml)")
     r.add_argument("--check", action="store_true", help="exit 1 if a committed header is stale; write nothing")
     r.set_defaults(func=run_regen)
-    v = fsub.add_parser("vectors", help="generate the FK/IK/servo and protocol test vectors of the C tests")
+    v = fsub.add_parser("vectors", help="generate the FK/IK/servo, sag-compensation and protocol test vectors of the C tests")
     add_robot_arg(v)
     v.add_argument("--check", action="store_true", help="exit 1 if a committed vectors file is stale; write nothing")
     v.set_defaults(func=run_vectors)
