@@ -31,8 +31,9 @@ def test_high_friction_turn_achieves_90_deg(episodes):
 
 
 # Pinned at the default friction (0.4) and rate (1 kHz), so a regression shows. Measured with the
-# compliant servo model: straight 103.6 mm; turn 81.5 deg (the feet slip: the thesis' turn under-turns).
-@pytest.mark.parametrize("gait,value,tol", [("straight", 103.6, 3.0), ("turn", 81.5, 3.0)])
+# compliant servo model with its deadband: straight 103.6 mm; turn 78.8 deg (the feet slip: the thesis' turn
+# under-turns).
+@pytest.mark.parametrize("gait,value,tol", [("straight", 103.6, 3.0), ("turn", 78.8, 3.0)])
 def test_default_friction_results_are_pinned(episodes, gait, value, tol):
     s = summarize_episode(episodes[(gait, None)])
     assert s["achieved"] == pytest.approx(value, abs=tol), s
