@@ -15,7 +15,7 @@ import numpy as np
 import yaml
 
 from . import kinematics
-from .batch import run_task
+from .batch import Variant, make_tasks, run_task
 from .fileio import write_atomic
 from .gait import DEFAULT_GAIT_FILE, GaitParams, WalkScript, load_gait_params, params_from_mapping
 from .robot import REPO_ROOT, default_robot
@@ -108,12 +108,8 @@ def evaluate(params: GaitParams, scenarios: list[dict], gait: str, amount: float
         return {"score": UNREACHABLE_COST + unreachable / 100.0, "unreachable_ticks": unreachable,
                 "results": [], "passed": 0}
     th = tune_thresholds()
-    results = []
-    for s in scenarios:
-        task = {"key": f"candidate#{s['index']}", "hash": "", "variant": "candidate", "params": params.to_dict(),
-                "scenario": s, "gait": gait, "amount": amount, "seed": seed, "physics_hz": physics_hz,
-                "robot_file": None}
-        results.append(run_task(task, th))
+    candidate = Variant("candidate", "", params, {})
+    results = [run_task(t, th) for t in make_tasks([candidate], scenarios, gait, amount, seed, physics_hz)]
     costs = [episode_cost(r["summary"]) if r["status"] == "ok" else 10.0 for r in results]
     passed = sum(1 for r in results if r["status"] == "ok" and r["summary"]["verdict"] == "pass")
     score = lexicographic_score(costs, results[0]["status"] == "ok" and results[0]["summary"]["verdict"] == "pass")
