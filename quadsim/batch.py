@@ -14,6 +14,7 @@ import json
 import math
 import os
 import statistics
+import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -230,9 +231,34 @@ def run_batch(tasks: list[dict], out_dir: str | Path, *, workers: int = 2, sched
     return [done[t["key"]] for t in tasks]
 
 
+def planned_duration_s(task: dict) -> float:
+    """Simulated seconds of a task's gait (every WalkScript action lasts one step time), from the
+    plan alone; inf when the task cannot be planned, so it is run early and fails early."""
+    from .gait import WalkScript
+
+    try:
+        params = params_from_mapping(task["params"], f"task {task['key']}")
+        ws = WalkScript(params)
+        if task["gait"] == "turn":
+            ws.add_turn(math.radians(float(task["amount"])))
+        else:
+            ws.add_walk_straight(float(task["amount"]))
+        return len(ws.script) * params.step_time_s * float(task.get("physics_hz") or 1.0)
+    except Exception:  # noqa: BLE001 - only an ordering key; run_task reports the real error
+        return math.inf
+
+
+def longest_first(tasks: list[dict]) -> list[dict]:
+    """Tasks by decreasing planned duration (stable), so no worker is left with a long episode at the
+    end while the others idle (the longest-processing-time rule). Results are keyed, not ordered."""
+    return sorted(tasks, key=planned_duration_s, reverse=True)
+
+
 def _execute(tasks: list[dict], workers: int, scheduler: str | None, runner):
     if not tasks:
         return
+    if scheduler or workers > 1:
+        tasks = longest_first(tasks)
     if scheduler:
         try:
             from distributed import Client, as_completed
@@ -250,8 +276,13 @@ def _execute(tasks: list[dict], workers: int, scheduler: str | None, runner):
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor, as_completed as fut_completed
 
-    # spawn: workers start clean (no inherited pybullet state) on every platform.
-    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+    # fork on Linux: a worker starts in milliseconds with this process' imports (each episode opens
+    # its own pybullet client, none is shared); spawn elsewhere, where fork is unsafe or missing.
+    if sys.platform == "linux":
+        from . import episode  # noqa: F401 - imported once here, inherited by every worker
+        import analysis.report  # noqa: F401
+    ctx = mp.get_context("fork" if sys.platform == "linux" else "spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
         futs = [pool.submit(runner, t) for t in tasks]
         for f in fut_completed(futs):
             yield f.result()

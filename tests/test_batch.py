@@ -214,3 +214,17 @@ def test_check_mode_runs_nothing_and_catches_staleness(reference, tmp_path):
     r = _cli("compare", f, "--gait", "turn", "--amount", AMOUNT, "--scenarios", 3, "--check", "--out", out)
     assert r.returncode == 1 and "thesis#2 missing" in r.stderr
     assert (out / EPISODES_FILE).read_bytes() == before
+
+
+def test_parallel_runs_put_the_longest_planned_episode_first(tmp_path):
+    vf = _vf(tmp_path, {"variants": {"thesis": {"params": {}}, "slow": {"params": {"speed_steps_per_s": 0.5}},
+                                      "small": {"base": "small_turn", "params": {}}}})
+    scns = draw_scenarios(1, seed=0)
+    tasks = batch.make_tasks(load_variants_file(vf), scns, "turn", 90.0, 0)
+    tasks.append({**tasks[0], "key": "broken#0", "params": {"speed_steps_per_s": "fast"}})
+    by = {t["key"]: t for t in tasks}
+    # 90 deg: thesis 2 cycles x 5 actions x 0.5 s; 22.5 deg cycles 4 x 5 x 0.5 s; half speed 2 x 5 x 2 s
+    assert batch.planned_duration_s(by["thesis#0"]) == pytest.approx(5.0)
+    assert batch.planned_duration_s(by["small#0"]) == pytest.approx(10.0)
+    assert batch.planned_duration_s(by["slow#0"]) == pytest.approx(20.0)
+    assert [t["key"] for t in batch.longest_first(tasks)] == ["broken#0", "slow#0", "small#0", "thesis#0"]
