@@ -25,7 +25,7 @@ import yaml
 from .errors import InputError
 from .fileio import read_yaml, write_atomic
 from .gait import DEFAULT_GAIT_FILE, GaitParams, load_gait_params, params_from_mapping
-from .scenarios import describe, draw_scenarios
+from .scenarios import describe, describe_ranges, draw_scenarios, load_ranges
 from .robot import REPO_ROOT
 from .variants import VARIANTS_FILE, load_variants
 
@@ -355,7 +355,7 @@ def summary_csv(rows: list[dict]) -> str:
 
 
 def summary_md(rows: list[dict], variants: list[Variant], scenarios: list[dict], gait: str, amount: float,
-               results: list[dict], source: str, thresholds_file=None) -> str:
+               results: list[dict], source: str, thresholds_file=None, ranges_file=None) -> str:
     unit = "deg" if gait == "turn" else "dm"
     crit = (f"pass criteria from `{Path(thresholds_file).name}`" if thresholds_file is not None
             else "the report's default pass criteria")
@@ -378,7 +378,8 @@ def summary_md(rows: list[dict], variants: list[Variant], scenarios: list[dict],
     for v in variants:
         ov = ", ".join(f"{k}={v.overrides[k]}" for k in sorted(v.overrides)) or "defaults"
         lines.append(f"- `{v.name}`: {v.description or '-'} ({ov})")
-    lines += ["", "## Scenarios", ""]
+    origin = f"`{Path(ranges_file).name}`" if ranges_file is not None else "issue 5's defaults"
+    lines += ["", "## Scenarios", "", f"Drawn within {describe_ranges(load_ranges(ranges_file))} ({origin}).", ""]
     for s in scenarios:
         lines.append(f"- {s['index']}: {describe(s)}")
     failed = [r for r in results if r["status"] != "ok"]
@@ -388,7 +389,7 @@ def summary_md(rows: list[dict], variants: list[Variant], scenarios: list[dict],
     return "\n".join(lines) + "\n"
 
 
-def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, thresholds_file):
+def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, thresholds_file, ranges_file=None):
     variants = load_variants_file(variants_file)
     th = None
     if thresholds_file is not None:
@@ -397,43 +398,45 @@ def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, threshold
         th = load_thresholds(thresholds_file).as_dict()
     if amount is None:
         amount = 90.0 if gait == "turn" else 1.0
-    scns = draw_scenarios(scenarios, seed)
+    scns = draw_scenarios(scenarios, seed, load_ranges(ranges_file))
     tasks = make_tasks(variants, scns, gait, float(amount), seed, physics_hz, thresholds=th)
     return variants, float(amount), scns, tasks
 
 
-def _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file) -> dict:
+def _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file,
+                   ranges_file=None) -> dict:
     return {"summary.csv": summary_csv(rows),
             "summary.md": summary_md(rows, variants, scns, gait, amount, results, Path(variants_file).name,
-                                     thresholds_file)}
+                                     thresholds_file, ranges_file)}
 
 
 def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount: float | None = None,
             scenarios: int = 1, seed: int = 0, workers: int = 2, scheduler: str | None = None,
             physics_hz: float | None = None, progress: bool = True, runner=run_task,
-            thresholds_file: str | Path | None = None) -> list[dict]:
-    """The whole ``quadsim compare`` job; returns the ranked summary rows."""
+            thresholds_file: str | Path | None = None, ranges_file: str | Path | None = None) -> list[dict]:
+    """The whole ``quadsim compare`` job; returns the ranked summary rows. ``ranges_file``: scenario
+    ranges (see :func:`quadsim.scenarios.load_ranges`), None for issue 5's."""
     variants, amount, scns, tasks = _prepare(variants_file, gait, amount, scenarios, seed, physics_hz,
-                                             thresholds_file)
+                                             thresholds_file, ranges_file)
     results = run_batch(tasks, out_dir, workers=workers, scheduler=scheduler, progress=progress, runner=runner)
     rows = summarise(results, variants)
     out = Path(out_dir)
     for name, text in _summary_files(rows, variants, scns, gait, amount, results, variants_file,
-                                     thresholds_file).items():
+                                     thresholds_file, ranges_file).items():
         write_atomic(out / name, text)
     return rows
 
 
 def stale_compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount: float | None = None,
                   scenarios: int = 1, seed: int = 0, physics_hz: float | None = None,
-                  thresholds_file: str | Path | None = None) -> list[str]:
+                  thresholds_file: str | Path | None = None, ranges_file: str | Path | None = None) -> list[str]:
     """Why a committed comparison is stale, without running anything: episodes missing or made from
     other inputs (a variant, scenario, threshold or the code's task hash changed), or summaries that
     differ from the episodes'. Empty when current."""
     from .fileio import is_stale
 
     variants, amount, scns, tasks = _prepare(variants_file, gait, amount, scenarios, seed, physics_hz,
-                                             thresholds_file)
+                                             thresholds_file, ranges_file)
     out = Path(out_dir)
     done = read_results(out / EPISODES_FILE) if (out / EPISODES_FILE).exists() else {}
     why = [f"{out / EPISODES_FILE}: episode {t['key']} missing or made from other inputs"
@@ -442,5 +445,5 @@ def stale_compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, 
         return why
     results = [done[t["key"]] for t in tasks]
     rows = summarise(results, variants)
-    files = _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file)
+    files = _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file, ranges_file)
     return [f"{out / n}: differs from its episodes" for n, text in files.items() if is_stale(out / n, text)]

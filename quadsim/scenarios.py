@@ -13,10 +13,20 @@ A scenario is a plain JSON-serialisable dict that the episode runner applies:
 
 Nominal values leave the robot exactly as in ``urdf/robot.yaml`` (friction ``None`` means the
 robot file's / command line's friction).
+
+The ranges default to issue 5's (:data:`RANGES`). A scenario ranges file (YAML, ``key: [low, high]``,
+any subset of :data:`RANGES`' keys) narrows or widens them, e.g. servos calibrated to +-0.5 deg. The
+same seed gives the same uniform draws, so scenario i under other ranges is the same robot with its
+imperfections rescaled.
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
+from pathlib import Path
+
 import numpy as np
+
+from .errors import InputError
 
 RANGES = {
     "friction": (0.2, 0.8),
@@ -26,6 +36,58 @@ RANGES = {
     "torque_scale": (0.7, 1.0),
     "floor_bump_height_mm": (0.0, 3.0),
 }
+
+
+# What a ranges file may ask for: (lowest low, highest high), the physically meaningful span.
+RANGE_LIMITS = {
+    "friction": (0.05, 2.0),
+    "mass_scale": (0.3, 3.0),
+    "com_offset_mm": (-40.0, 40.0),
+    "assembly_error_deg": (-15.0, 15.0),
+    "torque_scale": (0.2, 1.5),
+    "floor_bump_height_mm": (0.0, 10.0),
+}
+
+
+def load_ranges(path: str | Path | None) -> dict:
+    """Scenario ranges: :data:`RANGES` with a ranges file's entries on top (None: the defaults).
+
+    Each entry is ``key: [low, high]`` with low <= high inside :data:`RANGE_LIMITS`; anything else is an
+    InputError naming the file and the key."""
+    ranges = dict(RANGES)
+    if path is None:
+        return ranges
+    from .fileio import read_yaml
+
+    src = str(path)
+    data = read_yaml(path)
+    if data is None:
+        return ranges
+    if not isinstance(data, Mapping):
+        raise InputError(src, "(top level)", "must be a mapping of scenario factor to [low, high]")
+    for key, value in data.items():
+        if key not in RANGES:
+            raise InputError(src, str(key), f"unknown scenario factor; known: {', '.join(RANGES)}")
+        ok = (isinstance(value, (list, tuple)) and len(value) == 2
+              and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value))
+        if not ok:
+            raise InputError(src, key, f"must be [low, high], two numbers, got {value!r}")
+        lo, hi = (float(v) for v in value)
+        if not (np.isfinite(lo) and np.isfinite(hi)):
+            raise InputError(src, key, "must be finite")
+        if lo > hi:
+            raise InputError(src, key, f"low {lo:g} is above high {hi:g}")
+        a, b = RANGE_LIMITS[key]
+        if lo < a or hi > b:
+            raise InputError(src, key, f"[{lo:g}, {hi:g}] is outside its bounds [{a:g}, {b:g}]")
+        ranges[key] = (lo, hi)
+    return ranges
+
+
+def describe_ranges(ranges: dict) -> str:
+    """One line: the span of every factor."""
+    units = {"com_offset_mm": " mm", "assembly_error_deg": " deg", "floor_bump_height_mm": " mm"}
+    return ", ".join(f"{k} {lo:g} to {hi:g}{units.get(k, '')}" for k, (lo, hi) in ranges.items())
 
 
 def nominal_scenario() -> dict:
@@ -42,18 +104,20 @@ def nominal_scenario() -> dict:
     }
 
 
-def draw_scenarios(count: int, seed: int = 0) -> list[dict]:
-    """``count`` scenarios; scenario 0 is nominal, the rest drawn from ``seed`` (same seed, same list).
+def draw_scenarios(count: int, seed: int = 0, ranges: dict | None = None) -> list[dict]:
+    """``count`` scenarios; scenario 0 is nominal, the rest drawn from ``seed`` (same seed, same list)
+    within ``ranges`` (default :data:`RANGES`; see :func:`load_ranges`).
 
     Scenario i > 0 is drawn from its own stream (seed, i), so the first K scenarios do not depend
     on how many are asked for.
     """
     if count < 1:
         raise ValueError("count must be >= 1")
+    spans = {**RANGES, **(ranges or {})}
     out = [nominal_scenario()]
     for i in range(1, count):
         rng = np.random.default_rng([int(seed), i])
-        u = lambda key, size=None: rng.uniform(*RANGES[key], size=size)  # noqa: E731
+        u = lambda key, size=None: rng.uniform(*spans[key], size=size)  # noqa: E731
         err = np.radians(u("assembly_error_deg", (4, 3)))
         com = u("com_offset_mm", 2)
         out.append({

@@ -6,6 +6,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 import yaml
 
@@ -195,6 +196,41 @@ def test_scenarios_seeded_and_nominal_first():
     for s in a[1:]:
         assert 0.2 <= s["friction"] <= 0.8 and 0.8 <= s["mass_scale"] <= 1.2 and 0.7 <= s["torque_scale"] <= 1.0
         assert max(abs(v) for row in s["assembly_error_rad"] for v in row) <= 0.0524
+
+
+def test_scenario_ranges_file_rescales_the_same_draw():
+    from quadsim.scenarios import RANGES, load_ranges
+
+    assert load_ranges(None) == RANGES
+    cal = load_ranges(ROOT / "gaits" / "scenarios_calibrated.yaml")
+    assert cal["assembly_error_deg"] == (-0.5, 0.5) and cal["friction"] == RANGES["friction"]
+    wide, narrow = draw_scenarios(6, seed=0), draw_scenarios(6, seed=0, ranges=cal)
+    assert narrow[0] == nominal_scenario()
+    for w, n in zip(wide[1:], narrow[1:]):
+        assert w["friction"] == n["friction"] and w["floor_seed"] == n["floor_seed"]
+        ew, en = np.array(w["assembly_error_rad"]), np.array(n["assembly_error_rad"])
+        assert np.abs(en).max() <= np.radians(0.5) and np.allclose(ew, 6.0 * en, atol=1e-5)
+
+
+@pytest.mark.parametrize("text,key,problem", [
+    ("wobble: [0, 1]\n", "wobble", "unknown scenario factor"),
+    ("friction: 0.3\n", "friction", "must be [low, high]"),
+    ("friction: [0.5, 0.3]\n", "friction", "is above high"),
+    ("assembly_error_deg: [-30, 3]\n", "assembly_error_deg", "outside its bounds"),
+    ("torque_scale: [low, 1]\n", "torque_scale", "two numbers"),
+    ("- 1\n", "(top level)", "must be a mapping"),
+])
+def test_bad_scenario_ranges_file_is_refused_before_anything_runs(small_file, tmp_path, text, key, problem):
+    rf = tmp_path / "ranges.yaml"
+    rf.write_text(text)
+    out = tmp_path / "out"
+    r = _cli("compare", small_file, "--out", out, "--scenario-ranges", rf)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    line = r.stderr.strip()
+    assert "\n" not in line and f"{rf}: {key}: " in line and problem in line, line
+    assert not out.exists()
+    r = _cli("tune", "turn", "--out", out, "--scenario-ranges", rf)
+    assert r.returncode == 2 and r.stderr.strip() == line and not out.exists()
 
 
 def test_check_mode_runs_nothing_and_catches_staleness(reference, tmp_path):

@@ -20,6 +20,9 @@ def register(sub) -> None:
                    help="send the episodes to a Dask distributed scheduler (extra quadsim[cluster])")
     p.add_argument("--thresholds", metavar="FILE", default=None,
                    help="pass criteria (YAML of analysis.thresholds names), e.g. gaits/turn_pass.yaml")
+    p.add_argument("--scenario-ranges", metavar="FILE", default=None,
+                   help="YAML of factor: [low, high] for the scenario draw (default: issue 5's ranges), "
+                        "e.g. gaits/scenarios_calibrated.yaml")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--check", action="store_true",
                    help="run nothing; exit 1 if DIR's episodes or summaries are not what these inputs give")
@@ -38,11 +41,15 @@ def run(args) -> int:
         from analysis.thresholds import load_thresholds
 
         load_thresholds(args.thresholds)
+    from ..scenarios import load_ranges
+
+    load_ranges(args.scenario_ranges)
     if args.check:
         from ..batch import stale_compare
 
         why = stale_compare(args.variants_file, args.gait, args.out, amount=args.amount, scenarios=args.scenarios,
-                            seed=args.seed, physics_hz=args.physics_hz, thresholds_file=args.thresholds)
+                            seed=args.seed, physics_hz=args.physics_hz, thresholds_file=args.thresholds,
+                            ranges_file=args.scenario_ranges)
         for line in why:
             print(f"{line}; regenerate with `quadsim compare` and the same arguments", file=sys.stderr)
         if not why:
@@ -50,7 +57,8 @@ def run(args) -> int:
         return 1 if why else 0
     rows = compare(args.variants_file, args.gait, args.out, amount=args.amount, scenarios=args.scenarios,
                    seed=args.seed, workers=args.workers, scheduler=args.scheduler, physics_hz=args.physics_hz,
-                   progress=not args.no_progress, thresholds_file=args.thresholds)
+                   progress=not args.no_progress, thresholds_file=args.thresholds,
+                   ranges_file=args.scenario_ranges)
     for r in rows:
         print(f"{r['rank']:>3}  {r['variant']:<40} pass {r['passed']}/{r['episodes']}  "
               f"worst margin {r['worst_margin_mm']:.1f} mm  worst slip/step {r['worst_slip_per_step_mm']:.2f} mm")

@@ -15,6 +15,8 @@ def register(sub) -> None:
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--params", metavar="FILE", default=None, help="base gait file (default gaits/default.yaml)")
     p.add_argument("--physics-hz", type=float, default=None)
+    p.add_argument("--scenario-ranges", metavar="FILE", default=None,
+                   help="YAML of factor: [low, high] for the scenario draw (default: issue 5's ranges)")
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--check", action="store_true",
                    help="run nothing; exit 1 if DIR/report.md or tuned.yaml differ from a rendering of DIR/tuned.yaml")
@@ -37,10 +39,13 @@ def run(args) -> int:
     for name in ("budget", "scenarios", "workers"):
         if getattr(args, name) < 1:
             raise InputError(f"--{name}", name, f"must be >= 1, got {getattr(args, name)}")
+    from ..scenarios import load_ranges
+
+    load_ranges(args.scenario_ranges)  # refuse a bad file before the search starts
     amount = args.amount if args.amount is not None else (360.0 if args.gait == "turn" else 1.0)
     rec = tune(args.out, gait=args.gait, amount=amount, budget=args.budget, scenarios=args.scenarios, seed=args.seed,
                workers=args.workers, physics_hz=args.physics_hz, params_file=args.params,
-               progress=not args.no_progress)
+               progress=not args.no_progress, ranges_file=args.scenario_ranges)
     b, a = rec["before"], rec["after"]
     print(f"thesis: passes {b['passed']}/{rec['scenarios']} scenarios, score {b['score']:.3f}")
     print(f"tuned:  passes {a['passed']}/{rec['scenarios']} scenarios, score {a['score']:.3f}")
