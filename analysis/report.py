@@ -6,8 +6,10 @@ JSON, the Markdown and the PNG plots, each atomically.
 
 Coordinates in the report: ground plane in mm, x forward at the start, y left (= 1000 * world xy);
 heights mm above the floor; angles deg; times s (the time of a sample, which ends its tick).
-The analysis starts at the first tick with a foot on the floor ("landed"), so a robot spawned a
-little above the floor is not reported as falling.
+The analysis starts when the robot has landed: the first tick with three feet supporting it (in
+contact or within the contact gap), or, if that never happens, the first tick with any foot on the
+floor. So a robot spawned a little above the floor is not reported as falling, nor, when its servo
+errors make one foot touch first, as tipping over that single foot during the landing.
 """
 from __future__ import annotations
 
@@ -23,7 +25,8 @@ from quadsim.fileio import write_atomic
 from . import slip as slip_mod
 from . import tipping
 from .stability import nesm_mm, static_margin_mm
-from .support import LEG_LABELS, ground_xy_mm, measured_support, planned_support, polygon_kind, unpad
+from .support import (LEG_LABELS, ground_xy_mm, measured_support, planned_support, polygon_kind, support_feet,
+                      unpad)
 from .thresholds import Thresholds
 
 GENERATOR = "quadsim report"
@@ -124,7 +127,8 @@ def _analyse(log, th: Thresholds) -> dict:
     margin = static_margin_mm(com_xy, verts, counts)
     planned_margin = static_margin_mm(com_xy, pverts, pcounts)
     contact = np.asarray(log.foot_contact, dtype=bool)
-    landed = np.flatnonzero(contact.any(axis=1))
+    standing = np.flatnonzero(support_feet(log, th.contact_gap_mm).sum(axis=1) >= 3)
+    landed = standing if len(standing) else np.flatnonzero(contact.any(axis=1))
     first = int(landed[0]) if len(landed) else n
     active = np.arange(n) >= first
     sl = slip_mod.analyse_slip(log, mu, th.slip_noise_floor_mm, th.min_normal_force_n)

@@ -35,6 +35,19 @@ def test_standing_square_passes_with_half_the_side_as_margin():
     assert s["min_nesm_mm"] == pytest.approx(60.0 * (math.sqrt(2.0) - 1.0), abs=0.01)
 
 
+def test_analysis_starts_when_three_feet_support_the_robot():
+    """Servo errors make one foot touch first at spawn; that landing is not a tip over that foot."""
+    log = _standing(30)
+    c, z = log.arrays["foot_contact"], log.arrays["foot_pos_m"]
+    c[:4] = [True, False, False, False]
+    z[:4, 1:, 2] += 0.004
+    s = build_report(log)["summary"]
+    assert s["min_stability_margin_mm"] == 60.0 and s["com_outside_support_s"] == 0.0
+    c[:] = False  # never landed: no margin at all
+    c[:, 0] = True
+    assert build_report(log)["summary"]["min_stability_margin_mm"] < 0.0
+
+
 def test_lift_from_the_square_stance_has_zero_margin_at_lift():
     ep = SyntheticEpisode()
     ep.stand(2).leg_step("RF", 6, to_xy_mm=(70.0, -50.0))
@@ -181,6 +194,6 @@ def test_analysis_never_imports_pybullet():
     import sys
 
     code = ("import sys, analysis.report, analysis.support, analysis.stability, analysis.slip, analysis.tipping, "
-            "analysis.thresholds, analysis.testing; print('pybullet' in sys.modules)")
+            "analysis.thresholds, analysis.testing, analysis.consistency; print('pybullet' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
