@@ -13,6 +13,7 @@ COMMAND_MODULES = (
     "quadsim.commands.urdf_cmd",
     "quadsim.commands.compare_cmd",
     "quadsim.commands.tune_cmd",
+    "quadsim.commands.robustness_cmd",
     "quadsim.commands.run_cmd",
     "quadsim.commands.firmware_cmd",
     "quadsim.commands.report_cmd",

@@ -7,3 +7,53 @@ from ..robot import DEFAULT_ROBOT_FILE
 def add_robot_arg(p) -> None:
     p.add_argument("--robot", metavar="FILE", default=str(DEFAULT_ROBOT_FILE),
                    help="robot description YAML (default: urdf/robot.yaml)")
+
+
+def add_batch_args(p, out_help: str, scenarios_default: int, scenarios_help: str) -> None:
+    """The arguments of a batch of (variant, scenario) episodes: compare and robustness."""
+    p.add_argument("variants_file", metavar="VARIANTS.yaml", help="variants by list or grid (see gaits/variants.yaml)")
+    p.add_argument("--gait", choices=("turn", "straight"), default="turn")
+    p.add_argument("--amount", type=float, default=None, help="deg for turn (default 90), dm for straight (default 1)")
+    p.add_argument("--out", metavar="DIR", required=True, help=out_help)
+    p.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
+    p.add_argument("--scenarios", type=int, default=scenarios_default, help=scenarios_help)
+    p.add_argument("--seed", type=int, default=0, help="seed of the scenario draw and the episodes")
+    p.add_argument("--physics-hz", type=float, default=None)
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
+                   help="send the episodes to a Dask distributed scheduler (extra quadsim[cluster])")
+    p.add_argument("--thresholds", metavar="FILE", default=None,
+                   help="pass criteria (YAML of analysis.thresholds names), e.g. gaits/turn_pass.yaml")
+    p.add_argument("--scenario-ranges", metavar="FILE", default=None,
+                   help="YAML of factor: [low, high] for the scenario draw (default: issue 5's ranges), "
+                        "e.g. gaits/scenarios_calibrated.yaml")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--check", action="store_true",
+                   help="run nothing; exit 1 if DIR's episodes or summaries are not what these inputs give")
+
+
+def check_batch_inputs(args) -> None:
+    """Refuse bad counts and bad input files before anything runs (InputError, exit 2)."""
+    from ..batch import load_variants_file
+    from ..errors import InputError
+    from ..scenarios import load_ranges
+
+    for name in ("scenarios", "workers"):
+        if getattr(args, name) < 1:
+            raise InputError(f"--{name}", name, f"must be >= 1, got {getattr(args, name)}")
+    load_variants_file(args.variants_file)
+    load_ranges(args.scenario_ranges)
+    if args.thresholds is not None:
+        from analysis.thresholds import load_thresholds
+
+        load_thresholds(args.thresholds)
+
+
+def report_check(why: list[str], out, command: str) -> int:
+    """Print a --check verdict: each stale reason on stderr, or "up to date"; returns the exit status."""
+    import sys
+
+    for line in why:
+        print(f"{line}; regenerate with `quadsim {command}` and the same arguments", file=sys.stderr)
+    if not why:
+        print(f"{out}: up to date")
+    return 1 if why else 0
