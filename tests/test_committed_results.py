@@ -33,6 +33,13 @@ def test_committed_comparison_matches_its_inputs(cli):
     assert r.returncode == 0, r.stderr
 
 
+def test_committed_robustness_study_matches_its_inputs(cli):
+    """results/robustness-turn: every group's episodes and the side-by-side summary are current."""
+    r = cli("robustness", "gaits/robustness.yaml", "--gait", "turn", "--amount", 360, "--scenarios", 20,
+            "--thresholds", "gaits/turn_pass.yaml", "--out", ROOT / "results" / "robustness-turn", "--check")
+    assert r.returncode == 0, r.stderr
+
+
 def test_committed_tuned_gait_is_current_and_passes_on_the_nominal_robot(cli):
     import yaml
 

@@ -44,7 +44,7 @@ bounds:
   sag_compensation:
   - 0.6
   - 1.2
-score: 0.4693
+score: 0.4604
 params:
   speed_steps_per_s: 0.668
   belly_y_mm: 51.018
@@ -79,7 +79,7 @@ before_params:
   max_turn_at_once_deg: 45.0
 before:
   label: thesis
-  score: 73.6918
+  score: 73.6917
   passed: 0
   unreachable_ticks: 0
   episodes:
@@ -95,7 +95,7 @@ before:
     yaw_error_deg: -42.29
   - scenario: 1
     verdict: fail
-    min_stability_margin_mm: -118.47
+    min_stability_margin_mm: -32.15
     max_slip_mm_per_step: 13.21
     max_slip_mm_per_stance_phase: 25.3
     total_slip_mm: 292.35
@@ -115,7 +115,7 @@ before:
     yaw_error_deg: -54.17
 after:
   label: tuned
-  score: 0.4693
+  score: 0.4604
   passed: 1
   unreachable_ticks: 0
   episodes:
@@ -131,10 +131,10 @@ after:
     yaw_error_deg: -2.04
   - scenario: 1
     verdict: fail
-    min_stability_margin_mm: -109.57
+    min_stability_margin_mm: -2.4
     max_slip_mm_per_step: 3.67
-    max_slip_mm_per_stance_phase: 4.11
-    total_slip_mm: 111.66
+    max_slip_mm_per_stance_phase: 4.06
+    total_slip_mm: 111.59
     belly_contact: false
     tipped: false
     achieved_deg: 351.78
@@ -142,10 +142,10 @@ after:
   - scenario: 2
     verdict: fail
     min_stability_margin_mm: -0.49
-    max_slip_mm_per_step: 3.49
-    max_slip_mm_per_stance_phase: 14.85
-    total_slip_mm: 397.37
+    max_slip_mm_per_step: 3.5
+    max_slip_mm_per_stance_phase: 14.71
+    total_slip_mm: 397.49
     belly_contact: false
     tipped: false
-    achieved_deg: 347.06
-    yaw_error_deg: -12.94
+    achieved_deg: 347.02
+    yaw_error_deg: -12.98
