@@ -33,6 +33,14 @@ def test_committed_comparison_matches_its_inputs(cli):
     assert r.returncode == 0, r.stderr
 
 
+def test_committed_calibrated_comparison_matches_its_inputs(cli):
+    """results/compare-turn-calibrated: the same comparison with servos calibrated to +-0.5 deg."""
+    r = cli("compare", "gaits/variants.yaml", "--gait", "turn", "--amount", 360, "--scenarios", 20,
+            "--thresholds", "gaits/turn_pass.yaml", "--scenario-ranges", "gaits/scenarios_calibrated.yaml",
+            "--out", ROOT / "results" / "compare-turn-calibrated", "--check")
+    assert r.returncode == 0, r.stderr
+
+
 def test_committed_robustness_study_matches_its_inputs(cli):
     """results/robustness-turn: every group's episodes and the side-by-side summary are current."""
     r = cli("robustness", "gaits/robustness.yaml", "--gait", "turn", "--amount", 360, "--scenarios", 20,
