@@ -30,6 +30,10 @@ from .robot import REPO_ROOT
 from .variants import VARIANTS_FILE, load_variants
 
 EPISODES_FILE = "episodes.jsonl"
+# Part of every task's hash. Bump it when a change to the simulation or the analysis changes what an
+# episode reports: committed comparisons then fail their --check until rerun (the inputs alone
+# cannot tell). 2: the analysis starts when three feet support the robot.
+RESULTS_VERSION = 2
 GENERATOR = "quadsim compare"
 
 
@@ -136,7 +140,7 @@ def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, am
         for s in scenarios:
             t = {"variant": v.name, "params": v.params.to_dict(), "scenario": s, "gait": gait,
                  "amount": amount, "seed": seed, "physics_hz": physics_hz, "robot_file": robot_file,
-                 "thresholds": thresholds}
+                 "thresholds": thresholds, "results_version": RESULTS_VERSION}
             t["key"] = f"{v.name}#{s['index']}"
             t["hash"] = hashlib.sha256(json.dumps(t, sort_keys=True).encode()).hexdigest()[:16]
             tasks.append(t)

@@ -264,3 +264,11 @@ def test_parallel_runs_put_the_longest_planned_episode_first(tmp_path):
     assert batch.planned_duration_s(by["small#0"]) == pytest.approx(10.0)
     assert batch.planned_duration_s(by["slow#0"]) == pytest.approx(20.0)
     assert [t["key"] for t in batch.longest_first(tasks)] == ["broken#0", "slow#0", "small#0", "thesis#0"]
+
+
+def test_results_version_is_part_of_every_task_hash(monkeypatch):
+    scns = draw_scenarios(1, seed=0)
+    vs = load_variants_file(batch.VARIANTS_FILE)[:1]
+    before = batch.make_tasks(vs, scns, "turn", 15.0, 0)[0]["hash"]
+    monkeypatch.setattr(batch, "RESULTS_VERSION", batch.RESULTS_VERSION + 1)
+    assert batch.make_tasks(vs, scns, "turn", 15.0, 0)[0]["hash"] != before
