@@ -22,12 +22,9 @@ from __future__ import annotations
 import numpy as np
 
 from quadsim import kinematics
+from quadsim.gait import plan_command
 
-
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    m = np.asarray(mask, dtype=np.int8)
-    edges = np.diff(np.concatenate([[0], m, [0]]))
-    return list(zip(np.flatnonzero(edges == 1).tolist(), (np.flatnonzero(edges == -1) - 1).tolist()))
+from .slip import runs
 
 
 def rigid_residuals_mm(prev_xz: np.ndarray, cur_xz: np.ndarray) -> np.ndarray:
@@ -68,26 +65,12 @@ def kinematic_slip_mm(robot, feet_mm, stance, assembly_error_rad) -> dict:
         both = np.flatnonzero(st[k] & st[k - 1])
         if len(both):
             inc[k, both] = rigid_residuals_mm(actual[k - 1, both], actual[k, both])
-    phases = [(leg, s, e, float(inc[s + 1:e + 1, leg].sum())) for leg in range(4) for s, e in _runs(st[:, leg])]
+    phases = [(leg, s, e, float(inc[s + 1:e + 1, leg].sum())) for leg in range(4) for s, e in runs(st[:, leg])]
     return {"increments_mm": inc, "per_phase_mm": phases,
             "max_per_phase_mm": max((p[3] for p in phases), default=0.0)}
 
 
 def plan_of(params, gait: str, amount: float) -> tuple[np.ndarray, np.ndarray]:
     """(feet_mm (N, 4, 3), stance (N, 4)) of the Python WalkScript at 50 Hz for one command (deg for a
-    turn, dm for a straight walk), from the home stance until idle."""
-    import math
-
-    from quadsim.gait import WalkScript
-
-    ws = WalkScript(params)
-    if gait == "turn":
-        ws.add_turn(math.radians(float(amount)))
-    else:
-        ws.add_walk_straight(float(amount))
-    feet, stance = [ws.feet_mm.copy()], [ws.planned_stance.copy()]
-    while not ws.idle:
-        ws.update(0.02)
-        feet.append(ws.feet_mm.copy())
-        stance.append(ws.planned_stance.copy())
-    return np.asarray(feet), np.asarray(stance)
+    turn, dm for a straight walk), from the home stance until idle: :func:`quadsim.gait.plan_command`."""
+    return plan_command(params, gait, amount)

@@ -26,8 +26,7 @@ from .errors import InputError
 from .fileio import read_yaml, write_atomic
 from .gait import DEFAULT_GAIT_FILE, GaitParams, load_gait_params, params_from_mapping
 from .scenarios import describe, describe_ranges, draw_scenarios, load_ranges
-from .robot import REPO_ROOT
-from .variants import VARIANTS_FILE, load_variants
+from .variants import VARIANTS_FILE, load_variants, params_from_file
 
 EPISODES_FILE = "episodes.jsonl"
 # Part of every task's hash. Bump it when a change to the simulation or the analysis changes what an
@@ -96,12 +95,7 @@ def load_variants_file(path: str | Path) -> list[Variant]:
         if bad:
             raise InputError(src, f"{field}.{sorted(bad)[0]}",
                              "unknown key; expected description, base, params, params_from")
-        whole = {}
-        if "params_from" in spec:
-            gait_file = REPO_ROOT / str(spec["params_from"])
-            if not gait_file.is_file():
-                raise InputError(src, f"{field}.params_from", f"no such gait file: {spec['params_from']}")
-            whole = load_gait_params(gait_file).to_dict()
+        whole = params_from_file(spec["params_from"], src, f"{field}.params_from") if "params_from" in spec else {}
         ov = {**base_of(spec, f"{field}.base"), **whole, **(spec.get("params") or {})}
         out.append(Variant(str(name), str(spec.get("description", "")),
                            params_from_mapping(ov, src, base=defaults, prefix=f"{field}.params."), ov))
@@ -238,15 +232,11 @@ def run_batch(tasks: list[dict], out_dir: str | Path, *, workers: int = 2, sched
 def planned_duration_s(task: dict) -> float:
     """Simulated seconds of a task's gait (every WalkScript action lasts one step time), from the
     plan alone; inf when the task cannot be planned, so it is run early and fails early."""
-    from .gait import WalkScript
+    from .gait import command_script
 
     try:
         params = params_from_mapping(task["params"], f"task {task['key']}")
-        ws = WalkScript(params)
-        if task["gait"] == "turn":
-            ws.add_turn(math.radians(float(task["amount"])))
-        else:
-            ws.add_walk_straight(float(task["amount"]))
+        ws = command_script(params, task["gait"], task["amount"])
         return len(ws.script) * params.step_time_s * float(task.get("physics_hz") or 1.0)
     except Exception:  # noqa: BLE001 - only an ordering key; run_task reports the real error
         return math.inf
@@ -437,6 +427,14 @@ def stale_compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, 
     """Why a committed comparison is stale, without running anything: episodes missing or made from
     other inputs (a variant, scenario, threshold or the code's task hash changed), or summaries that
     differ from the episodes'. Empty when current."""
+    return check_compare(variants_file, gait, out_dir, amount=amount, scenarios=scenarios, seed=seed,
+                         physics_hz=physics_hz, thresholds_file=thresholds_file, ranges_file=ranges_file)[0]
+
+
+def check_compare(variants_file, gait, out_dir, *, amount=None, scenarios=1, seed=0, physics_hz=None,
+                  thresholds_file=None, ranges_file=None) -> tuple[list[str], list[dict] | None]:
+    """:func:`stale_compare`'s reasons, and the ranked summary rows of the committed episodes (None
+    when some are missing or stale)."""
     from .fileio import is_stale
 
     variants, amount, scns, tasks = _prepare(variants_file, gait, amount, scenarios, seed, physics_hz,
@@ -446,8 +444,8 @@ def stale_compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, 
     why = [f"{out / EPISODES_FILE}: episode {t['key']} missing or made from other inputs"
            for t in tasks if done.get(t["key"], {}).get("hash") != t["hash"]]
     if why:
-        return why
+        return why, None
     results = [done[t["key"]] for t in tasks]
     rows = summarise(results, variants)
     files = _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file, ranges_file)
-    return [f"{out / n}: differs from its episodes" for n, text in files.items() if is_stale(out / n, text)]
+    return [f"{out / n}: differs from its episodes" for n, text in files.items() if is_stale(out / n, text)], rows

@@ -402,3 +402,25 @@ def _body_pose(action: QuadAction, start: np.ndarray, T: np.ndarray, s: float) -
     moved[:, 0] -= s * T[0]
     moved[:, 2] -= s * T[1]
     return rotate_ground(moved, -action.turn_rad * s)
+
+
+def command_script(params: GaitParams, gait: str, amount: float) -> WalkScript:
+    """A WalkScript with one command queued (``gait`` "turn": ``amount`` deg; else straight: dm), not run."""
+    ws = WalkScript(params)
+    if gait == "turn":
+        ws.add_turn(math.radians(float(amount)))
+    else:
+        ws.add_walk_straight(float(amount))
+    return ws
+
+
+def plan_command(params: GaitParams, gait: str, amount: float) -> tuple[np.ndarray, np.ndarray]:
+    """(feet_mm (N, 4, 3), planned stance (N, 4)) of one command at 50 Hz, thesis body frame: the
+    home stance first, then the state after every update until the script is idle."""
+    ws = command_script(params, gait, amount)
+    feet, stance = [ws.feet_mm.copy()], [ws.planned_stance.copy()]
+    while not ws.idle:
+        ws.update(0.02)
+        feet.append(ws.feet_mm.copy())
+        stance.append(ws.planned_stance.copy())
+    return np.asarray(feet), np.asarray(stance)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import yaml
 
-from .batch import _fmt, compare, stale_compare
+from .batch import _fmt, compare
 from .fileio import is_stale, write_atomic
 from .robot import default_robot
 from .scenarios import RANGES, load_ranges
@@ -81,22 +81,19 @@ def robustness(variants_file, gait: str, out_dir, *, amount=None, scenarios: int
 def stale_robustness(variants_file, gait: str, out_dir, *, amount=None, scenarios: int = 20, seed: int = 0,
                      physics_hz=None, thresholds_file=None, ranges_file=None) -> list[str]:
     """Why a committed robustness study is stale, without running anything (empty when current)."""
-    from .batch import EPISODES_FILE, _prepare, load_variants_file, read_results, summarise
+    from .batch import check_compare
 
     why = []
     by_group = {}
-    variants = load_variants_file(variants_file)
     for group, sub, text in _jobs(out_dir, ranges_file):
         if is_stale(sub / "ranges.yaml", text):
             why.append(f"{sub / 'ranges.yaml'}: missing or made from other ranges")
             continue
-        why += stale_compare(variants_file, gait, sub, amount=amount, scenarios=scenarios, seed=seed,
-                             physics_hz=physics_hz, thresholds_file=thresholds_file, ranges_file=sub / "ranges.yaml")
-        if not why:
-            *_, tasks = _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, thresholds_file,
-                                 sub / "ranges.yaml")
-            done = read_results(sub / EPISODES_FILE)
-            by_group[group] = summarise([done[t["key"]] for t in tasks], variants)
+        stale, rows = check_compare(variants_file, gait, sub, amount=amount, scenarios=scenarios, seed=seed,
+                                    physics_hz=physics_hz, thresholds_file=thresholds_file,
+                                    ranges_file=sub / "ranges.yaml")
+        why += stale
+        by_group[group] = rows
     if why:
         return why
     files = summary_files(by_group, gait, scenarios, variants_file, thresholds_file, ranges_file)

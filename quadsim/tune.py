@@ -17,7 +17,7 @@ import yaml
 from . import kinematics
 from .batch import Variant, make_tasks, run_task
 from .fileio import write_atomic
-from .gait import DEFAULT_GAIT_FILE, GaitParams, WalkScript, load_gait_params, params_from_mapping
+from .gait import DEFAULT_GAIT_FILE, GaitParams, load_gait_params, params_from_mapping, plan_command
 from .robot import REPO_ROOT, default_robot
 from .scenarios import describe, describe_ranges, draw_scenarios, load_ranges
 
@@ -71,16 +71,7 @@ def params_from_vector(x, base: GaitParams) -> GaitParams:
 def unreachable_ticks(params: GaitParams, gait: str, amount: float, robot=None) -> int:
     """Control ticks at which some foot target has no valid IK solution (kinematics only)."""
     robot = robot or default_robot()
-    ws = WalkScript(params)
-    if gait == "turn":
-        ws.add_turn(math.radians(amount))
-    else:
-        ws.add_walk_straight(amount)
-    feet = []
-    while not ws.idle:
-        ws.update(0.02)
-        feet.append(ws.feet_mm.copy())
-    feet = np.asarray(feet)
+    feet = plan_command(params, gait, amount)[0][1:]  # the targets the updates set, not the home stance
     bad = np.zeros(len(feet), dtype=bool)
     for i, n in enumerate(("rf", "rb", "lf", "lb")):
         _, valid = kinematics.inverse(robot.leg(n), feet[:, i, :])

@@ -11,6 +11,15 @@ from .robot import REPO_ROOT
 VARIANTS_FILE = REPO_ROOT / "gaits" / "variants.yaml"
 
 
+def params_from_file(ref, source: str, field: str) -> dict:
+    """The whole parameter dict of the gait file a variant's ``params_from`` names (repo-relative);
+    a missing file is an InputError naming ``source`` and ``field``."""
+    gait_file = REPO_ROOT / str(ref)
+    if not gait_file.is_file():
+        raise InputError(source, field, f"no such gait file: {ref}")
+    return load_gait_params(gait_file).to_dict()
+
+
 def load_variants(path: str | Path = VARIANTS_FILE) -> dict[str, dict]:
     """Variant name -> {"description": str, "params": {overrides}} from a variants YAML file.
 
@@ -31,10 +40,7 @@ def load_variants(path: str | Path = VARIANTS_FILE) -> dict[str, dict]:
             raise InputError(str(path), f"variants.{name}.{sorted(bad)[0]}",
                              "unknown key; expected description, params or params_from")
         if "params_from" in spec:
-            src = REPO_ROOT / str(spec["params_from"])
-            if not src.is_file():
-                raise InputError(str(path), f"variants.{name}.params_from", f"no such gait file: {spec['params_from']}")
-            params = load_gait_params(src).to_dict()
+            params = params_from_file(spec["params_from"], str(path), f"variants.{name}.params_from")
         else:
             params = spec.get("params", {}) or {}
         params_from_mapping(params, str(path), base=base, prefix=f"variants.{name}.params.")
