@@ -162,10 +162,13 @@ def plan_controller(ctrl, gait: str, amount: float) -> ControllerPlan:
     tick, idle_since, ik_failed = 0, None, 0
     while True:
         if tick == settle:
-            if gait == "turn":
-                ctrl.add_turn(math.radians(amount))
-            else:
-                ctrl.add_walk_straight(amount)
+            try:
+                if gait == "turn":
+                    ctrl.add_turn(math.radians(amount))
+                else:
+                    ctrl.add_walk_straight(amount)
+            except (OverflowError, ValueError) as exc:  # the firmware refused the command
+                raise InputError("run_episode", "amount", str(exc)) from None
         if tick >= settle:
             ctrl.update(CONTROL_DT_S)
             if own_ik and ctrl.last_tick_status != 0:
@@ -203,6 +206,14 @@ def _plan_servos(robot, feet_mm: np.ndarray, q_home: np.ndarray) -> tuple[np.nda
             bad += 1
         q[k] = last
     return q, bad
+
+
+def _variant_label(variant: str, params_file) -> str:
+    """What a report calls the gait: the variant, or the parameter file it was run from."""
+    if params_file is None:
+        return variant
+    # "thesis" adds no overrides, so the file alone names the gait.
+    return repo_relative(params_file) if variant == "thesis" else f"{variant} over {repo_relative(params_file)}"
 
 
 def urdf_text_for(robot_file) -> str | None:
@@ -266,7 +277,7 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
     meta = {
         "robot_file": repo_relative(robot_file or DEFAULT_ROBOT_FILE), "total_mass_kg": sim.total_mass_kg, "friction": mu,
         "physics_hz": physics_hz, "control_hz": CONTROL_HZ, "seed": int(seed), "gait": gait, "amount": amount,
-        "variant": variant, "params": params.to_dict(), "link_names": list(sim.other_link_names),
+        "variant": _variant_label(variant, params_file), "params": params.to_dict(), "link_names": list(sim.other_link_names),
         "commanded": amount if gait == "turn" else amount * 100.0, "scenario": _jsonable(scenario) if scenario else None,
         "controller": controller, "settle_before_s": SETTLE_BEFORE_S, "settle_after_s": SETTLE_AFTER_S,
         "stand_height_mm": stand_z_m * 1000.0, "floor_seed": floor_seed, "foot_radius_mm": robot.foot_radius_mm,

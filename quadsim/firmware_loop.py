@@ -51,8 +51,10 @@ int fw_api_step_index(const void *state);
 int fw_api_idle(const void *state);
 int fw_api_running(const void *state);
 int fw_api_queued(const void *state);
+int fw_api_pending(const void *state);
 int fw_api_action_kind(const void *state);
 int fw_api_fifo_capacity(void);
+int fw_api_pending_capacity(void);
 size_t fw_api_parser_size(void);
 void fw_api_parser_init(void *parser);
 size_t fw_api_proto_feed(void *parser, void *state, uint8_t byte, uint32_t now_ms, uint8_t reply[49]);
@@ -114,11 +116,18 @@ class FirmwareWalkScript:
     def fifo_capacity(self) -> int:
         return int(self._lib.fw_api_fifo_capacity())
 
+    @property
+    def pending_capacity(self) -> int:
+        """Walks and turns the firmware holds before expanding them into actions."""
+        return int(self._lib.fw_api_pending_capacity())
+
     def _check(self, status: int, what: str) -> None:
         if status == WS_ERR_NONFINITE:
             raise ValueError(f"{what} must be finite")
         if status == WS_ERR_FULL:
-            raise OverflowError(f"{what}: the firmware's action FIFO ({self.fifo_capacity}) would overflow; nothing queued")
+            why = (f"the firmware holds {self.pending_capacity} pending walks and turns already"
+                   if self.pending >= self.pending_capacity else "more than 65535 gait cycles in one command")
+            raise OverflowError(f"{what}: {why}; nothing queued")
 
     def add_walk_straight(self, distance_dm: float) -> None:
         """Queue a creep walk of ``distance_dm`` decimetres; OverflowError if it does not fit."""
@@ -175,7 +184,13 @@ class FirmwareWalkScript:
 
     @property
     def queued(self) -> int:
+        """Actions planned and not yet started (a pending command is planned a gait cycle at a time)."""
         return int(self._lib.fw_api_queued(self._state))
+
+    @property
+    def pending(self) -> int:
+        """Walks and turns not yet fully planned into actions."""
+        return int(self._lib.fw_api_pending(self._state))
 
     @property
     def planned_stance(self) -> np.ndarray:

@@ -1,12 +1,11 @@
 """A Python model of the firmware's protocol handler, used to generate the committed frame vectors.
 
 It applies SPEC section 6 to a firmware state (commanded servo angles, assembly offsets, a WalkScript
-with the firmware's FIFO capacity) the way ``firmware/src/protocol.c`` does, with float32 storage. Frame timing: a
+holding as many pending walks and turns as the firmware's) the way ``firmware/src/protocol.c`` does, with float32 storage. Frame timing: a
 frame whose first byte came more than ``FRAME_TIMEOUT_MS`` before the current byte is dropped silently.
 """
 from __future__ import annotations
 
-import copy
 import math
 import re
 import struct
@@ -28,18 +27,20 @@ FW_LIMIT_TOL_RAD = 1e-6
 WALKSCRIPT_HEADER = REPO_ROOT / "firmware" / "include" / "walkscript.h"
 
 
-def fifo_capacity() -> int:
-    """Actions the firmware's WalkScript can queue, read from WS_FIFO_CAPACITY in walkscript.h."""
-    m = re.search(r"^#define WS_FIFO_CAPACITY (\d+)\s*$", WALKSCRIPT_HEADER.read_text(), re.MULTILINE)
+def pending_capacity() -> int:
+    """Walks and turns the firmware's WalkScript holds before planning them, WS_PENDING_CAPACITY in
+    walkscript.h."""
+    m = re.search(r"^#define WS_PENDING_CAPACITY (\d+)\s*$", WALKSCRIPT_HEADER.read_text(), re.MULTILINE)
     if not m:
-        raise RuntimeError(f"{WALKSCRIPT_HEADER}: no WS_FIFO_CAPACITY define")
+        raise RuntimeError(f"{WALKSCRIPT_HEADER}: no WS_PENDING_CAPACITY define")
     return int(m.group(1))
 
 
 class FirmwareModel:
     """The protocol-visible state of the firmware and its replies to whole frames.
 
-    ``walk`` is the reference WalkScript (no ticks run here: the vectors only exercise queueing).
+    ``walk`` is the reference WalkScript (no ticks run here: the vectors only exercise queueing, so
+    every walk or turn since the last stop is still pending in the firmware).
     """
 
     def __init__(self, robot: Robot):
@@ -47,7 +48,8 @@ class FirmwareModel:
         self.q = np.zeros((4, 3), dtype=np.float32)
         self.offsets = np.array([robot.assembly[n].offset for n in LEG_NAMES], dtype=np.float32)
         self.walk = WalkScript(load_gait_params(DEFAULT_GAIT_FILE))
-        self.fifo_capacity = fifo_capacity()
+        self.pending_capacity = pending_capacity()
+        self.pending = 0
         self._frame = bytearray()
         self._first_ms = 0
 
@@ -94,15 +96,16 @@ class FirmwareModel:
             limit = WALK_MAX_DM if cmd == p.WALK_STRAIGHT else TURN_MAX_RAD
             if not math.isfinite(x) or abs(x) > limit:
                 return nak
-            # The firmware's FIFO is fixed: an add that would overflow it is refused whole.
-            trial = copy.deepcopy(self.walk)
-            (trial.add_walk_straight if cmd == p.WALK_STRAIGHT else trial.add_turn)(x)
-            if len(trial.script) > self.fifo_capacity:
+            # The firmware holds a fixed number of pending commands; a zero amount queues none.
+            noop = abs(x) * (100.0 if cmd == p.WALK_STRAIGHT else 1.0) < (1e-9 if cmd == p.WALK_STRAIGHT else 1e-12)
+            if not noop and self.pending >= self.pending_capacity:
                 return nak
-            self.walk = trial
+            (self.walk.add_walk_straight if cmd == p.WALK_STRAIGHT else self.walk.add_turn)(x)
+            self.pending += 0 if noop else 1
             return bytes([cmd])
         if cmd == p.STOP:
             self.walk.clear()
+            self.pending = 0
             return bytes([cmd])
         return nak
 
@@ -157,10 +160,12 @@ def protocol_cases(robot: Robot):
                                       (2, g(p.GET_JOINTS))],
         "walk_turn_stop": [(0, p.encode_walk_straight(1.0)), (1, p.encode_turn(math.pi / 2)),
                            (2, p.encode_stop())],
-        # 10 dm is 20 creep cycles, 120 actions: more than the FIFO holds, so refused whole; after 1 dm
-        # (14 actions) a 360 deg turn (42 more) does not fit either, but it does after a stop.
-        "walk_fifo_full_nak": [(0, p.encode_walk_straight(10.0)), (1, p.encode_walk_straight(1.0)),
-                               (2, p.encode_turn(2 * math.pi)), (3, p.encode_stop()), (4, p.encode_turn(2 * math.pi))],
+        # Any length within range fits (the firmware plans a gait cycle at a time), but it holds four
+        # pending commands: the fifth is refused, and accepted after a stop.
+        "walk_pending_full_nak": [(0, p.encode_walk_straight(99.0)), (1, p.encode_walk_straight(1.0)),
+                                  (2, p.encode_turn(4 * math.pi)), (3, p.encode_turn(-1.0)),
+                                  (4, p.encode_walk_straight(1.0)), (5, p.encode_stop()),
+                                  (6, p.encode_turn(2 * math.pi))],
         "walk_bad_values_nak": [(0, p.encode_walk_straight(float("nan"))), (1, p.encode_walk_straight(1e6)),
                                 (2, p.encode_turn(float("inf"))), (3, p.encode_turn(-100.0))],
         "unknown_commands_nak": [(0, bytes([0x03])), (1, bytes([0x7F])), (2, bytes([0xFF])),

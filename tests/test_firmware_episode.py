@@ -88,3 +88,18 @@ def test_run_command_with_the_firmware_controller(cli):
     r = cli("run", "--gait", "straight", "--amount", "0.5", "--controller", "firmware")
     assert r.returncode == 0, r.stderr
     assert "controller firmware" in r.stdout
+
+
+def test_a_command_the_firmware_refuses_is_one_input_error():
+    # 1e9 deg is more gait cycles than one firmware command counts: refused before any physics.
+    with pytest.raises(InputError, match="amount.*65535 gait cycles"):
+        run_episode(gait="turn", amount=1e9, controller="firmware")
+
+
+def test_a_run_from_a_params_file_is_named_after_it(tmp_path):
+    gait = tmp_path / "mine.yaml"
+    gait.write_text(yaml.safe_dump(load_gait_params().to_dict()))
+    log = run_episode(gait="turn", amount=10.0, params_file=gait)
+    assert log.meta["variant"] == str(gait.resolve())
+    log = run_episode(gait="turn", amount=10.0, variant="small_turn", params_file=gait)
+    assert log.meta["variant"] == f"small_turn over {gait.resolve()}"

@@ -9,7 +9,7 @@ import pytest
 from quadsim import kinematics, sag
 from quadsim.firmware_loop import FirmwareWalkScript
 from quadsim.gait import GaitParams, WalkScript, load_gait_params
-from quadsim.robot import default_robot
+from quadsim.robot import REPO_ROOT, default_robot
 
 DT_S = 0.02
 TOL_RAD = 1e-3
@@ -114,13 +114,32 @@ def test_clear_mid_action_tick_by_tick():
 
 def test_overflow_raises_and_queues_nothing():
     c = FirmwareWalkScript()
-    c.add_walk_straight(1.0)
-    queued = c.queued
+    for _ in range(c.pending_capacity):
+        c.add_walk_straight(1.0)
     with pytest.raises(OverflowError):
-        c.add_walk_straight(50.0)
-    assert c.queued == queued
+        c.add_walk_straight(1.0)
+    assert c.pending == c.pending_capacity and c.queued == 0
     with pytest.raises(ValueError):
         c.add_turn(math.inf)
+    c.clear()
+    with pytest.raises(OverflowError):
+        c.add_walk_straight(1e30)  # more gait cycles than one command can count
+    assert c.pending == 0
+
+
+def test_tuned_turn_360deg_tick_by_tick():
+    """The committed tuned gait's 360 deg turn: 126 actions, three times the C FIFO, planned a cycle
+    at a time as it drains, the same as the Python plan tick by tick."""
+    params = load_gait_params(REPO_ROOT / "results" / "tuned-turn" / "tuned.yaml")
+    ticks, worst = _compare(params, [("add_turn", 2 * math.pi)])
+    assert ticks > 3 * FirmwareWalkScript().fifo_capacity * round(50 / params.speed_steps_per_s)
+    assert worst < TOL_RAD
+
+
+def test_commands_queued_back_to_back_tick_by_tick():
+    """Four pending commands of mixed kinds, longer together than the FIFO, run as Python plans them."""
+    _compare(load_gait_params(), [("add_walk_straight", 2.0), ("add_turn", 2 * math.pi),
+                                 ("add_walk_straight", -1.0), ("add_turn", -1.0)])
 
 
 def test_servo_ticks_follow_the_joints():

@@ -29,7 +29,7 @@ static void check_invariants(const fw_state_t *fw, size_t reply_len, const uint8
             }
         }
     }
-    if (fw->ws.count > WS_FIFO_CAPACITY) {
+    if (fw->ws.count > WS_FIFO_CAPACITY || fw->ws.pending_count > WS_PENDING_CAPACITY) {
         abort();
     }
 }

@@ -26,8 +26,10 @@ int fw_api_step_index(const void *state);
 int fw_api_idle(const void *state);
 int fw_api_running(const void *state);
 int fw_api_queued(const void *state);
+int fw_api_pending(const void *state);
 int fw_api_action_kind(const void *state);
 int fw_api_fifo_capacity(void);
+int fw_api_pending_capacity(void);
 
 size_t fw_api_parser_size(void);
 void fw_api_parser_init(void *parser);

@@ -6,9 +6,17 @@
 
 #include <stdint.h>
 
-/* Room for a 360 deg turn (8 cycles x 5 actions + repositioning) or a 0.35 m walk with the defaults,
- * within the 2 KiB static RAM budget (28 bytes per action); the host queues more as it drains. */
-#define WS_FIFO_CAPACITY 48
+/* A walk or turn is queued whole as a pending command and expanded into actions one gait cycle at a
+ * time as the action FIFO drains, so a command of any length the protocol accepts fits in fixed RAM.
+ * The FIFO holds two expansions of the largest kind (28 bytes per action, 2 KiB static RAM budget). */
+#define WS_FIFO_CAPACITY 40
+/* Most actions one expansion adds: repositioning (4 steps) and a creep cycle (4 steps, 2 body moves),
+ * each step after a body shift when body_shift_mm > 0. */
+#define WS_CYCLE_MAX_ACTIONS 18
+/* Walks and turns waiting for expansion; a fifth add is refused until the first has been expanded. */
+#define WS_PENDING_CAPACITY 4
+/* Most gait cycles in one command (its count is stored in 16 bits); the protocol's limits need 5000. */
+#define WS_MAX_CYCLES 65535
 
 #define WS_BODY 4
 #define WS_IDLE (-1)
@@ -16,7 +24,7 @@
 typedef enum {
     WS_OK = 0,
     WS_ERR_NONFINITE = 1, /* a distance or angle was NaN or infinite; nothing queued */
-    WS_ERR_FULL = 2       /* the actions would not fit in the FIFO; nothing queued */
+    WS_ERR_FULL = 2       /* WS_PENDING_CAPACITY commands wait already, or more than WS_MAX_CYCLES cycles */
 } ws_status_t;
 
 typedef enum { WS_KIND_STEP = 0, WS_KIND_REPOSITION = 1, WS_KIND_SHIFT = 2, WS_KIND_BODY = 3 } ws_kind_t;
@@ -46,6 +54,14 @@ typedef struct {
     float centre_xz_mm[2]; /* leg: centre of the arc */
 } ws_action_t;
 
+/* A walk or turn not yet fully expanded into actions. */
+typedef struct {
+    uint8_t turn;        /* 1: turn in place, 0: creep walk */
+    uint8_t started;     /* its repositioning has been expanded */
+    uint16_t cycles_left;
+    float per_cycle;     /* turn: angle per cycle (rad); walk: signed unit (mm), a foot steps 2 units */
+} ws_command_t;
+
 typedef struct {
     ws_params_t params;
     float home_mm[4][3];
@@ -53,7 +69,9 @@ typedef struct {
     ws_action_t fifo[WS_FIFO_CAPACITY];
     uint16_t head;
     uint16_t count;
-    uint8_t dry_run; /* set while an add only counts its actions (see ws_add_*) */
+    ws_command_t pending[WS_PENDING_CAPACITY];
+    uint8_t pending_head;
+    uint8_t pending_count;
     ws_action_t action; /* the current action (valid while running) */
     uint8_t running;
     uint8_t action_done; /* the current action reached its end on the last update */
@@ -70,17 +88,20 @@ void ws_params_default(ws_params_t *params);
 void ws_init(walkscript_t *ws, const ws_params_t *params);
 /* Drop every queued action; the current one finishes and planning restarts from its end. */
 void ws_clear(walkscript_t *ws);
-/* Queue a creep walk of distance_dm decimetres (negative: backward); all or nothing. */
+/* Queue a creep walk of distance_dm decimetres (negative: backward); on an error nothing changes. */
 ws_status_t ws_add_walk_straight(walkscript_t *ws, float distance_dm);
-/* Queue a turn in place by angle_rad (positive: left), at most max_turn_at_once per cycle; all or nothing. */
+/* Queue a turn in place by angle_rad (positive: left), at most max_turn_at_once per cycle; on an error
+ * nothing changes. */
 ws_status_t ws_add_turn(walkscript_t *ws, float angle_rad);
 /* Advance by dt_s seconds (50 Hz: 0.02 s); feet_mm then holds the new foot targets. */
 void ws_update(walkscript_t *ws, float dt_s);
 /* The stepping leg (0..3), WS_BODY, or WS_IDLE. */
 int ws_moving(const walkscript_t *ws);
-/* 1 when nothing is queued and the current action (if any) has finished. */
+/* 1 when nothing is queued or pending and the current action (if any) has finished. */
 int ws_idle(const walkscript_t *ws);
-/* Queued actions not yet started. */
+/* Actions expanded and not yet started (pending commands not counted). */
 int ws_queued(const walkscript_t *ws);
+/* Commands (walks, turns) not yet fully expanded into actions. */
+int ws_pending(const walkscript_t *ws);
 
 #endif /* QUADSIM_WALKSCRIPT_H */

@@ -101,6 +101,11 @@ int fw_api_queued(const void *state)
     return ws_queued(&((const fw_state_t *)state)->ws);
 }
 
+int fw_api_pending(const void *state)
+{
+    return ws_pending(&((const fw_state_t *)state)->ws);
+}
+
 int fw_api_action_kind(const void *state)
 {
     return ((const fw_state_t *)state)->ws.action.kind;
@@ -109,6 +114,11 @@ int fw_api_action_kind(const void *state)
 int fw_api_fifo_capacity(void)
 {
     return WS_FIFO_CAPACITY;
+}
+
+int fw_api_pending_capacity(void)
+{
+    return WS_PENDING_CAPACITY;
 }
 
 size_t fw_api_parser_size(void)

@@ -1,7 +1,9 @@
 /* WalkScript: the C port of quadsim/gait.py (complete there), operation by operation, in float32.
  * Deviations, each for float32 or fixed memory: a body move stores the mean of its feet targets (all
  * its translation uses); step counts use a 1e-5 rather than 1e-9 slack below an integer; a reposition
- * is skipped when the foot is within 1e-3 mm (not 1e-6) of its stance; adds are all or nothing. */
+ * is skipped when the foot is within 1e-3 mm (not 1e-6) of its stance; a walk or turn waits as a
+ * pending command and is planned one gait cycle at a time as the FIFO drains (gait.py plans it whole;
+ * the actions are the same, planned from the same state in the same order). */
 #include "walkscript.h"
 
 #include <math.h>
@@ -110,6 +112,8 @@ void ws_clear(walkscript_t *ws)
 {
     ws->head = 0;
     ws->count = 0;
+    ws->pending_head = 0;
+    ws->pending_count = 0;
     float end[4][3];
     if (ws->running && !ws->action_done) {
         end_feet(&ws->action, ws->start_feet_mm, end);
@@ -121,14 +125,13 @@ void ws_clear(walkscript_t *ws)
     ws->plan_shift_xz_mm[0] = ws->plan_shift_xz_mm[1] = 0.0f;
 }
 
+/* Expansion only runs with WS_CYCLE_MAX_ACTIONS free (refill), so the FULL branch is a guard. */
 static ws_status_t append(walkscript_t *ws, const ws_action_t *a)
 {
     if (ws->count >= WS_FIFO_CAPACITY) {
         return WS_ERR_FULL;
     }
-    if (!ws->dry_run) {
-        ws->fifo[(ws->head + ws->count) % WS_FIFO_CAPACITY] = *a;
-    }
+    ws->fifo[(ws->head + ws->count) % WS_FIFO_CAPACITY] = *a;
     ws->count++;
     float after[4][3];
     end_feet(a, ws->plan_feet_mm, after);
@@ -242,49 +245,32 @@ static ws_status_t reposition(walkscript_t *ws, const float stance[4][3])
     return WS_OK;
 }
 
-/* The planner state an add may change, so that a failed add changes nothing. */
-typedef struct {
-    uint16_t count;
-    float plan_feet_mm[4][3];
-    float plan_nominal_mm[4][3];
-    float plan_shift_xz_mm[2];
-} plan_snapshot_t;
-
-static void save_plan(const walkscript_t *ws, plan_snapshot_t *s)
+/* Number of gait cycles for |amount| / per_cycle_max, or 0 for more than WS_MAX_CYCLES. */
+static int cycle_count(float ratio)
 {
-    s->count = ws->count;
-    copy_feet(s->plan_feet_mm, ws->plan_feet_mm);
-    copy_feet(s->plan_nominal_mm, ws->plan_nominal_mm);
-    memcpy(s->plan_shift_xz_mm, ws->plan_shift_xz_mm, sizeof s->plan_shift_xz_mm);
-}
-
-static void restore_plan(walkscript_t *ws, const plan_snapshot_t *s)
-{
-    ws->count = s->count;
-    copy_feet(ws->plan_feet_mm, s->plan_feet_mm);
-    copy_feet(ws->plan_nominal_mm, s->plan_nominal_mm);
-    memcpy(ws->plan_shift_xz_mm, s->plan_shift_xz_mm, sizeof s->plan_shift_xz_mm);
-}
-
-typedef ws_status_t (*planner_fn)(walkscript_t *ws, float amount);
-
-/* All or nothing: plan once without storing (counting only), roll the planner back, and plan for real
- * only if everything fits, so a refused add writes not one byte. */
-static ws_status_t plan_all_or_nothing(walkscript_t *ws, planner_fn plan, float amount)
-{
-    plan_snapshot_t snap;
-    save_plan(ws, &snap);
-    ws->dry_run = 1;
-    const ws_status_t st = plan(ws, amount);
-    ws->dry_run = 0;
-    restore_plan(ws, &snap);
-    if (st != WS_OK) {
-        return st;
+    const float cycles = ceilf(ratio - COUNT_EPS);
+    if (!(cycles <= (float)WS_MAX_CYCLES)) {
+        return 0;
     }
-    return plan(ws, amount);
+    /* At least one cycle: the slack must not round a tiny amount down to none (a division by 0). */
+    return cycles < 1.0f ? 1 : (int)cycles;
 }
 
-static ws_status_t plan_walk_straight(walkscript_t *ws, float distance_dm)
+static ws_status_t push_command(walkscript_t *ws, uint8_t turn, int cycles, float per_cycle)
+{
+    if (cycles == 0 || ws->pending_count >= WS_PENDING_CAPACITY) {
+        return WS_ERR_FULL;
+    }
+    ws_command_t *c = &ws->pending[(ws->pending_head + ws->pending_count) % WS_PENDING_CAPACITY];
+    c->turn = turn;
+    c->started = 0;
+    c->cycles_left = (uint16_t)cycles;
+    c->per_cycle = per_cycle;
+    ws->pending_count++;
+    return WS_OK;
+}
+
+ws_status_t ws_add_walk_straight(walkscript_t *ws, float distance_dm)
 {
     const float d_mm = distance_dm * 100.0f;
     if (!isfinite(d_mm)) {
@@ -294,16 +280,29 @@ static ws_status_t plan_walk_straight(walkscript_t *ws, float distance_dm)
     if (dist_mm < 1e-9f) {
         return WS_OK;
     }
-    const ws_params_t *p = &ws->params;
-    const float cycles = ceilf(dist_mm / (2.0f * p->leg_stretch_half_mm) - COUNT_EPS);
-    /* Six actions per cycle: refuse before the count could overflow an int. */
-    if (cycles > (float)WS_FIFO_CAPACITY) {
-        return WS_ERR_FULL;
+    const int n = cycle_count(dist_mm / (2.0f * ws->params.leg_stretch_half_mm));
+    const float unit = n > 0 ? dist_mm / (2.0f * (float)n) : 0.0f;
+    return push_command(ws, 0, n, d_mm > 0.0f ? unit : -unit);
+}
+
+ws_status_t ws_add_turn(walkscript_t *ws, float angle_rad)
+{
+    if (!isfinite(angle_rad)) {
+        return WS_ERR_NONFINITE;
     }
-    /* At least one cycle: the slack must not round a tiny distance down to none (unit = d / 0). */
-    const int n = cycles < 1.0f ? 1 : (int)cycles;
-    const float unit = dist_mm / (2.0f * (float)n);
-    const float sign = d_mm > 0.0f ? 1.0f : -1.0f;
+    if (fabsf(angle_rad) < 1e-12f) {
+        return WS_OK;
+    }
+    const int n = cycle_count(fabsf(angle_rad) / ws->params.max_turn_at_once_rad);
+    return push_command(ws, 1, n, n > 0 ? angle_rad / (float)n : 0.0f);
+}
+
+/* One creep cycle of a walk (signed unit mm), after the creep start when it is the walk's first. */
+static ws_status_t expand_walk(walkscript_t *ws, float signed_unit, int first)
+{
+    const ws_params_t *p = &ws->params;
+    const float sign = signed_unit > 0.0f ? 1.0f : -1.0f;
+    const float unit = fabsf(signed_unit);
     /* The trailing leg of a side steps first: back legs walking forward, front legs walking back. */
     int order[4] = {RB, RF, LB, LF};
     if (sign < 0.0f) {
@@ -313,80 +312,72 @@ static ws_status_t plan_walk_straight(walkscript_t *ws, float distance_dm)
         const int a = order[0], b = order[1];
         order[0] = order[2], order[1] = order[3], order[2] = a, order[3] = b;
     }
-    /* Creep start (thesis fig. 15): the first side's feet one unit behind, the others at home. */
-    float start[4][3];
-    copy_feet(start, ws->home_mm);
-    start[order[0]][2] -= sign * unit;
-    start[order[1]][2] -= sign * unit;
-    if (reposition(ws, start) != WS_OK) {
-        return WS_ERR_FULL;
+    if (first) {
+        /* Creep start (thesis fig. 15): the first side's feet one unit behind, the others at home. */
+        float start[4][3];
+        copy_feet(start, ws->home_mm);
+        start[order[0]][2] -= sign * unit;
+        start[order[1]][2] -= sign * unit;
+        if (reposition(ws, start) != WS_OK) {
+            return WS_ERR_FULL;
+        }
     }
-    for (int c = 0; c < n; c++) {
-        for (int side = 0; side < 2; side++) {
-            for (int k = 0; k < 2; k++) {
-                const int leg = order[2 * side + k];
-                float tgt[3] = {ws->plan_nominal_mm[leg][0], ws->plan_nominal_mm[leg][1], ws->plan_nominal_mm[leg][2]};
-                tgt[2] += 2.0f * sign * unit;
-                if (add_leg_step(ws, leg, tgt, 0.0f, WS_KIND_STEP) != WS_OK) {
-                    return WS_ERR_FULL;
-                }
-            }
-            float after[4][3];
-            copy_feet(after, ws->plan_nominal_mm);
-            for (int i = 0; i < 4; i++) {
-                after[i][2] -= sign * unit;
-            }
-            if (add_body(ws, after, 0.0f) != WS_OK) {
+    for (int side = 0; side < 2; side++) {
+        for (int k = 0; k < 2; k++) {
+            const int leg = order[2 * side + k];
+            float tgt[3] = {ws->plan_nominal_mm[leg][0], ws->plan_nominal_mm[leg][1], ws->plan_nominal_mm[leg][2]};
+            tgt[2] += 2.0f * sign * unit;
+            if (add_leg_step(ws, leg, tgt, 0.0f, WS_KIND_STEP) != WS_OK) {
                 return WS_ERR_FULL;
             }
         }
-    }
-    return WS_OK;
-}
-
-ws_status_t ws_add_walk_straight(walkscript_t *ws, float distance_dm)
-{
-    return plan_all_or_nothing(ws, plan_walk_straight, distance_dm);
-}
-
-static ws_status_t plan_turn(walkscript_t *ws, float angle_rad)
-{
-    if (!isfinite(angle_rad)) {
-        return WS_ERR_NONFINITE;
-    }
-    if (fabsf(angle_rad) < 1e-12f) {
-        return WS_OK;
-    }
-    const ws_params_t *p = &ws->params;
-    const float cycles = ceilf(fabsf(angle_rad) / p->max_turn_at_once_rad - COUNT_EPS);
-    /* Five actions per cycle: refuse before the count could overflow an int. */
-    if (cycles > (float)WS_FIFO_CAPACITY) {
-        return WS_ERR_FULL;
-    }
-    const int n = cycles < 1.0f ? 1 : (int)cycles;
-    const float phi = angle_rad / (float)n;
-    if (reposition(ws, ws->home_mm) != WS_OK) {
-        return WS_ERR_FULL;
-    }
-    for (int c = 0; c < n; c++) {
-        for (int k = 0; k < 4; k++) {
-            const int leg = p->turn_leg_order[k];
-            float tgt[3];
-            rotate_ground(ws->plan_nominal_mm[leg], phi, tgt);
-            if (add_leg_step(ws, leg, tgt, phi, WS_KIND_STEP) != WS_OK) {
-                return WS_ERR_FULL;
-            }
+        float after[4][3];
+        copy_feet(after, ws->plan_nominal_mm);
+        for (int i = 0; i < 4; i++) {
+            after[i][2] -= sign * unit;
         }
-        if (add_body(ws, ws->home_mm, phi) != WS_OK) {
+        if (add_body(ws, after, 0.0f) != WS_OK) {
             return WS_ERR_FULL;
         }
     }
     return WS_OK;
 }
 
-ws_status_t ws_add_turn(walkscript_t *ws, float angle_rad)
+/* One turn cycle of phi rad, after the move to the home square when it is the turn's first. */
+static ws_status_t expand_turn(walkscript_t *ws, float phi, int first)
 {
-    return plan_all_or_nothing(ws, plan_turn, angle_rad);
+    const ws_params_t *p = &ws->params;
+    if (first && reposition(ws, ws->home_mm) != WS_OK) {
+        return WS_ERR_FULL;
+    }
+    for (int k = 0; k < 4; k++) {
+        const int leg = p->turn_leg_order[k];
+        float tgt[3];
+        rotate_ground(ws->plan_nominal_mm[leg], phi, tgt);
+        if (add_leg_step(ws, leg, tgt, phi, WS_KIND_STEP) != WS_OK) {
+            return WS_ERR_FULL;
+        }
+    }
+    return add_body(ws, ws->home_mm, phi);
+}
+
+/* Expand pending commands, a cycle at a time, while the FIFO has room for the largest cycle. */
+static void refill(walkscript_t *ws)
+{
+    while (ws->pending_count > 0 && ws->count + WS_CYCLE_MAX_ACTIONS <= WS_FIFO_CAPACITY) {
+        ws_command_t *c = &ws->pending[ws->pending_head];
+        const int first = !c->started;
+        c->started = 1;
+        if (c->turn) {
+            (void)expand_turn(ws, c->per_cycle, first);
+        } else {
+            (void)expand_walk(ws, c->per_cycle, first);
+        }
+        if (--c->cycles_left == 0) {
+            ws->pending_head = (uint8_t)((ws->pending_head + 1u) % WS_PENDING_CAPACITY);
+            ws->pending_count--;
+        }
+    }
 }
 
 static void start_next(walkscript_t *ws)
@@ -442,6 +433,7 @@ static void pose(const walkscript_t *ws, float s, float feet[4][3])
  * on the following update. */
 void ws_update(walkscript_t *ws, float dt_s)
 {
+    refill(ws);
     if (!ws->running || ws->action_done) {
         if (ws->count == 0) {
             ws->running = 0;
@@ -470,10 +462,15 @@ int ws_moving(const walkscript_t *ws)
 
 int ws_idle(const walkscript_t *ws)
 {
-    return ws->count == 0 && (!ws->running || ws->action_done);
+    return ws->count == 0 && ws->pending_count == 0 && (!ws->running || ws->action_done);
 }
 
 int ws_queued(const walkscript_t *ws)
 {
     return ws->count;
+}
+
+int ws_pending(const walkscript_t *ws)
+{
+    return ws->pending_count;
 }

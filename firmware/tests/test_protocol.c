@@ -155,7 +155,7 @@ static void test_nak_changes_nothing(void **state)
             assert_memory_equal(&fw, &before, sizeof fw);
         }
     }
-    const float bad_walk[] = {NAN, INFINITY, 101.0f, -1000.0f, 99.0f /* too long for the FIFO */};
+    const float bad_walk[] = {NAN, INFINITY, 101.0f, -1000.0f};
     for (size_t b = 0; b < sizeof bad_walk / sizeof bad_walk[0]; b++) {
         frame[0] = PROTO_WALK_STRAIGHT;
         memcpy(frame + 1, &bad_walk[b], 4);
@@ -169,6 +169,25 @@ static void test_nak_changes_nothing(void **state)
         assert_int_equal(reply[0], PROTO_NAK);
         assert_memory_equal(&fw, &before, sizeof fw);
     }
+    /* A walk or turn beyond the pending commands the firmware holds: NAK, nothing changes. */
+    for (int i = 1; i < WS_PENDING_CAPACITY; i++) {
+        frame[0] = PROTO_WALK_STRAIGHT;
+        const float dm = 99.0f; /* within the protocol's range: planned a cycle at a time, it fits */
+        memcpy(frame + 1, &dm, 4);
+        assert_int_equal(proto_handle_frame(&fw, frame, 5, reply), 1);
+        assert_int_equal(reply[0], PROTO_WALK_STRAIGHT);
+    }
+    memcpy(&before, &fw, sizeof fw);
+    for (int k = 0; k < 2; k++) {
+        frame[0] = k ? PROTO_TURN : PROTO_WALK_STRAIGHT;
+        const float x = 1.0f;
+        memcpy(frame + 1, &x, 4);
+        assert_int_equal(proto_handle_frame(&fw, frame, 5, reply), 1);
+        assert_int_equal(reply[0], PROTO_NAK);
+        assert_memory_equal(&fw, &before, sizeof fw);
+    }
+    ws_clear(&fw.ws);
+    memcpy(&before, &fw, sizeof fw);
     /* Every unknown command byte: NAK at once, nothing changes. */
     proto_parser_t parser;
     proto_init(&parser);

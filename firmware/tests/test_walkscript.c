@@ -1,4 +1,5 @@
-/* walkscript.c: FIFO capacity and error codes, all-or-nothing adds, and gait invariants. The tick by
+/* walkscript.c: pending commands expanded a cycle at a time in fixed memory, error codes that change
+ * nothing, and gait invariants. The tick by
  * tick agreement with quadsim/gait.py is tested from Python (tests/test_firmware_loop.py). */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -60,10 +61,18 @@ static void test_walk_action_count_and_duration(void **state)
     (void)state;
     init();
     assert_int_equal(ws_add_walk_straight(&ws, 1.0f), WS_OK);
-    /* 100 mm at 2 x 25 mm per cycle: 2 cycles x 6 actions, plus 2 feet set back to start the creep. */
-    assert_int_equal(ws_queued(&ws), 14);
+    /* Pending until the next update plans it. */
+    assert_int_equal(ws_pending(&ws), 1);
+    assert_int_equal(ws_queued(&ws), 0);
+    assert_false(ws_idle(&ws));
+    ws_update(&ws, 0.02f);
+    /* 100 mm at 2 x 25 mm per cycle: 2 cycles x 6 actions, plus 2 feet set back to start the creep;
+     * both cycles fit, so all 14 are planned and the first has started. */
+    assert_int_equal(ws_pending(&ws), 0);
+    assert_int_equal(ws_queued(&ws), 13);
     int ticks;
     run_until_idle(10000, &ticks);
+    ticks += 1;
     /* Each action is 0.5 s = 25 ticks. */
     assert_int_equal(ticks, 14 * 25);
     assert_int_equal(ws.step_index, 13);
@@ -74,7 +83,7 @@ static void test_turn_returns_to_square(void **state)
     (void)state;
     init();
     assert_int_equal(ws_add_turn(&ws, 2.0f * 3.14159265f), WS_OK);
-    assert_int_equal(ws_queued(&ws), 8 * 5);
+    assert_int_equal(ws_pending(&ws), 1);
     int ticks;
     run_until_idle(10000, &ticks);
     assert_int_equal(ticks, 40 * 25);
@@ -102,29 +111,61 @@ static void test_feet_stay_finite_and_three_down(void **state)
     assert_true(ws_idle(&ws));
 }
 
-static void test_fifo_full_is_all_or_nothing(void **state)
+static void test_refused_add_changes_nothing(void **state)
 {
     (void)state;
     init();
-    assert_int_equal(ws_add_walk_straight(&ws, 2.0f), WS_OK);
+    for (int i = 0; i < WS_PENDING_CAPACITY; i++) {
+        assert_int_equal(ws_add_walk_straight(&ws, 2.0f), WS_OK);
+    }
     memcpy(&before, &ws, sizeof ws);
-    /* 4 dm more: 8 cycles = 48 actions on top of 26 does not fit in 64. */
-    assert_int_equal(ws_add_walk_straight(&ws, 4.0f), WS_ERR_FULL);
+    assert_int_equal(ws_add_walk_straight(&ws, 1.0f), WS_ERR_FULL);
     assert_memory_equal(&ws, &before, sizeof ws);
-    assert_int_equal(ws_add_turn(&ws, 12.0f), WS_ERR_FULL);
-    assert_memory_equal(&ws, &before, sizeof ws);
-    assert_int_equal(ws_add_walk_straight(&ws, 1e30f), WS_ERR_FULL);
+    assert_int_equal(ws_add_turn(&ws, 1.0f), WS_ERR_FULL);
     assert_memory_equal(&ws, &before, sizeof ws);
     assert_int_equal(ws_add_walk_straight(&ws, NAN), WS_ERR_NONFINITE);
     assert_int_equal(ws_add_turn(&ws, -INFINITY), WS_ERR_NONFINITE);
     assert_memory_equal(&ws, &before, sizeof ws);
-    /* Filling exactly to capacity works. */
-    int room = WS_FIFO_CAPACITY - ws_queued(&ws);
-    while (room >= 6) {
-        assert_int_equal(ws_add_walk_straight(&ws, 0.5f), WS_OK);
-        room = WS_FIFO_CAPACITY - ws_queued(&ws);
+    /* Once the first walk has been planned, its slot takes a new command. */
+    ws_update(&ws, 0.02f);
+    assert_int_equal(ws_pending(&ws), WS_PENDING_CAPACITY - 1);
+    assert_int_equal(ws_add_turn(&ws, 1.0f), WS_OK);
+    /* More cycles than one command can count: refused, whatever is pending. */
+    init();
+    memcpy(&before, &ws, sizeof ws);
+    assert_int_equal(ws_add_walk_straight(&ws, 1e30f), WS_ERR_FULL);
+    assert_int_equal(ws_add_turn(&ws, 1e30f), WS_ERR_FULL);
+    assert_memory_equal(&ws, &before, sizeof ws);
+}
+
+/* A walk of 100 cycles (600 actions) and a 720 deg turn with body shifts run through the 40-slot FIFO. */
+static void test_long_commands_run_in_fixed_memory(void **state)
+{
+    (void)state;
+    init();
+    assert_int_equal(ws_add_walk_straight(&ws, 50.0f), WS_OK);
+    int ticks = 0, most = 0;
+    while (!ws_idle(&ws) && ticks < 100000) {
+        ws_update(&ws, 0.02f);
+        most = ws_queued(&ws) > most ? ws_queued(&ws) : most;
+        ticks++;
     }
-    assert_true(ws_queued(&ws) <= WS_FIFO_CAPACITY);
+    assert_true(ws_idle(&ws));
+    assert_int_equal(ws.step_index + 1, 2 + 100 * 6);
+    assert_int_equal(ticks, (2 + 100 * 6) * 25);
+    assert_true(most <= WS_FIFO_CAPACITY);
+
+    ws_params_t p;
+    ws_params_default(&p);
+    p.body_shift_mm = 20.0f;
+    p.max_turn_at_once_rad = 0.3f;
+    ws_init(&ws, &p);
+    assert_int_equal(ws_add_turn(&ws, 4.0f * 3.14159265f), WS_OK);
+    run_until_idle(200000, &ticks);
+    assert_true(ws_idle(&ws));
+    /* 42 cycles of 4 shifts, 4 steps and a body move. */
+    assert_int_equal(ws.step_index + 1, 42 * 9);
+    assert_feet_near((const float(*)[3])ws.feet_mm, (const float(*)[3])ws.home_mm, 2e-2f);
 }
 
 static void test_clear_lets_current_action_finish(void **state)
@@ -139,6 +180,7 @@ static void test_clear_lets_current_action_finish(void **state)
     assert_true(leg >= 0 && leg < 4);
     ws_clear(&ws);
     assert_int_equal(ws_queued(&ws), 0);
+    assert_int_equal(ws_pending(&ws), 0);
     int ticks;
     run_until_idle(1000, &ticks);
     assert_int_equal(ticks, 25 - 10);
@@ -158,7 +200,8 @@ static void test_body_shift_adds_shift_moves(void **state)
     p.body_shift_mm = 15.0f;
     ws_init(&ws, &p);
     assert_int_equal(ws_add_walk_straight(&ws, 0.5f), WS_OK);
-    int shifts = 0;
+    ws_update(&ws, 0.02f);
+    int shifts = ws.action.kind == WS_KIND_SHIFT;
     for (int i = 0; i < ws_queued(&ws); i++) {
         shifts += ws.fifo[(ws.head + i) % WS_FIFO_CAPACITY].kind == WS_KIND_SHIFT;
     }
@@ -194,7 +237,8 @@ int main(void)
         cmocka_unit_test(test_walk_action_count_and_duration),
         cmocka_unit_test(test_turn_returns_to_square),
         cmocka_unit_test(test_feet_stay_finite_and_three_down),
-        cmocka_unit_test(test_fifo_full_is_all_or_nothing),
+        cmocka_unit_test(test_refused_add_changes_nothing),
+        cmocka_unit_test(test_long_commands_run_in_fixed_memory),
         cmocka_unit_test(test_clear_lets_current_action_finish),
         cmocka_unit_test(test_body_shift_adds_shift_moves),
         cmocka_unit_test(test_tiny_amounts_stay_finite),
