@@ -24,7 +24,7 @@ import yaml
 
 from .errors import InputError
 from .fileio import read_yaml, write_atomic
-from .gait import DEFAULT_GAIT_FILE, GaitParams, load_gait_params, params_from_mapping
+from .gait import DEFAULT_GAIT_FILE, GaitParams, check_amount, load_gait_params, params_from_mapping
 from .scenarios import describe, describe_ranges, draw_scenarios, load_ranges
 from .variants import VARIANTS_FILE, load_variants, params_from_file
 
@@ -390,8 +390,7 @@ def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, threshold
         from analysis.thresholds import load_thresholds
 
         th = load_thresholds(thresholds_file).as_dict()
-    if amount is None:
-        amount = 90.0 if gait == "turn" else 1.0
+    amount = check_amount(gait, (90.0 if gait == "turn" else 1.0) if amount is None else amount)
     scns = draw_scenarios(scenarios, seed, load_ranges(ranges_file))
     tasks = make_tasks(variants, scns, gait, float(amount), seed, physics_hz, thresholds=th)
     return variants, float(amount), scns, tasks

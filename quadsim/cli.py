@@ -38,6 +38,12 @@ def main(argv=None) -> int:
     except InputError as exc:
         print(f"quadsim: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:
+        if exc.filename is None:
+            raise
+        # A file or folder the user named cannot be read or written: one line, like bad input.
+        print(f"quadsim: error: {exc.filename}: cannot read or write: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("quadsim: interrupted", file=sys.stderr)
         return 130

@@ -33,7 +33,7 @@ from . import kinematics, sag
 from .episode_log import ARRAY_FIELDS, EpisodeLog
 from .errors import InputError
 from .fileio import repo_relative, write_atomic
-from .gait import WalkScript
+from .gait import WalkScript, check_amount
 from .robot import DEFAULT_ROBOT_FILE, default_robot, load_robot
 from .servo import ServoBank, ServoParams
 from .sim import DEFAULT_PHYSICS_HZ, FloorSpec, Sim, quat_to_rpy
@@ -162,13 +162,10 @@ def plan_controller(ctrl, gait: str, amount: float) -> ControllerPlan:
     tick, idle_since, ik_failed = 0, None, 0
     while True:
         if tick == settle:
-            try:
-                if gait == "turn":
-                    ctrl.add_turn(math.radians(amount))
-                else:
-                    ctrl.add_walk_straight(amount)
-            except (OverflowError, ValueError) as exc:  # the firmware refused the command
-                raise InputError("run_episode", "amount", str(exc)) from None
+            if gait == "turn":
+                ctrl.add_turn(math.radians(amount))
+            else:
+                ctrl.add_walk_straight(amount)
         if tick >= settle:
             ctrl.update(CONTROL_DT_S)
             if own_ik and ctrl.last_tick_status != 0:
@@ -245,9 +242,7 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
     """
     if gait not in DEFAULT_AMOUNT:
         raise InputError("run_episode", "gait", f"must be 'turn' or 'straight', got {gait!r}")
-    amount = DEFAULT_AMOUNT[gait] if amount is None else float(amount)
-    if not math.isfinite(amount):
-        raise InputError("run_episode", "amount", f"must be finite, got {amount}")
+    amount = check_amount(gait, DEFAULT_AMOUNT[gait] if amount is None else amount, "run_episode")
     robot = default_robot() if robot_file is None else load_robot(robot_file)
     params = resolve_params(variant, params_file)
     scn = _check_scenario(scenario)

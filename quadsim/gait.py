@@ -404,6 +404,21 @@ def _body_pose(action: QuadAction, start: np.ndarray, T: np.ndarray, s: float) -
     return rotate_ground(moved, -action.turn_rad * s)
 
 
+# The largest command the firmware's protocol accepts (firmware/include/protocol.h): 4 pi rad, 100 dm.
+MAX_AMOUNT = {"turn": 720.0, "straight": 100.0}  # degrees, decimetres
+
+
+def check_amount(gait: str, amount: float, source: str = "--amount") -> float:
+    """``amount`` (deg for a turn, dm for a straight walk) as a float; InputError unless it is finite
+    and within what the firmware accepts, so a huge command is refused before anything is planned."""
+    a = float(amount)
+    limit = MAX_AMOUNT[gait]
+    if not (math.isfinite(a) and abs(a) <= limit):
+        unit = "deg" if gait == "turn" else "dm"
+        raise InputError(source, "amount", f"must be finite and within +-{limit:g} {unit} (the firmware's range), got {a:g}")
+    return a
+
+
 def command_script(params: GaitParams, gait: str, amount: float) -> WalkScript:
     """A WalkScript with one command queued (``gait`` "turn": ``amount`` deg; else straight: dm), not run."""
     ws = WalkScript(params)

@@ -17,7 +17,7 @@ import yaml
 from . import kinematics
 from .batch import Variant, make_tasks, run_task
 from .fileio import write_atomic
-from .gait import DEFAULT_GAIT_FILE, GaitParams, load_gait_params, params_from_mapping, plan_command
+from .gait import DEFAULT_GAIT_FILE, GaitParams, check_amount, load_gait_params, params_from_mapping, plan_command
 from .robot import REPO_ROOT, default_robot
 from .scenarios import describe, describe_ranges, draw_scenarios, load_ranges
 
@@ -125,6 +125,7 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
     ``ranges_file``: scenario ranges (see :func:`quadsim.scenarios.load_ranges`), None for issue 5's."""
     from scipy.optimize import differential_evolution
 
+    amount = check_amount(gait, amount)
     base = load_gait_params(params_file or DEFAULT_GAIT_FILE)
     ranges = load_ranges(ranges_file)
     scns = draw_scenarios(scenarios, seed, ranges)

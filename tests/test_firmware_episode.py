@@ -90,12 +90,6 @@ def test_run_command_with_the_firmware_controller(cli):
     assert "controller firmware" in r.stdout
 
 
-def test_a_command_the_firmware_refuses_is_one_input_error():
-    # 1e9 deg is more gait cycles than one firmware command counts: refused before any physics.
-    with pytest.raises(InputError, match="amount.*65535 gait cycles"):
-        run_episode(gait="turn", amount=1e9, controller="firmware")
-
-
 def test_a_run_from_a_params_file_is_named_after_it(tmp_path):
     gait = tmp_path / "mine.yaml"
     gait.write_text(yaml.safe_dump(load_gait_params().to_dict()))

@@ -112,6 +112,23 @@ def test_bad_arguments_are_input_errors():
         run_episode(scenario={"assembly_error_rad": [0.1, 0.2]})
     with pytest.raises(InputError, match="controller"):
         make_controller("matlab", None, None)
+    # Beyond the firmware's range (4 pi rad, 100 dm): refused before a plan of millions of actions.
+    with pytest.raises(InputError, match="720 deg"):
+        run_episode(gait="turn", amount=1e9)
+    with pytest.raises(InputError, match="100 dm"):
+        run_episode(gait="straight", amount=-100.5)
+
+
+@pytest.mark.parametrize("args, says", [
+    (("run", "--gait", "turn", "--amount", "1e9"), "--amount: amount: must be finite and within +-720 deg"),
+    (("compare", "gaits/variants.yaml", "--out", "{tmp}/c", "--amount", "nan"), "--amount: amount:"),
+    (("report", "turn", "--amount", "5", "--out", "{tmp}/file/report"), "{tmp}/file/report: cannot read or write"),
+])
+def test_cli_bad_amount_or_output_is_one_line(cli, tmp_path, args, says):
+    (tmp_path / "file").write_text("a file, not a folder")
+    r = cli(*[a.format(tmp=tmp_path) for a in args])
+    assert r.returncode == 2, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and says.format(tmp=tmp_path) in r.stderr, r.stderr
 
 
 def test_divergence_is_detected():

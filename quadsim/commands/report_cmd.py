@@ -48,8 +48,10 @@ def _episode(args):
             return EpisodeLog.load(args.from_log)
         except (OSError, ValueError, KeyError) as exc:
             raise InputError(args.from_log, "(file)", f"cannot read episode log: {exc}") from None
-    if args.amount is not None and not math.isfinite(args.amount):
-        raise InputError("--amount", "amount", f"must be finite, got {args.amount}")
+    if args.amount is not None:
+        from ..gait import check_amount
+
+        check_amount(args.gait, args.amount)
     if args.friction is not None and not (math.isfinite(args.friction) and args.friction > 0):
         raise InputError("--friction", "friction", f"must be a finite number > 0, got {args.friction}")
     from ..episode import run_episode  # imports pybullet; only when simulating

@@ -26,7 +26,10 @@ def register(sub) -> None:
 def run(args) -> int:
     # Imported here: pybullet loads only when a simulation runs, not for every quadsim command.
     from ..episode import EpisodeDiverged, run_episode, summarize_episode
+    from ..gait import check_amount
 
+    if args.amount is not None:
+        check_amount(args.gait, args.amount)
     try:
         log = run_episode(robot_file=args.robot, gait=args.gait, amount=args.amount, variant=args.variant,
                           params_file=args.params, friction=args.friction, seed=args.seed,
