@@ -14,3 +14,5 @@ right_balanced: true          # the right side steps first (mirror image when fa
 body_shift_mm: 0.0            # thesis: no body shift before a lift
 turn_leg_order: [rb, rf, lf, lb]   # thesis: start with one back leg, end with the other
 sag_compensation: 0.0         # thesis: none (1.0 commands each stance leg past its planned sag)
+turn_wave: false              # thesis: legs step, then the body turns once per cycle (true: the rotation wave)
+deadband_compensation: 0.0    # thesis: none (1.0 commands each coxa half the deadband on in its direction of motion)

@@ -21,3 +21,11 @@ variants:
   tuned:
     description: found by `quadsim tune turn` (body shift, sag compensation, slower and smaller steps)
     params_from: results/tuned-turn/tuned.yaml
+  wave_turn:
+    description: >-
+      rotation-wave turn (the body turns a quarter cycle after each leg step, so the staggered feet hold
+      the centre inside with no body shift but at the first and last lift), coxa deadband compensation,
+      sag compensation, 45 deg per cycle, slower steps; found by hand on the calibrated scenarios
+    params: {turn_wave: true, deadband_compensation: 1.0, body_shift_mm: 20.0, leg_x_pos_mm: 85.0,
+             leg_z_retracted_mm: 60.0, belly_y_mm: 48.0, sag_compensation: 1.17, speed_steps_per_s: 0.668,
+             leg_lift_mm: 19.0}

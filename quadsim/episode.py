@@ -286,16 +286,17 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
         if plan.q_cmd_rad is None:
             q_plan, unreachable = _plan_servos(robot, plan.feet_mm, q_home)
             # Planned loads are known ahead, so each stance leg can be commanded past its sag.
-            q_plan = sag.compensate(robot, q_plan, plan.feet_mm, plan.planned_stance, params.sag_compensation)
+            q_cmd = sag.compensate(robot, q_plan, plan.feet_mm, plan.planned_stance, params.sag_compensation)
+            q_cmd = sag.deadband_compensate(robot, q_cmd, q_plan, params.deadband_compensation)
         else:
-            q_plan, unreachable = plan.q_cmd_rad, plan.unreachable_ticks
+            q_cmd, unreachable = plan.q_cmd_rad, plan.unreachable_ticks
         frame_every = max(1, int(round(CONTROL_HZ / GIF_FPS)))
         q_meas = sim.joint_state()[0]
         for tick in range(len(plan.moving)):
-            target, force = bank.update(q_plan[tick], q_meas)
+            target, force = bank.update(q_cmd[tick], q_meas)
             sim.command_servos(target, force)
             sim.step(steps_in_tick(tick, physics_hz))
-            _sample(sim, rec, tick, q_plan[tick], plan)
+            _sample(sim, rec, tick, q_cmd[tick], plan)
             q_meas = rec["q_meas_rad"][-1]
             bad = _diverged(rec)
             if bad:

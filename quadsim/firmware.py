@@ -158,6 +158,8 @@ _WALK_COMMENTS = {
     "body_shift_mm": "body shift towards the next support triangle before a lift (mm); 0 in the thesis",
     "turn_leg_order": "order of the legs in a turn cycle (RF=0, RB=1, LF=2, LB=3)",
     "sag_compensation": "gain on each stance joint's planned sag added to its command (quadsim/sag.py); 0 in the thesis",
+    "turn_wave": "1: rotation-wave turn (the body turns a quarter cycle after each leg step); 0: the thesis' turn",
+    "deadband_compensation": "gain on half the deadband added to each coxa command in its direction of motion (quadsim/sag.py)",
 }
 
 

@@ -49,12 +49,19 @@ class GaitParams:
     body_shift_mm: float = 0.0
     turn_leg_order: tuple = (RB, RF, LF, LB)
     sag_compensation: float = 0.0  # 0: the thesis; 1: command each stance leg past its target by its planned sag
+    # Optional (OPTIONAL_PARAMS): the rotation-wave turn, and the coxa deadband compensation.
+    turn_wave: bool = False
+    deadband_compensation: float = 0.0
 
     def to_dict(self) -> dict:
-        """YAML-style dict (degrees for the turn, leg names for the order)."""
+        """YAML-style dict (degrees for the turn, leg names for the order). An optional parameter at its
+        default is left out, so gait files and task hashes from before it existed stay as they were."""
         d = asdict(self)
         d["max_turn_at_once_deg"] = math.degrees(d.pop("max_turn_at_once_rad"))
         d["turn_leg_order"] = [LEG_NAMES[i] for i in self.turn_leg_order]
+        for k, default in OPTIONAL_PARAMS.items():
+            if d[k] == default:
+                del d[k]
         return d
 
     @property
@@ -78,9 +85,12 @@ PARAM_BOUNDS: dict[str, tuple[float, float]] = {
     "leg_stretch_half_mm": (1.0, 50.0),
     "body_shift_mm": (0.0, 60.0),
     "sag_compensation": (0.0, 1.5),
+    "deadband_compensation": (0.0, 1.5),
 }
-BOOL_KEYS = ("right_balanced",)
+BOOL_KEYS = ("right_balanced", "turn_wave")
 PARAM_KEYS = tuple(PARAM_BOUNDS) + BOOL_KEYS + ("turn_leg_order",)
+# Parameters a complete gait file may leave out, with the value that then applies (the thesis').
+OPTIONAL_PARAMS = {"turn_wave": False, "deadband_compensation": 0.0}
 
 
 def _check_value(source: str, field: str, key: str, value: Any):
@@ -115,7 +125,7 @@ def params_from_mapping(data: Mapping, source: str, base: GaitParams | None = No
         field = f"{prefix}{key}"
         values[str(key)] = _check_value(source, field, str(key), value)
     if require_all:
-        missing = [k for k in PARAM_KEYS if k not in values]
+        missing = [k for k in PARAM_KEYS if k not in values and k not in OPTIONAL_PARAMS]
         if missing:
             raise InputError(source, f"{prefix}{missing[0]}", "missing")
     kw = {}
@@ -279,10 +289,42 @@ class WalkScript:
         n = math.ceil(abs(angle) / p.max_turn_at_once_rad - 1e-9)
         phi = angle / n
         self._reposition(self.home_mm)
+        if p.turn_wave:
+            self._add_wave_turn(n, phi)
+            return
         for _ in range(n):
             for leg in p.turn_leg_order:
                 self._add_leg_step(leg, rotate_ground(self._plan_nominal[leg], phi), phi)
             self._add_body(self.home_mm.copy(), phi)
+
+    def _add_wave_turn(self, n: int, phi: float) -> None:
+        """``n`` rotation-wave cycles of ``phi`` rad, from the home square back to it.
+
+        After each leg step the body turns by phi / 4, so the feet keep a staggered pattern: when the
+        k-th leg of the wave order lifts, leg k - 1 (just landed) is 3 phi / 8 ahead of its square
+        position and leg k + 1 phi / 8 behind, so the two legs beside the lifted one lean towards it and
+        the centre lies R sin(phi / 4) inside their diagonal, with no body shift. The first cycle steps
+        from the square into that stagger and the last one back out; only their first and last lift
+        (from a square) shift the body first, and the body turn after it takes the shift back.
+        """
+        order = self._wave_order(phi)
+        stagger = [(2 * k - 3) * phi / 8.0 for k in range(4)]
+        for c in range(n):
+            start = stagger if c > 0 else [0.0] * 4
+            end = stagger if c < n - 1 else [0.0] * 4
+            for k, leg in enumerate(order):
+                step = end[k] - start[k] + phi  # lands where 4 - k more body turns take it to `end`
+                shifted = (c == 0 and k == 0) or (c == n - 1 and k == 3)
+                self._add_leg_step(leg, rotate_ground(self._plan_nominal[leg], step), step, shift=shifted)
+                last = c == n - 1 and k == 3
+                self._add_body(self.home_mm.copy() if last else rotate_ground(self._plan_nominal, -phi / 4.0),
+                               phi / 4.0)
+
+    def _wave_order(self, phi: float) -> tuple:
+        """turn_leg_order for a left turn, reversed for a right one: the wave runs round the body in the
+        sense of the turn (with the thesis' RB RF LF LB, anticlockwise seen from above)."""
+        order = tuple(self.params.turn_leg_order)
+        return order if phi > 0 else order[::-1]
 
     def update(self, dt: float) -> None:
         """Advance by ``dt`` seconds (50 Hz in the firmware: dt = 0.02).
@@ -309,9 +351,10 @@ class WalkScript:
         self.script.append(action)
         self._plan_feet = self._end_feet(action, self._plan_feet)
 
-    def _add_leg_step(self, leg: int, nominal_target: np.ndarray, turn_rad: float, kind: str = "step") -> None:
+    def _add_leg_step(self, leg: int, nominal_target: np.ndarray, turn_rad: float, kind: str = "step",
+                      shift: bool = True) -> None:
         p = self.params
-        if p.body_shift_mm > 0.0:
+        if shift and p.body_shift_mm > 0.0:
             # Classic creep fix: move the CoM towards the incentre of the next support triangle first.
             c = _incentre_xz(np.delete(self._plan_feet, leg, axis=0))
             dist = math.hypot(c[0], c[1])

@@ -83,3 +83,45 @@ def compensate(robot: Robot, q, feet_mm, stance, gain: float = 1.0) -> np.ndarra
     if gain == 0.0:
         return q.copy()
     return q + gain * expected_sag_rad(robot, q, feet_mm, stance)
+
+
+# A planned coxa change below this (rad) per tick is holding still: well above float32 noise (~1e-7),
+# so the C port and this agree on the sign where a coxa reverses.
+COXA_MOTION_EPS_RAD = 1e-4
+
+
+class CoxaDeadband:
+    """Deadband compensation of the coxa joints, one control tick at a time.
+
+    An SG-90 stops driving once it is within half its deadband of the command, so a joint that moved
+    comes to rest short of its target on the side it came from. For the femur and tibia the planned
+    load decides the side (the sag term above); the coxa turns about a vertical axis and holds no
+    load, so this commands each coxa ``gain`` x deadband / 2 further in the direction of its last
+    planned motion (no offset before it first moves). Without it a rotation-wave turn loses about 1
+    deg per cycle. firmware/src/fw_state.c (fw_command) does the same in float32.
+    """
+
+    def __init__(self, robot: Robot, gain: float, q_plan_start):
+        self.offset_rad = float(gain) * 0.5 * robot.servo.deadband_rad
+        self.prev_rad = np.array(np.asarray(q_plan_start, dtype=float)[:, 0])
+        self.sign = np.zeros(4)
+
+    def __call__(self, q_plan, q_cmd) -> np.ndarray:
+        """``q_cmd`` (4, 3) rad with the coxa offsets for this tick's planned angles ``q_plan`` (4, 3)."""
+        coxa = np.asarray(q_plan, dtype=float)[:, 0]
+        d = coxa - self.prev_rad
+        self.sign = np.where(np.abs(d) > COXA_MOTION_EPS_RAD, np.sign(d), self.sign)
+        self.prev_rad = coxa.copy()
+        out = np.array(q_cmd, dtype=float)
+        out[:, 0] += self.offset_rad * self.sign
+        return out
+
+
+def deadband_compensate(robot: Robot, q_cmd, q_plan, gain: float) -> np.ndarray:
+    """:class:`CoxaDeadband` over a whole plan: ``q_cmd`` and ``q_plan`` (N, 4, 3) rad, tick 0 the
+    pose held before the command."""
+    q_cmd = np.asarray(q_cmd, dtype=float)
+    if gain == 0.0 or len(q_cmd) == 0:
+        return q_cmd.copy()
+    comp = CoxaDeadband(robot, gain, q_plan[0])
+    return np.array([comp(qp, qc) for qp, qc in zip(q_plan, q_cmd)])

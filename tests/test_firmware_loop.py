@@ -28,6 +28,7 @@ def _compare(params: GaitParams, commands, max_ticks=20000, clear_at=None):
         getattr(py, name)(arg)
         getattr(c, name)(arg)
     worst, ticks = 0.0, 0
+    coxa = sag.CoxaDeadband(robot, params.deadband_compensation, kinematics.servos_from_feet(robot, py.feet_mm, knee="up"))
     while not (py.idle and c.idle):
         py.update(DT_S)
         c.update(DT_S)
@@ -37,7 +38,7 @@ def _compare(params: GaitParams, commands, max_ticks=20000, clear_at=None):
             c.clear()
         q_py = kinematics.servos_from_feet(robot, py.feet_mm, knee="up")
         # As run_episode commands the Python controller: its IK compensated for the planned sag.
-        q_py = sag.compensate(robot, q_py, py.feet_mm, py.planned_stance, params.sag_compensation)
+        q_py = coxa(q_py, sag.compensate(robot, q_py, py.feet_mm, py.planned_stance, params.sag_compensation))
         err = float(np.max(np.abs(q_py - c.joints_rad)))
         assert err < TOL_RAD, f"tick {ticks}: joint error {err:.2e} rad"
         assert c.last_tick_status == 0, f"tick {ticks}: the firmware found no IK solution"
@@ -133,6 +134,19 @@ def test_tuned_turn_360deg_tick_by_tick():
     params = load_gait_params(REPO_ROOT / "results" / "tuned-turn" / "tuned.yaml")
     ticks, worst = _compare(params, [("add_turn", 2 * math.pi)])
     assert ticks > 3 * FirmwareWalkScript().fifo_capacity * round(50 / params.speed_steps_per_s)
+    assert worst < TOL_RAD
+
+
+WAVE = dict(turn_wave=True, deadband_compensation=1.0, body_shift_mm=25.0, leg_x_pos_mm=90.0, leg_z_retracted_mm=65.0,
+            belly_y_mm=51.0, speed_steps_per_s=0.668, leg_lift_mm=19.4, sag_compensation=0.97)
+
+
+@pytest.mark.parametrize("angle_rad", [2 * math.pi, -math.pi / 2, 0.3])
+def test_wave_turn_tick_by_tick(angle_rad):
+    """The rotation-wave turn with its coxa deadband compensation: left, right, and a one-cycle turn."""
+    ticks, worst = _compare(_params(**WAVE), [("add_turn", angle_rad)])
+    cycles = math.ceil(abs(angle_rad) / math.radians(45.0) - 1e-9)
+    assert ticks == (8 * cycles + 2) * round(50 / WAVE["speed_steps_per_s"])  # 4 steps, 4 turns, 2 shifts
     assert worst < TOL_RAD
 
 

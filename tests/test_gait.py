@@ -4,6 +4,7 @@ import math
 import numpy as np
 import pytest
 import yaml
+from hypothesis import given, settings, strategies as st
 
 from quadsim import gait as g
 from quadsim.errors import InputError
@@ -185,3 +186,63 @@ def test_bad_gait_file(tmp_path, key, value, problem):
     with pytest.raises(InputError) as exc:
         load_gait_params(f)
     assert str(exc.value).startswith(f"{f}: {key}: ") and problem in str(exc.value)
+
+
+WAVE = GaitParams(turn_wave=True, body_shift_mm=25.0, leg_x_pos_mm=90.0, leg_z_retracted_mm=65.0)
+
+
+def _lift_margins_mm(params, angle_deg):
+    """Planned margin of the body centre in the support triangle at every tick with a leg in the air."""
+    from analysis.stability import margin_of_point_mm
+    from analysis.support import support_polygon
+
+    feet, stance = g.plan_command(params, "turn", angle_deg)
+    return [margin_of_point_mm(np.zeros(2), support_polygon(f[s][:, [0, 2]]))
+            for f, s in zip(feet, stance) if s.sum() == 3]
+
+
+@pytest.mark.parametrize("angle_deg", [360.0, -360.0, 90.0, 30.0])
+def test_wave_turn_holds_its_margin_with_two_shifts(angle_deg):
+    ws = g.command_script(WAVE, "turn", angle_deg)
+    script = list(ws.script)
+    # Only the first lift (out of the square) and the last (back into it) shift the body.
+    assert [a.kind for a in script].count("shift") == 2
+    assert sum(a.turn_rad for a in script if a.who == BODY) == pytest.approx(math.radians(angle_deg))
+    n = math.ceil(abs(angle_deg) / 45.0 - 1e-9)
+    phi = math.radians(angle_deg / n)
+    stagger_mm = math.hypot(90.0, 90.0) * math.sin(abs(phi) / 4.0)  # R sin(phi / 4) inside the diagonal
+    assert min(_lift_margins_mm(WAVE, angle_deg)) >= min(25.0, stagger_mm) - 0.05
+    run(ws)
+    np.testing.assert_allclose(ws.feet_mm, home_stance(WAVE), atol=1e-9)
+
+
+def test_wave_turn_in_the_other_sense_loses_its_margin():
+    # The stagger only leans the right way when the wave runs round the body in the sense of the turn.
+    backwards = GaitParams(**{**WAVE.__dict__, "turn_leg_order": (g.LB, g.LF, g.RF, g.RB)})
+    assert min(_lift_margins_mm(backwards, 360.0)) < 5.0 < min(_lift_margins_mm(WAVE, 360.0))
+
+
+def test_optional_parameters_default_and_stay_out_of_the_dict(tmp_path):
+    p = load_gait_params()  # a gait file without the optional keys means the thesis
+    assert p.turn_wave is False and p.deadband_compensation == 0.0
+    d = yaml.safe_load(g.DEFAULT_GAIT_FILE.read_text())
+    for k in g.OPTIONAL_PARAMS:
+        d.pop(k, None)
+    f = tmp_path / "old.yaml"
+    f.write_text(yaml.safe_dump(d))
+    assert load_gait_params(f) == p
+    assert not set(g.OPTIONAL_PARAMS) & set(p.to_dict())
+    assert WAVE.to_dict()["turn_wave"] is True
+
+
+@settings(max_examples=30, deadline=None)
+@given(phi_deg=st.floats(8.0, 45.0), x_mm=st.floats(70.0, 100.0), shift_mm=st.floats(5.0, 30.0),
+       left=st.booleans())
+def test_wave_margin_law(phi_deg, x_mm, shift_mm, left):
+    """Over the whole space: every lift of a 3-cycle wave turn keeps the centre min(shift, R sin(phi / 4))
+    inside its support triangle (R the square's half diagonal)."""
+    p = GaitParams(turn_wave=True, body_shift_mm=shift_mm, leg_x_pos_mm=x_mm, leg_z_retracted_mm=x_mm - 25.0,
+                   max_turn_at_once_rad=math.radians(phi_deg))
+    angle = 3 * phi_deg * (1 if left else -1)
+    bound = min(shift_mm, math.hypot(x_mm, x_mm) * math.sin(math.radians(phi_deg) / 4.0))
+    assert min(_lift_margins_mm(p, angle)) >= bound - 0.05

@@ -17,6 +17,11 @@ typedef struct {
     float q_plan_rad[4][3]; /* the IK of the foot targets before sag compensation (= q_rad when it is off) */
     float offset_rad[4][3]; /* assembly offsets added to the commanded angles */
     walkscript_t ws;
+    /* Coxa deadband compensation (fw_command): last planned coxa angles, and the sign of each coxa's
+     * last planned motion (0 before it first moves); tracking is 0 until a plan has been commanded. */
+    float coxa_prev_rad[4];
+    int8_t coxa_dir[4];
+    uint8_t coxa_tracking;
 } fw_state_t;
 
 /* Servos centred, offsets from robot_params.h, an empty WalkScript with `params`. */
@@ -27,8 +32,12 @@ fw_status_t fw_control_tick(fw_state_t *fw, float dt_s);
 /* The planned stance: every foot down except the WalkScript's stepping leg. */
 void fw_planned_stance(const fw_state_t *fw, uint8_t stance[4]);
 /* Command planned servo angles q_plan (the IK of foot targets feet_mm): q_plan_rad = q_plan and
- * q_rad = q_plan plus sag_compensation times the sag of the planned stance's loads (sag.h). */
+ * q_rad = q_plan plus sag_compensation times the sag of the planned stance's loads (sag.h), plus on
+ * each coxa deadband_compensation x half the deadband in its direction of motion (quadsim/sag.py
+ * CoxaDeadband). */
 void fw_command(fw_state_t *fw, const float q_plan[4][3], const float feet_mm[4][3]);
+/* Forget the coxa motion directions (after `set joints`, which bypasses the plan). */
+void fw_reset_coxa_tracking(fw_state_t *fw);
 /* Timer compare values for all twelve servos: angle + offset, direction, pulse, ticks. */
 void fw_servo_ticks(const fw_state_t *fw, uint32_t ticks[4][3]);
 

@@ -10,8 +10,9 @@
  * time as the action FIFO drains, so a command of any length the protocol accepts fits in fixed RAM.
  * The FIFO holds two expansions of the largest kind (28 bytes per action, 2 KiB static RAM budget). */
 #define WS_FIFO_CAPACITY 40
-/* Most actions one expansion adds: repositioning (4 steps) and a creep cycle (4 steps, 2 body moves),
- * each step after a body shift when body_shift_mm > 0. */
+/* Most actions one expansion adds: repositioning (4 steps, each after a body shift when body_shift_mm > 0)
+ * and a creep cycle (4 steps after shifts, 2 body moves) or a wave turn cycle (4 steps, 4 body moves,
+ * 2 shifts). */
 #define WS_CYCLE_MAX_ACTIONS 18
 /* Walks and turns waiting for expansion; a fifth add is refused until the first has been expanded. */
 #define WS_PENDING_CAPACITY 4
@@ -42,6 +43,8 @@ typedef struct {
     float body_shift_mm;
     uint8_t turn_leg_order[4];
     float sag_compensation; /* not used by the WalkScript: fw_command's gain on the planned sag (sag.h) */
+    uint8_t turn_wave;      /* 1: rotation-wave turn (gait.py WalkScript._add_wave_turn) */
+    float deadband_compensation; /* not used by the WalkScript: fw_command's coxa deadband gain */
 } ws_params_t;
 
 /* One action. A leg step keeps its foot target and its arc centre; a body move keeps only the mean

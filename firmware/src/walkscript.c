@@ -34,6 +34,8 @@ void ws_params_default(ws_params_t *params)
     params->body_shift_mm = WALK_BODY_SHIFT_MM;
     memcpy(params->turn_leg_order, order, sizeof order);
     params->sag_compensation = WALK_SAG_COMPENSATION;
+    params->turn_wave = WALK_TURN_WAVE;
+    params->deadband_compensation = WALK_DEADBAND_COMPENSATION;
 }
 
 static void copy_feet(float dst[4][3], const float src[4][3])
@@ -173,10 +175,11 @@ static void incentre_xz(const float feet[4][3], int skip, float c[2])
     c[1] = (a * t[0][2] + b * t[1][2] + cc * t[2][2]) / w;
 }
 
-static ws_status_t add_leg_step(walkscript_t *ws, int leg, const float nominal_target[3], float turn_rad, ws_kind_t kind)
+static ws_status_t add_leg_step(walkscript_t *ws, int leg, const float nominal_target[3], float turn_rad, ws_kind_t kind,
+                                int shift)
 {
     const ws_params_t *p = &ws->params;
-    if (p->body_shift_mm > 0.0f) {
+    if (shift && p->body_shift_mm > 0.0f) {
         /* Classic creep fix: move the CoM towards the incentre of the next support triangle first. */
         float c[2];
         incentre_xz(ws->plan_feet_mm, leg, c);
@@ -192,9 +195,9 @@ static ws_status_t add_leg_step(walkscript_t *ws, int leg, const float nominal_t
             }
             ws->plan_shift_xz_mm[0] += delta[0];
             ws->plan_shift_xz_mm[1] += delta[1];
-            ws_action_t shift;
-            body_action(&shift, after, 0.0f, WS_KIND_SHIFT);
-            if (append(ws, &shift) != WS_OK) {
+            ws_action_t move;
+            body_action(&move, after, 0.0f, WS_KIND_SHIFT);
+            if (append(ws, &move) != WS_OK) {
                 return WS_ERR_FULL;
             }
         }
@@ -238,7 +241,7 @@ static ws_status_t reposition(walkscript_t *ws, const float stance[4][3])
         for (int j = 0; j < 3; j++) {
             dmax = fmaxf(dmax, fabsf(ws->plan_nominal_mm[leg][j] - stance[leg][j]));
         }
-        if (dmax > REPOSITION_TOL_MM && add_leg_step(ws, leg, stance[leg], 0.0f, WS_KIND_REPOSITION) != WS_OK) {
+        if (dmax > REPOSITION_TOL_MM && add_leg_step(ws, leg, stance[leg], 0.0f, WS_KIND_REPOSITION, 1) != WS_OK) {
             return WS_ERR_FULL;
         }
     }
@@ -327,7 +330,7 @@ static ws_status_t expand_walk(walkscript_t *ws, float signed_unit, int first)
             const int leg = order[2 * side + k];
             float tgt[3] = {ws->plan_nominal_mm[leg][0], ws->plan_nominal_mm[leg][1], ws->plan_nominal_mm[leg][2]};
             tgt[2] += 2.0f * sign * unit;
-            if (add_leg_step(ws, leg, tgt, 0.0f, WS_KIND_STEP) != WS_OK) {
+            if (add_leg_step(ws, leg, tgt, 0.0f, WS_KIND_STEP, 1) != WS_OK) {
                 return WS_ERR_FULL;
             }
         }
@@ -343,18 +346,59 @@ static ws_status_t expand_walk(walkscript_t *ws, float signed_unit, int first)
     return WS_OK;
 }
 
+/* One rotation-wave cycle (gait.py WalkScript._add_wave_turn): each leg steps, then the body turns by
+ * phi / 4; the first cycle steps out of the square into the stagger and the last back, and only their
+ * first and last lift shift the body. */
+static ws_status_t expand_wave_cycle(walkscript_t *ws, float phi, int first, int last)
+{
+    const ws_params_t *p = &ws->params;
+    int order[4];
+    for (int k = 0; k < 4; k++) {
+        /* Round the body in the sense of the turn: the order for a left turn, reversed for a right one. */
+        order[k] = phi > 0.0f ? p->turn_leg_order[k] : p->turn_leg_order[3 - k];
+    }
+    for (int k = 0; k < 4; k++) {
+        const int leg = order[k];
+        const float stagger = (float)(2 * k - 3) * phi / 8.0f;
+        const float start = first ? 0.0f : stagger;
+        const float end = last ? 0.0f : stagger;
+        const float step = end - start + phi;
+        float tgt[3];
+        rotate_ground(ws->plan_nominal_mm[leg], step, tgt);
+        const int shifted = (first && k == 0) || (last && k == 3);
+        if (add_leg_step(ws, leg, tgt, step, WS_KIND_STEP, shifted) != WS_OK) {
+            return WS_ERR_FULL;
+        }
+        float after[4][3];
+        if (last && k == 3) {
+            copy_feet(after, ws->home_mm);
+        } else {
+            for (int i = 0; i < 4; i++) {
+                rotate_ground(ws->plan_nominal_mm[i], -phi / 4.0f, after[i]);
+            }
+        }
+        if (add_body(ws, after, phi / 4.0f) != WS_OK) {
+            return WS_ERR_FULL;
+        }
+    }
+    return WS_OK;
+}
+
 /* One turn cycle of phi rad, after the move to the home square when it is the turn's first. */
-static ws_status_t expand_turn(walkscript_t *ws, float phi, int first)
+static ws_status_t expand_turn(walkscript_t *ws, float phi, int first, int last)
 {
     const ws_params_t *p = &ws->params;
     if (first && reposition(ws, ws->home_mm) != WS_OK) {
         return WS_ERR_FULL;
     }
+    if (p->turn_wave) {
+        return expand_wave_cycle(ws, phi, first, last);
+    }
     for (int k = 0; k < 4; k++) {
         const int leg = p->turn_leg_order[k];
         float tgt[3];
         rotate_ground(ws->plan_nominal_mm[leg], phi, tgt);
-        if (add_leg_step(ws, leg, tgt, phi, WS_KIND_STEP) != WS_OK) {
+        if (add_leg_step(ws, leg, tgt, phi, WS_KIND_STEP, 1) != WS_OK) {
             return WS_ERR_FULL;
         }
     }
@@ -369,7 +413,7 @@ static void refill(walkscript_t *ws)
         const int first = !c->started;
         c->started = 1;
         if (c->turn) {
-            (void)expand_turn(ws, c->per_cycle, first);
+            (void)expand_turn(ws, c->per_cycle, first, c->cycles_left == 1);
         } else {
             (void)expand_walk(ws, c->per_cycle, first);
         }

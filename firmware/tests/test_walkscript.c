@@ -211,6 +211,36 @@ static void test_body_shift_adds_shift_moves(void **state)
     assert_true(ws_idle(&ws));
 }
 
+/* The rotation-wave turn: 8 cycles of 4 steps and 4 body turns, plus the 2 shifts of its first and last
+ * lift, and back on the home square; the same in the other sense. */
+static void test_wave_turn_cycles_and_square(void **state)
+{
+    (void)state;
+    ws_params_t p;
+    ws_params_default(&p);
+    p.turn_wave = 1;
+    p.body_shift_mm = 25.0f;
+    p.leg_x_pos_mm = 90.0f;
+    p.leg_z_retracted_mm = 65.0f;
+    const float angles[] = {2.0f * 3.14159265f, -2.0f * 3.14159265f};
+    for (int a = 0; a < 2; a++) {
+        ws_init(&ws, &p);
+        assert_int_equal(ws_add_turn(&ws, angles[a]), WS_OK);
+        int shifts = 0, ticks = 0, last = -1;
+        while (!ws_idle(&ws) && ticks < 100000) {
+            ws_update(&ws, 0.02f);
+            if (ws.step_index != last) {
+                shifts += ws.action.kind == WS_KIND_SHIFT;
+                last = ws.step_index;
+            }
+            ticks++;
+        }
+        assert_int_equal(ws.step_index + 1, 8 * 8 + 2);
+        assert_int_equal(shifts, 2);
+        assert_feet_near((const float(*)[3])ws.feet_mm, (const float(*)[3])ws.home_mm, 1e-3f);
+    }
+}
+
 /* Found by the fuzzer: a distance far below a step rounded down to zero cycles and divided by zero. */
 static void test_tiny_amounts_stay_finite(void **state)
 {
@@ -241,6 +271,7 @@ int main(void)
         cmocka_unit_test(test_long_commands_run_in_fixed_memory),
         cmocka_unit_test(test_clear_lets_current_action_finish),
         cmocka_unit_test(test_body_shift_adds_shift_moves),
+        cmocka_unit_test(test_wave_turn_cycles_and_square),
         cmocka_unit_test(test_tiny_amounts_stay_finite),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
