@@ -22,7 +22,6 @@ from __future__ import annotations
 import numpy as np
 
 from quadsim import kinematics
-from quadsim.gait import plan_command
 
 from .slip import runs
 
@@ -68,9 +67,3 @@ def kinematic_slip_mm(robot, feet_mm, stance, assembly_error_rad) -> dict:
     phases = [(leg, s, e, float(inc[s + 1:e + 1, leg].sum())) for leg in range(4) for s, e in runs(st[:, leg])]
     return {"increments_mm": inc, "per_phase_mm": phases,
             "max_per_phase_mm": max((p[3] for p in phases), default=0.0)}
-
-
-def plan_of(params, gait: str, amount: float) -> tuple[np.ndarray, np.ndarray]:
-    """(feet_mm (N, 4, 3), stance (N, 4)) of the Python WalkScript at 50 Hz for one command (deg for a
-    turn, dm for a straight walk), from the home stance until idle: :func:`quadsim.gait.plan_command`."""
-    return plan_command(params, gait, amount)

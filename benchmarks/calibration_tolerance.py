@@ -23,8 +23,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from analysis.consistency import kinematic_slip_mm, plan_of  # noqa: E402
+from analysis.consistency import kinematic_slip_mm  # noqa: E402
 from quadsim.batch import VARIANTS_FILE, load_variants_file  # noqa: E402
+from quadsim.gait import plan_command  # noqa: E402
 from quadsim.robot import default_robot  # noqa: E402
 from quadsim.scenarios import RANGES, draw_scenarios  # noqa: E402
 
@@ -43,7 +44,7 @@ def main() -> int:
     print(f"{'variant':<16} {'worst mm':>9} {'median mm':>10} {'tolerance deg':>14} {'worst at tolerance':>19}")
     tolerance = {}
     for v in load_variants_file(VARIANTS_FILE):
-        feet, stance = plan_of(v.params, "turn", args.amount)
+        feet, stance = plan_command(v.params, "turn", args.amount)
         worst_each = [kinematic_slip_mm(robot, feet, stance, e)["max_per_phase_mm"] for e in errors]
         worst = max(worst_each)
         k = CRITERION_MM / worst

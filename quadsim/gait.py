@@ -30,6 +30,9 @@ DEFAULT_GAIT_FILE = REPO_ROOT / "gaits" / "default.yaml"
 BODY = 4  # action target meaning "the whole body"
 IDLE = -1
 RF, RB, LF, LB = 0, 1, 2, 3
+# A walk shorter than this (mm) or a turn smaller than this (rad) queues nothing (walkscript.c alike).
+NOOP_WALK_MM = 1e-9
+NOOP_TURN_RAD = 1e-12
 # An action ends when its progress is within this of 1, so float32 (C) and float64 agree on the tick.
 _PROGRESS_EPS = 1e-4
 
@@ -253,7 +256,7 @@ class WalkScript:
         d_mm = float(distance_dm) * 100.0
         if not math.isfinite(d_mm):
             raise ValueError("distance must be finite")
-        if abs(d_mm) < 1e-9:
+        if abs(d_mm) < NOOP_WALK_MM:
             return
         p = self.params
         n = math.ceil(abs(d_mm) / (2.0 * p.leg_stretch_half_mm) - 1e-9)
@@ -283,7 +286,7 @@ class WalkScript:
         angle = float(angle_rad)
         if not math.isfinite(angle):
             raise ValueError("angle must be finite")
-        if abs(angle) < 1e-12:
+        if abs(angle) < NOOP_TURN_RAD:
             return
         p = self.params
         n = math.ceil(abs(angle) / p.max_turn_at_once_rad - 1e-9)

@@ -15,7 +15,7 @@ import numpy as np
 
 from . import kinematics
 from . import protocol as p
-from .gait import DEFAULT_GAIT_FILE, WalkScript, load_gait_params
+from .gait import DEFAULT_GAIT_FILE, NOOP_TURN_RAD, NOOP_WALK_MM, WalkScript, load_gait_params
 from .robot import DEFAULT_ROBOT_FILE, LEG_NAMES, REPO_ROOT, Robot, load_robot
 
 # Accepted ranges of the walk commands, as float32 like protocol.h, which holds the same numbers.
@@ -97,7 +97,7 @@ class FirmwareModel:
             if not math.isfinite(x) or abs(x) > limit:
                 return nak
             # The firmware holds a fixed number of pending commands; a zero amount queues none.
-            noop = abs(x) * (100.0 if cmd == p.WALK_STRAIGHT else 1.0) < (1e-9 if cmd == p.WALK_STRAIGHT else 1e-12)
+            noop = abs(x) * 100.0 < NOOP_WALK_MM if cmd == p.WALK_STRAIGHT else abs(x) < NOOP_TURN_RAD
             if not noop and self.pending >= self.pending_capacity:
                 return nak
             (self.walk.add_walk_straight if cmd == p.WALK_STRAIGHT else self.walk.add_turn)(x)

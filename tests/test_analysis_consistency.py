@@ -5,13 +5,13 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from analysis.consistency import kinematic_slip_mm, plan_of, rigid_residuals_mm
-from quadsim.gait import load_gait_params
+from analysis.consistency import kinematic_slip_mm, rigid_residuals_mm
+from quadsim.gait import load_gait_params, plan_command
 from quadsim.robot import default_robot
 
 ROBOT = default_robot()
 PARAMS = load_gait_params()
-FEET, STANCE = plan_of(PARAMS, "turn", 45.0)  # one thesis turn cycle
+FEET, STANCE = plan_command(PARAMS, "turn", 45.0)  # one thesis turn cycle
 
 
 @given(st.floats(-math.pi, math.pi), st.floats(-50, 50), st.floats(-50, 50),

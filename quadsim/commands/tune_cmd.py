@@ -47,7 +47,7 @@ def run(args) -> int:
                workers=args.workers, physics_hz=args.physics_hz, params_file=args.params,
                progress=not args.no_progress, ranges_file=args.scenario_ranges)
     b, a = rec["before"], rec["after"]
-    print(f"thesis: passes {b['passed']}/{rec['scenarios']} scenarios, score {b['score']:.3f}")
+    print(f"{b['label']}: passes {b['passed']}/{rec['scenarios']} scenarios, score {b['score']:.3f}")
     print(f"tuned:  passes {a['passed']}/{rec['scenarios']} scenarios, score {a['score']:.3f}")
     print("tuned parameters: " + ", ".join(f"{k}={v}" for k, v in rec["params"].items()))
     print(f"wrote {args.out}/tuned.yaml and {args.out}/report.md")
