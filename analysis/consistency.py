@@ -31,19 +31,26 @@ def rigid_residuals_mm(prev_xz: np.ndarray, cur_xz: np.ndarray) -> np.ndarray:
 
     The motion is the least-squares rotation and translation (Kabsch); with fewer than 2 points any
     motion fits and the residuals are 0."""
+    return rigid_residuals_batch_mm(np.asarray(prev_xz, dtype=float)[None], np.asarray(cur_xz, dtype=float)[None])[0]
+
+
+def rigid_residuals_batch_mm(prev_xz: np.ndarray, cur_xz: np.ndarray) -> np.ndarray:
+    """:func:`rigid_residuals_mm` over a batch: (M, K, 2) point sets in, (M, K) residuals mm out."""
     a = np.asarray(cur_xz, dtype=float)
     b = np.asarray(prev_xz, dtype=float)
-    if len(a) < 2:
-        return np.zeros(len(a))
-    ca, cb = a.mean(axis=0), b.mean(axis=0)
-    h = (a - ca).T @ (b - cb)
+    if a.shape[1] < 2:
+        return np.zeros(a.shape[:2])
+    ca, cb = a.mean(axis=1, keepdims=True), b.mean(axis=1, keepdims=True)
+    h = np.einsum("mki,mkj->mij", a - ca, b - cb)
     u, _, vt = np.linalg.svd(h)
-    r = vt.T @ u.T
-    if np.linalg.det(r) < 0:  # a reflection is not a body motion
-        vt[-1] *= -1
-        r = vt.T @ u.T
-    fit = (a - ca) @ r.T + cb
-    return np.hypot(*(fit - b).T)
+    # A reflection is not a body motion: flip the last singular direction where det < 0.
+    d = np.sign(np.linalg.det(np.einsum("mji,mkj->mik", vt, u)))
+    d[d == 0] = 1.0
+    vt = vt.copy()
+    vt[:, -1] *= d[:, None]
+    r = np.einsum("mji,mkj->mik", vt, u)  # vt^T u^T
+    fit = np.einsum("mki,mji->mkj", a - ca, r) + cb
+    return np.hypot(*np.moveaxis(fit - b, -1, 0))
 
 
 def kinematic_slip_mm(robot, feet_mm, stance, assembly_error_rad) -> dict:
@@ -60,10 +67,13 @@ def kinematic_slip_mm(robot, feet_mm, stance, assembly_error_rad) -> dict:
     q = kinematics.servos_from_feet(robot, feet)
     actual = kinematics.feet_from_servos(robot, q + err)[..., [0, 2]]  # ground plane (X, Z)
     inc = np.zeros(st.shape)
-    for k in range(1, len(feet)):
-        both = np.flatnonzero(st[k] & st[k - 1])
-        if len(both):
-            inc[k, both] = rigid_residuals_mm(actual[k - 1, both], actual[k, both])
+    both = st[1:] & st[:-1]
+    # Ticks with the same stance feet are fitted together, one batched Kabsch per set of feet.
+    for mask in np.unique(both, axis=0):
+        legs = np.flatnonzero(mask)
+        ticks = 1 + np.flatnonzero((both == mask).all(axis=1))
+        if len(legs):
+            inc[np.ix_(ticks, legs)] = rigid_residuals_batch_mm(actual[np.ix_(ticks - 1, legs)], actual[np.ix_(ticks, legs)])
     phases = [(leg, s, e, float(inc[s + 1:e + 1, leg].sum())) for leg in range(4) for s, e in runs(st[:, leg])]
     return {"increments_mm": inc, "per_phase_mm": phases,
             "max_per_phase_mm": max((p[3] for p in phases), default=0.0)}

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from analysis.consistency import kinematic_slip_mm, rigid_residuals_mm
+from analysis.consistency import kinematic_slip_mm, rigid_residuals_batch_mm, rigid_residuals_mm
 from quadsim.gait import load_gait_params, plan_command
 from quadsim.robot import default_robot
 
@@ -57,3 +57,22 @@ def test_a_foot_is_only_charged_while_it_stands():
     e = np.full((4, 3), math.radians(2.0))
     inc = kinematic_slip_mm(ROBOT, FEET, STANCE, e)["increments_mm"]
     assert np.all(inc[~STANCE] == 0.0) and inc.sum() > 0.0
+
+
+@given(st.integers(0, 2**32 - 1), st.integers(2, 4))
+@settings(max_examples=50, deadline=None)
+def test_the_batched_fit_is_the_fit_of_each_set(seed, k):
+    """Fitting many point sets at once gives each one's own best rigid motion (reflections refused)."""
+    rng = np.random.default_rng(seed)
+    prev = rng.uniform(-150, 150, (6, k, 2))
+    cur = prev + rng.normal(0, 5, (6, k, 2))
+    cur[0] = prev[0] * [-1, 1]  # a mirror image: the reflection would fit it, a body motion cannot
+    batched = rigid_residuals_batch_mm(prev, cur)
+    for m in range(6):
+        a, b = cur[m], prev[m]
+        # Brute force over the turn: for each angle the best translation is the centroid's.
+        t = np.linspace(-math.pi, math.pi, 20001)
+        r = np.stack([np.stack([np.cos(t), -np.sin(t)], -1), np.stack([np.sin(t), np.cos(t)], -1)], -2)
+        fit = np.einsum("tij,kj->tki", r, a - a.mean(0)) + b.mean(0)
+        best = fit[np.argmin(((fit - b) ** 2).sum(axis=(1, 2)))]
+        np.testing.assert_allclose(batched[m], np.hypot(*(best - b).T), atol=0.05)
