@@ -22,7 +22,7 @@ the CoM offset) with scipy's differential evolution. Its last line is
 ``min_kinematic_slip_at_15mm_margin_mm: X``: above 1 mm, no gait in the space can pass 90 % of the
 issue's scenarios even in this kinematic model, before the floor and the compliance add their slip.
 
-    .venv/bin/python benchmarks/feasibility.py [--samples 256] [--maxiter 12] [--seed 0]
+    .venv/bin/python benchmarks/feasibility.py [--samples 512] [--maxiter 25] [--seed 0]
 """
 from __future__ import annotations
 
@@ -46,7 +46,7 @@ from analysis.support import support_polygon  # noqa: E402
 from quadsim import gait as g  # noqa: E402
 from quadsim.kinematics import UnreachableError  # noqa: E402
 from quadsim.robot import default_robot  # noqa: E402
-from quadsim.scenarios import draw_scenarios  # noqa: E402
+from quadsim.scenarios import RANGES, draw_scenarios  # noqa: E402
 
 # (name, low, high): the searched space; the last two are choices (rounded).
 SPACE = [
@@ -63,6 +63,7 @@ MARGIN_BARS_MM = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0)
 REFINED_BAR_MM = 15.0  # gaits/turn_pass.yaml min_stability_margin_mm
 CYCLES = 3  # first, middle and last cycle: a longer turn repeats the middle one
 INFEASIBLE = 1e3
+BOUND_DEG = RANGES["assembly_error_deg"][1]  # issue 5's +-3 deg
 PASSES_NEEDED = 17  # of the 19 drawn error sets, for 18 of 20 scenarios (issue 5's 90 %)
 
 
@@ -102,8 +103,8 @@ def evaluate(x, robot, errors) -> tuple[float, float]:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--samples", type=int, default=256, help="Sobol points (a power of 2)")
-    ap.add_argument("--maxiter", type=int, default=12, help="differential evolution generations")
+    ap.add_argument("--samples", type=int, default=512, help="Sobol points (a power of 2)")
+    ap.add_argument("--maxiter", type=int, default=25, help="differential evolution generations")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     robot = default_robot()
@@ -139,7 +140,10 @@ def main() -> int:
     margin, slip = evaluate(res.x, robot, errors)
     print(f"refined (differential evolution, {res.nfev} gaits): margin {margin:.1f} mm, kinematic slip "
           f"{slip:.2f} mm per stance phase: {describe(res.x)}")
-    print(f"min_kinematic_slip_at_15mm_margin_mm: {min(slip, *(f[2] for f in feasible)):.2f}")
+    least = min(slip, *(f[2] for f in feasible))
+    # The slip grows linearly with the error: the best gait's servos must be within this to reach 1 mm.
+    print(f"so even the best gait needs its servos within +-{BOUND_DEG / least:.2f} deg (kinematic bound)")
+    print(f"min_kinematic_slip_at_15mm_margin_mm: {least:.2f}")
     return 0
 
 
