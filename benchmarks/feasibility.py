@@ -107,6 +107,10 @@ def main() -> int:
     ap.add_argument("--maxiter", type=int, default=25, help="differential evolution generations")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
+    if args.samples < 32 or args.samples & (args.samples - 1):
+        ap.error(f"--samples: {args.samples} must be a power of 2, at least 32 (a Sobol sequence)")
+    if args.maxiter < 1:
+        ap.error(f"--maxiter: {args.maxiter} must be at least 1")
     robot = default_robot()
     errors = [np.asarray(s["assembly_error_rad"]) for s in draw_scenarios(20, seed=0)[1:]]
     lo = np.array([s[1] for s in SPACE])
@@ -135,12 +139,16 @@ def main() -> int:
     start = sorted(found, key=lambda f: penalised(f[1], f[2]))[:3 * len(SPACE)]
     res = differential_evolution(lambda x: penalised(*evaluate(x, robot, errors)), list(zip(lo, hi)),
                                  seed=args.seed, maxiter=args.maxiter, polish=False, tol=0.0,
-                                 init=np.array([f[0] for f in start]))
+                                 init=np.array([f[0] for f in start]) if len(start) >= 5 else "sobol")
     feasible = [f for f in found if f[1] >= REFINED_BAR_MM]
     margin, slip = evaluate(res.x, robot, errors)
     print(f"refined (differential evolution, {res.nfev} gaits): margin {margin:.1f} mm, kinematic slip "
           f"{slip:.2f} mm per stance phase: {describe(res.x)}")
-    least = min(slip, *(f[2] for f in feasible))
+    at_bar = [f[2] for f in feasible] + ([slip] if margin >= REFINED_BAR_MM else [])
+    if not at_bar:
+        print(f"no gait found with a planned margin of {REFINED_BAR_MM:g} mm")
+        return 1
+    least = min(at_bar)
     # The slip grows linearly with the error: the best gait's servos must be within this to reach 1 mm.
     print(f"so even the best gait needs its servos within +-{BOUND_DEG / least:.2f} deg (kinematic bound)")
     print(f"min_kinematic_slip_at_15mm_margin_mm: {least:.2f}")
