@@ -37,7 +37,7 @@ from .gait import WalkScript, check_amount
 from .robot import DEFAULT_ROBOT_FILE, default_robot, load_robot
 from .servo import ServoBank, ServoParams
 from .sim import DEFAULT_PHYSICS_HZ, FloorSpec, Sim, quat_to_rpy
-from .variants import resolve_params
+from .variants import resolve_params, variant_label
 
 CONTROL_HZ = 50.0
 CONTROL_DT_S = 1.0 / CONTROL_HZ
@@ -205,14 +205,6 @@ def _plan_servos(robot, feet_mm: np.ndarray, q_home: np.ndarray) -> tuple[np.nda
     return q, bad
 
 
-def _variant_label(variant: str, params_file) -> str:
-    """What a report calls the gait: the variant, or the parameter file it was run from."""
-    if params_file is None:
-        return variant
-    # "thesis" adds no overrides, so the file alone names the gait.
-    return repo_relative(params_file) if variant == "thesis" else f"{variant} over {repo_relative(params_file)}"
-
-
 def urdf_text_for(robot_file) -> str | None:
     """The URDF of a robot file other than the default one (None: the committed URDF serves)."""
     if robot_file is not None and Path(robot_file).resolve() != DEFAULT_ROBOT_FILE.resolve():
@@ -272,7 +264,7 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
     meta = {
         "robot_file": repo_relative(robot_file or DEFAULT_ROBOT_FILE), "total_mass_kg": sim.total_mass_kg, "friction": mu,
         "physics_hz": physics_hz, "control_hz": CONTROL_HZ, "seed": int(seed), "gait": gait, "amount": amount,
-        "variant": _variant_label(variant, params_file), "params": params.to_dict(), "link_names": list(sim.other_link_names),
+        "variant": variant_label(variant, params_file), "params": params.to_dict(), "link_names": list(sim.other_link_names),
         "commanded": amount if gait == "turn" else amount * 100.0, "scenario": _jsonable(scenario) if scenario else None,
         "controller": controller, "settle_before_s": SETTLE_BEFORE_S, "settle_after_s": SETTLE_AFTER_S,
         "stand_height_mm": stand_z_m * 1000.0, "floor_seed": floor_seed, "foot_radius_mm": robot.foot_radius_mm,

@@ -16,10 +16,11 @@ import yaml
 
 from . import kinematics
 from .batch import Variant, make_tasks, run_task
-from .fileio import repo_relative, write_atomic
+from .fileio import write_atomic
 from .gait import DEFAULT_GAIT_FILE, GaitParams, check_amount, load_gait_params, params_from_mapping, plan_command
 from .robot import REPO_ROOT, default_robot
 from .scenarios import describe, describe_ranges, draw_scenarios, load_ranges
+from .variants import variant_label
 
 GENERATOR = "quadsim tune"
 # Search space: YAML key -> (lower, upper). Kept inside gait.PARAM_BOUNDS; reachability is checked
@@ -183,7 +184,7 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
         "score": round(float(after["score"]), 4),
         "params": tuned.to_dict(),
         "before_params": thesis.to_dict(),
-        "before": _figures(before, "thesis" if params_file is None else repo_relative(params_file)),
+        "before": _figures(before, variant_label("thesis", params_file)),
         "after": _figures(after, "tuned"),
     }
     out = Path(out_dir)

@@ -4,11 +4,19 @@ from __future__ import annotations
 from pathlib import Path
 
 from .errors import InputError
-from .fileio import read_yaml
+from .fileio import read_yaml, repo_relative
 from .gait import DEFAULT_GAIT_FILE, GaitParams, load_gait_params, params_from_mapping
 from .robot import REPO_ROOT
 
 VARIANTS_FILE = REPO_ROOT / "gaits" / "variants.yaml"
+
+
+def variant_label(variant: str, params_file) -> str:
+    """What reports call a gait: the variant, or the parameter file it was run from."""
+    if params_file is None:
+        return variant
+    # "thesis" adds no overrides, so the file alone names the gait.
+    return repo_relative(params_file) if variant == "thesis" else f"{variant} over {repo_relative(params_file)}"
 
 
 def params_from_file(ref, source: str, field: str) -> dict:
