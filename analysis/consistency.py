@@ -44,10 +44,7 @@ def rigid_residuals_batch_mm(prev_xz: np.ndarray, cur_xz: np.ndarray) -> np.ndar
     h = np.einsum("mki,mkj->mij", a - ca, b - cb)
     u, _, vt = np.linalg.svd(h)
     # A reflection is not a body motion: flip the last singular direction where det < 0.
-    d = np.sign(np.linalg.det(np.einsum("mji,mkj->mik", vt, u)))
-    d[d == 0] = 1.0
-    vt = vt.copy()
-    vt[:, -1] *= d[:, None]
+    vt[:, -1] *= np.where(np.linalg.det(np.einsum("mji,mkj->mik", vt, u)) < 0, -1.0, 1.0)[:, None]
     r = np.einsum("mji,mkj->mik", vt, u)  # vt^T u^T
     fit = np.einsum("mki,mji->mkj", a - ca, r) + cb
     return np.hypot(*np.moveaxis(fit - b, -1, 0))
@@ -72,8 +69,7 @@ def kinematic_slip_mm(robot, feet_mm, stance, assembly_error_rad) -> dict:
     for mask in np.unique(both, axis=0):
         legs = np.flatnonzero(mask)
         ticks = 1 + np.flatnonzero((both == mask).all(axis=1))
-        if len(legs):
-            inc[np.ix_(ticks, legs)] = rigid_residuals_batch_mm(actual[np.ix_(ticks - 1, legs)], actual[np.ix_(ticks, legs)])
+        inc[np.ix_(ticks, legs)] = rigid_residuals_batch_mm(actual[np.ix_(ticks - 1, legs)], actual[np.ix_(ticks, legs)])
     phases = [(leg, s, e, float(inc[s + 1:e + 1, leg].sum())) for leg in range(4) for s, e in runs(st[:, leg])]
     return {"increments_mm": inc, "per_phase_mm": phases,
             "max_per_phase_mm": max((p[3] for p in phases), default=0.0)}

@@ -64,7 +64,9 @@ REFINED_BAR_MM = 15.0  # gaits/turn_pass.yaml min_stability_margin_mm
 CYCLES = 3  # first, middle and last cycle: a longer turn repeats the middle one
 INFEASIBLE = 1e3
 BOUND_DEG = RANGES["assembly_error_deg"][1]  # issue 5's +-3 deg
-PASSES_NEEDED = 17  # of the 19 drawn error sets, for 18 of 20 scenarios (issue 5's 90 %)
+SCENARIOS = 20  # issue 5's committed comparison; scenario 0 is the nominal robot
+# Drawn error sets that must pass for 90 % of the scenarios, the nominal one passing: 17 of 19.
+PASSES_NEEDED = math.ceil(0.9 * SCENARIOS) - 1
 
 
 def params_of(x) -> g.GaitParams:
@@ -97,7 +99,6 @@ def evaluate(x, robot, errors) -> tuple[float, float]:
         slips = sorted(kinematic_slip_mm(robot, feet, stance, e)["max_per_phase_mm"] for e in errors)
     except UnreachableError:  # some foot target is outside the leg's reach or servo limits
         return math.nan, math.nan
-    # 90 % of 20 scenarios is 18: the nominal one and 17 of the 19 drawn error sets.
     return planned_margin_mm(feet, stance), slips[PASSES_NEEDED - 1]
 
 
@@ -112,7 +113,7 @@ def main() -> int:
     if args.maxiter < 1:
         ap.error(f"--maxiter: {args.maxiter} must be at least 1")
     robot = default_robot()
-    errors = [np.asarray(s["assembly_error_rad"]) for s in draw_scenarios(20, seed=0)[1:]]
+    errors = [np.asarray(s["assembly_error_rad"]) for s in draw_scenarios(SCENARIOS, seed=0)[1:]]
     lo = np.array([s[1] for s in SPACE])
     hi = np.array([s[2] for s in SPACE])
 
