@@ -24,7 +24,8 @@ variants:
   wave_turn:
     description: >-
       rotation-wave turn (the body turns a quarter cycle after each leg step, so the staggered feet hold
-      the centre inside with no body shift but at the first and last lift), coxa deadband compensation,
+      the centre inside; the body shifts at the first and last lift, and where a short turn's stagger
+      leaves the centre less than 20 mm inside), coxa deadband compensation,
       sag compensation, 45 deg per cycle, slower steps; found by hand on the calibrated scenarios
     params: {turn_wave: true, deadband_compensation: 1.0, body_shift_mm: 20.0, leg_x_pos_mm: 85.0,
              leg_z_retracted_mm: 60.0, belly_y_mm: 48.0, sag_compensation: 1.17, speed_steps_per_s: 0.668,

@@ -197,6 +197,43 @@ def _incentre_xz(tri: np.ndarray) -> np.ndarray:
     return (a * tri[0, [0, 2]] + b * tri[1, [0, 2]] + c * tri[2, [0, 2]]) / w
 
 
+def _edges_xz(tri: np.ndarray):
+    """(distance of the body centre inside the edge's line mm, inward unit normal (2,)) of each edge of a
+    triangle of feet (3, 3) in X-Z; [] for a degenerate triangle."""
+    pts = tri[:, [0, 2]]
+    area2 = (pts[1, 0] - pts[0, 0]) * (pts[2, 1] - pts[0, 1]) - (pts[1, 1] - pts[0, 1]) * (pts[2, 0] - pts[0, 0])
+    if area2 == 0.0:
+        return []
+    out = []
+    for i in range(3):
+        p, q = pts[i], pts[(i + 1) % 3]
+        ex, ez = q - p
+        n = math.copysign(1.0, area2) * np.array([-ez, ex]) / math.hypot(ex, ez)
+        out.append((float(-(n @ p)), n))  # n . (centre - p), the centre at the origin
+    return out
+
+
+def _centre_margin_xz(tri: np.ndarray) -> float:
+    """Signed distance (mm) of the body centre inside a triangle of feet (3, 3), in X-Z; < 0 outside."""
+    return min((d for d, _ in _edges_xz(tri)), default=0.0)
+
+
+def _shift_to_margin_xz(tri: np.ndarray, margin_mm: float) -> np.ndarray:
+    """Shortest body move (X, Z) mm towards the incentre of a triangle of feet (3, 3) that puts the
+    centre ``margin_mm`` inside it, or the move to the incentre when the triangle has less room."""
+    c = _incentre_xz(tri)
+    dist = math.hypot(c[0], c[1])
+    if dist <= 1e-9:
+        return np.zeros(2)
+    u = c / dist
+    t = 0.0
+    for d, n in _edges_xz(tri):
+        rate = float(n @ u)  # the margin to this edge gained per mm moved
+        if d < margin_mm:
+            t = max(t, (margin_mm - d) / rate if rate > 0.0 else dist)
+    return u * min(t, dist)
+
+
 class WalkScript:
     """The gait controller. Call :meth:`update` at the control rate (dt = 0.02 s).
 
@@ -307,9 +344,12 @@ class WalkScript:
         k-th leg of the wave order lifts, leg k - 1 (just landed) is 3 phi / 8 ahead of its square
         position and leg k + 1 phi / 8 behind, so the two legs beside the lifted one lean towards it and
         the centre lies R sin(phi / 4) inside their diagonal, with no body shift. The first cycle steps
-        from the square into that stagger and the last one back out; only their first and last lift
-        (from a square) shift the body first, and the body turn after it takes the shift back.
+        from the square into that stagger and the last one back out. Their first and last lift (from a
+        square) shift the body first (up to body_shift_mm towards the incentre), and a lift whose stagger
+        leaves the centre less than body_shift_mm inside (a small phi) shifts just far enough to put it
+        there; the body turn after each takes the shift back.
         """
+        p = self.params
         order = self._wave_order(phi)
         stagger = [(2 * k - 3) * phi / 8.0 for k in range(4)]
         for c in range(n):
@@ -317,8 +357,12 @@ class WalkScript:
             end = stagger if c < n - 1 else [0.0] * 4
             for k, leg in enumerate(order):
                 step = end[k] - start[k] + phi  # lands where 4 - k more body turns take it to `end`
-                shifted = (c == 0 and k == 0) or (c == n - 1 and k == 3)
-                self._add_leg_step(leg, rotate_ground(self._plan_nominal[leg], step), step, shift=shifted)
+                edge = (c == 0 and k == 0) or (c == n - 1 and k == 3)
+                others = np.delete(self._plan_feet, leg, axis=0)
+                if not edge and _centre_margin_xz(others) < p.body_shift_mm:
+                    # A small phi staggers the feet too little: shift just far enough to make up for it.
+                    self._add_shift(_shift_to_margin_xz(others, p.body_shift_mm))
+                self._add_leg_step(leg, rotate_ground(self._plan_nominal[leg], step), step, shift=edge)
                 last = c == n - 1 and k == 3
                 self._add_body(self.home_mm.copy() if last else rotate_ground(self._plan_nominal, -phi / 4.0),
                                phi / 4.0)
@@ -362,12 +406,7 @@ class WalkScript:
             c = _incentre_xz(np.delete(self._plan_feet, leg, axis=0))
             dist = math.hypot(c[0], c[1])
             if dist > 1e-9:
-                delta = c * min(1.0, p.body_shift_mm / dist)
-                after = self._plan_feet.copy()
-                after[:, 0] -= delta[0]
-                after[:, 2] -= delta[1]
-                self._plan_shift_xz = self._plan_shift_xz + delta
-                self._append(QuadAction(who=BODY, target=_tup(after), kind="shift"))
+                self._add_shift(c * min(1.0, p.body_shift_mm / dist))
         sx, sz = self._plan_shift_xz
         t = np.array(nominal_target, dtype=float)
         t[0] -= sx
@@ -375,6 +414,14 @@ class WalkScript:
         self._append(QuadAction(who=leg, target=tuple(t), turn_rad=turn_rad, kind=kind,
                                 centre_xz=(-sx, -sz)))
         self._plan_nominal[leg] = nominal_target
+
+    def _add_shift(self, delta_xz) -> None:
+        """A body shift by ``delta_xz`` (X, Z) mm in the body frame: the feet move by its opposite."""
+        after = self._plan_feet.copy()
+        after[:, 0] -= delta_xz[0]
+        after[:, 2] -= delta_xz[1]
+        self._plan_shift_xz = self._plan_shift_xz + delta_xz
+        self._append(QuadAction(who=BODY, target=_tup(after), kind="shift"))
 
     def _add_body(self, nominal_after: np.ndarray, turn_rad: float) -> None:
         """A body move that ends with the feet at ``nominal_after`` and any body shift undone."""

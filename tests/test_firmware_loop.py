@@ -137,16 +137,17 @@ def test_tuned_turn_360deg_tick_by_tick():
     assert worst < TOL_RAD
 
 
-WAVE = dict(turn_wave=True, deadband_compensation=1.0, body_shift_mm=25.0, leg_x_pos_mm=90.0, leg_z_retracted_mm=65.0,
+WAVE = dict(turn_wave=True, deadband_compensation=1.0, body_shift_mm=20.0, leg_x_pos_mm=90.0, leg_z_retracted_mm=65.0,
             belly_y_mm=51.0, speed_steps_per_s=0.668, leg_lift_mm=19.4, sag_compensation=0.97)
 
 
-@pytest.mark.parametrize("angle_rad", [2 * math.pi, -math.pi / 2, 0.3])
-def test_wave_turn_tick_by_tick(angle_rad):
-    """The rotation-wave turn with its coxa deadband compensation: left, right, and a one-cycle turn."""
+@pytest.mark.parametrize("angle_rad, shifts", [(2 * math.pi, 2), (-math.pi / 2, 2), (0.3, 4), (-0.1, 4)])
+def test_wave_turn_tick_by_tick(angle_rad, shifts):
+    """The rotation-wave turn with its coxa deadband compensation: left, right, and one-cycle turns whose
+    stagger is too small to hold the centre inside, so that every lift shifts the body."""
     ticks, worst = _compare(_params(**WAVE), [("add_turn", angle_rad)])
     cycles = math.ceil(abs(angle_rad) / math.radians(45.0) - 1e-9)
-    assert ticks == (8 * cycles + 2) * round(50 / WAVE["speed_steps_per_s"])  # 4 steps, 4 turns, 2 shifts
+    assert ticks == (8 * cycles + shifts) * round(50 / WAVE["speed_steps_per_s"])  # 4 steps and 4 turns a cycle
     assert worst < TOL_RAD
 
 

@@ -188,7 +188,7 @@ def test_bad_gait_file(tmp_path, key, value, problem):
     assert str(exc.value).startswith(f"{f}: {key}: ") and problem in str(exc.value)
 
 
-WAVE = GaitParams(turn_wave=True, body_shift_mm=25.0, leg_x_pos_mm=90.0, leg_z_retracted_mm=65.0)
+WAVE = GaitParams(turn_wave=True, body_shift_mm=20.0, leg_x_pos_mm=90.0, leg_z_retracted_mm=65.0)
 
 
 def _lift_margins_mm(params, angle_deg):
@@ -205,21 +205,22 @@ def _lift_margins_mm(params, angle_deg):
 def test_wave_turn_holds_its_margin_with_two_shifts(angle_deg):
     ws = g.command_script(WAVE, "turn", angle_deg)
     script = list(ws.script)
-    # Only the first lift (out of the square) and the last (back into it) shift the body.
+    # Only the first lift (out of the square) and the last (back into it) shift the body: the stagger
+    # holds the centre 24.8 mm inside at the others.
     assert [a.kind for a in script].count("shift") == 2
     assert sum(a.turn_rad for a in script if a.who == BODY) == pytest.approx(math.radians(angle_deg))
-    n = math.ceil(abs(angle_deg) / 45.0 - 1e-9)
-    phi = math.radians(angle_deg / n)
-    stagger_mm = math.hypot(90.0, 90.0) * math.sin(abs(phi) / 4.0)  # R sin(phi / 4) inside the diagonal
-    assert min(_lift_margins_mm(WAVE, angle_deg)) >= min(25.0, stagger_mm) - 0.05
+    assert min(_lift_margins_mm(WAVE, angle_deg)) >= 20.0 - 0.05
     run(ws)
     np.testing.assert_allclose(ws.feet_mm, home_stance(WAVE), atol=1e-9)
 
 
-def test_wave_turn_in_the_other_sense_loses_its_margin():
-    # The stagger only leans the right way when the wave runs round the body in the sense of the turn.
+def test_wave_turn_in_the_other_sense_has_to_shift_at_every_lift():
+    # The stagger only leans the right way when the wave runs round the body in the sense of the turn:
+    # the other way round, it holds no lift's centre inside and each of the 32 lifts shifts the body.
     backwards = GaitParams(**{**WAVE.__dict__, "turn_leg_order": (g.LB, g.LF, g.RF, g.RB)})
-    assert min(_lift_margins_mm(backwards, 360.0)) < 5.0 < min(_lift_margins_mm(WAVE, 360.0))
+    no_shift = GaitParams(**{**backwards.__dict__, "body_shift_mm": 0.0})
+    assert min(_lift_margins_mm(no_shift, 360.0)) < 0.0
+    assert [a.kind for a in g.command_script(backwards, "turn", 360.0).script].count("shift") == 32
 
 
 def test_optional_parameters_default_and_stay_out_of_the_dict(tmp_path):
@@ -235,14 +236,23 @@ def test_optional_parameters_default_and_stay_out_of_the_dict(tmp_path):
     assert WAVE.to_dict()["turn_wave"] is True
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=40, deadline=None)
 @given(phi_deg=st.floats(8.0, 45.0), x_mm=st.floats(70.0, 100.0), shift_mm=st.floats(5.0, 30.0),
-       left=st.booleans())
-def test_wave_margin_law(phi_deg, x_mm, shift_mm, left):
-    """Over the whole space: every lift of a 3-cycle wave turn keeps the centre min(shift, R sin(phi / 4))
-    inside its support triangle (R the square's half diagonal)."""
+       cycles=st.floats(0.05, 3.0), left=st.booleans())
+def test_wave_margin_law(phi_deg, x_mm, shift_mm, cycles, left):
+    """Over the whole space, a turn of any size down to a twentieth of a cycle: every lift of a wave turn
+    keeps the centre body_shift_mm inside its support triangle, by the stagger where it is large enough
+    and by a shift where it is not (these stances' triangles have room for 30 mm)."""
     p = GaitParams(turn_wave=True, body_shift_mm=shift_mm, leg_x_pos_mm=x_mm, leg_z_retracted_mm=x_mm - 25.0,
                    max_turn_at_once_rad=math.radians(phi_deg))
-    angle = 3 * phi_deg * (1 if left else -1)
-    bound = min(shift_mm, math.hypot(x_mm, x_mm) * math.sin(math.radians(phi_deg) / 4.0))
-    assert min(_lift_margins_mm(p, angle)) >= bound - 0.05
+    angle = cycles * phi_deg * (1 if left else -1)
+    assert min(_lift_margins_mm(p, angle)) >= shift_mm - 0.05
+
+
+@pytest.mark.parametrize("angle_deg", [5.0, -5.0, 15.0])
+def test_small_wave_turn_shifts_where_its_stagger_is_short(angle_deg):
+    # A 5 deg cycle staggers the feet by a fraction of a mm: every lift shifts, as the classic creep does.
+    script = list(g.command_script(WAVE, "turn", angle_deg).script)
+    assert [a.kind for a in script].count("shift") == 4
+    # Just far enough: each lift's centre ends body_shift_mm inside, not deeper (more shift, more slip).
+    np.testing.assert_allclose(_lift_margins_mm(WAVE, angle_deg), 20.0, atol=1e-6)

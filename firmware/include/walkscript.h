@@ -12,8 +12,8 @@
 #define WS_FIFO_CAPACITY 40
 /* Most actions one expansion adds: repositioning (4 steps, each after a body shift when body_shift_mm > 0)
  * and a creep cycle (4 steps after shifts, 2 body moves) or a wave turn cycle (4 steps, 4 body moves,
- * 2 shifts). */
-#define WS_CYCLE_MAX_ACTIONS 18
+ * up to 4 shifts when its stagger is small). */
+#define WS_CYCLE_MAX_ACTIONS 20
 /* Walks and turns waiting for expansion; a fifth add is refused until the first has been expanded. */
 #define WS_PENDING_CAPACITY 4
 /* Most gait cycles in one command (its count is stored in 16 bits); the protocol's limits need 5000. */

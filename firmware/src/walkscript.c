@@ -175,6 +175,82 @@ static void incentre_xz(const float feet[4][3], int skip, float c[2])
     c[1] = (a * t[0][2] + b * t[1][2] + cc * t[2][2]) / w;
 }
 
+/* The three feet other than `skip`, and each edge's distance (mm) of the body centre inside its line
+ * and inward unit normal (X, Z) (gait.py _edges_xz); 0 for a degenerate triangle. */
+static int edges_xz(const float feet[4][3], int skip, float dist_mm[3], float normal[3][2])
+{
+    const float *t[3];
+    int n = 0;
+    for (int i = 0; i < 4; i++) {
+        if (i != skip) {
+            t[n++] = feet[i];
+        }
+    }
+    const float area2 = (t[1][0] - t[0][0]) * (t[2][2] - t[0][2]) - (t[1][2] - t[0][2]) * (t[2][0] - t[0][0]);
+    if (area2 == 0.0f) {
+        return 0;
+    }
+    for (int i = 0; i < 3; i++) {
+        const float *a = t[i], *b = t[(i + 1) % 3];
+        const float ex = b[0] - a[0], ez = b[2] - a[2];
+        const float s = copysignf(1.0f, area2) / hypotf(ex, ez);
+        normal[i][0] = -ez * s;
+        normal[i][1] = ex * s;
+        dist_mm[i] = -(normal[i][0] * a[0] + normal[i][1] * a[2]); /* n . (centre - a), centre at 0 */
+    }
+    return 1;
+}
+
+/* Signed distance (mm) of the body centre inside the triangle of the feet other than `skip`, in X-Z. */
+static float centre_margin_xz(const float feet[4][3], int skip)
+{
+    float d[3], n[3][2];
+    if (!edges_xz(feet, skip, d, n)) {
+        return 0.0f;
+    }
+    return fminf(d[0], fminf(d[1], d[2]));
+}
+
+/* Shortest body move (X, Z) mm towards the incentre of the feet other than `skip` that puts the centre
+ * margin_mm inside their triangle, or the move to the incentre when it has less room. */
+static void shift_to_margin_xz(const float feet[4][3], int skip, float margin_mm, float delta[2])
+{
+    float c[2], d[3], n[3][2];
+    incentre_xz(feet, skip, c);
+    const float dist = hypotf(c[0], c[1]);
+    delta[0] = delta[1] = 0.0f;
+    if (dist <= 1e-9f || !edges_xz(feet, skip, d, n)) {
+        return;
+    }
+    const float u[2] = {c[0] / dist, c[1] / dist};
+    float t = 0.0f;
+    for (int i = 0; i < 3; i++) {
+        const float rate = n[i][0] * u[0] + n[i][1] * u[1]; /* the margin to this edge gained per mm */
+        if (d[i] < margin_mm) {
+            t = fmaxf(t, rate > 0.0f ? (margin_mm - d[i]) / rate : dist);
+        }
+    }
+    t = fminf(t, dist);
+    delta[0] = u[0] * t;
+    delta[1] = u[1] * t;
+}
+
+/* A body shift by delta (X, Z) mm in the body frame: the feet move by its opposite. */
+static ws_status_t add_shift(walkscript_t *ws, const float delta[2])
+{
+    float after[4][3];
+    copy_feet(after, ws->plan_feet_mm);
+    for (int i = 0; i < 4; i++) {
+        after[i][0] -= delta[0];
+        after[i][2] -= delta[1];
+    }
+    ws->plan_shift_xz_mm[0] += delta[0];
+    ws->plan_shift_xz_mm[1] += delta[1];
+    ws_action_t move;
+    body_action(&move, after, 0.0f, WS_KIND_SHIFT);
+    return append(ws, &move);
+}
+
 static ws_status_t add_leg_step(walkscript_t *ws, int leg, const float nominal_target[3], float turn_rad, ws_kind_t kind,
                                 int shift)
 {
@@ -187,17 +263,7 @@ static ws_status_t add_leg_step(walkscript_t *ws, int leg, const float nominal_t
         if (dist > 1e-9f) {
             const float k = fminf(1.0f, p->body_shift_mm / dist);
             const float delta[2] = {c[0] * k, c[1] * k};
-            float after[4][3];
-            copy_feet(after, ws->plan_feet_mm);
-            for (int i = 0; i < 4; i++) {
-                after[i][0] -= delta[0];
-                after[i][2] -= delta[1];
-            }
-            ws->plan_shift_xz_mm[0] += delta[0];
-            ws->plan_shift_xz_mm[1] += delta[1];
-            ws_action_t move;
-            body_action(&move, after, 0.0f, WS_KIND_SHIFT);
-            if (append(ws, &move) != WS_OK) {
+            if (add_shift(ws, delta) != WS_OK) {
                 return WS_ERR_FULL;
             }
         }
@@ -347,8 +413,9 @@ static ws_status_t expand_walk(walkscript_t *ws, float signed_unit, int first)
 }
 
 /* One rotation-wave cycle (gait.py WalkScript._add_wave_turn): each leg steps, then the body turns by
- * phi / 4; the first cycle steps out of the square into the stagger and the last back, and only their
- * first and last lift shift the body. */
+ * phi / 4; the first cycle steps out of the square into the stagger and the last back. Their first and
+ * last lift shift the body, and a lift whose stagger leaves the centre less than body_shift_mm inside
+ * shifts just far enough to put it there. */
 static ws_status_t expand_wave_cycle(walkscript_t *ws, float phi, int first, int last)
 {
     const ws_params_t *p = &ws->params;
@@ -365,8 +432,16 @@ static ws_status_t expand_wave_cycle(walkscript_t *ws, float phi, int first, int
         const float step = end - start + phi;
         float tgt[3];
         rotate_ground(ws->plan_nominal_mm[leg], step, tgt);
-        const int shifted = (first && k == 0) || (last && k == 3);
-        if (add_leg_step(ws, leg, tgt, step, WS_KIND_STEP, shifted) != WS_OK) {
+        const int edge = (first && k == 0) || (last && k == 3);
+        if (!edge && centre_margin_xz(ws->plan_feet_mm, leg) < p->body_shift_mm) {
+            /* A small phi staggers the feet too little: shift just far enough to make up for it. */
+            float delta[2];
+            shift_to_margin_xz(ws->plan_feet_mm, leg, p->body_shift_mm, delta);
+            if (add_shift(ws, delta) != WS_OK) {
+                return WS_ERR_FULL;
+            }
+        }
+        if (add_leg_step(ws, leg, tgt, step, WS_KIND_STEP, edge) != WS_OK) {
             return WS_ERR_FULL;
         }
         float after[4][3];

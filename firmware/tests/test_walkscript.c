@@ -219,7 +219,7 @@ static void test_wave_turn_cycles_and_square(void **state)
     ws_params_t p;
     ws_params_default(&p);
     p.turn_wave = 1;
-    p.body_shift_mm = 25.0f;
+    p.body_shift_mm = 20.0f; /* the stagger of 45 deg cycles holds the centre 24.8 mm inside */
     p.leg_x_pos_mm = 90.0f;
     p.leg_z_retracted_mm = 65.0f;
     const float angles[] = {2.0f * 3.14159265f, -2.0f * 3.14159265f};
@@ -239,6 +239,31 @@ static void test_wave_turn_cycles_and_square(void **state)
         assert_int_equal(shifts, 2);
         assert_feet_near((const float(*)[3])ws.feet_mm, (const float(*)[3])ws.home_mm, 1e-3f);
     }
+}
+
+/* A wave turn of 5 deg staggers the feet by a fraction of a mm: its two middle lifts shift the body
+ * too, each just far enough, and every action is a step, a turn or one of the 4 shifts. */
+static void test_small_wave_turn_shifts_every_lift(void **state)
+{
+    (void)state;
+    ws_params_t p;
+    ws_params_default(&p);
+    p.turn_wave = 1;
+    p.body_shift_mm = 20.0f;
+    ws_init(&ws, &p);
+    assert_int_equal(ws_add_turn(&ws, 0.0872665f), WS_OK);
+    int shifts = 0, ticks = 0, last = -1;
+    while (!ws_idle(&ws) && ticks < 100000) {
+        ws_update(&ws, 0.02f);
+        if (ws.step_index != last) {
+            shifts += ws.action.kind == WS_KIND_SHIFT;
+            last = ws.step_index;
+        }
+        ticks++;
+    }
+    assert_int_equal(shifts, 4);
+    assert_int_equal(ws.step_index + 1, 8 + 4);
+    assert_feet_near((const float(*)[3])ws.feet_mm, (const float(*)[3])ws.home_mm, 1e-3f);
 }
 
 /* Found by the fuzzer: a distance far below a step rounded down to zero cycles and divided by zero. */
@@ -272,6 +297,7 @@ int main(void)
         cmocka_unit_test(test_clear_lets_current_action_finish),
         cmocka_unit_test(test_body_shift_adds_shift_moves),
         cmocka_unit_test(test_wave_turn_cycles_and_square),
+        cmocka_unit_test(test_small_wave_turn_shifts_every_lift),
         cmocka_unit_test(test_tiny_amounts_stay_finite),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
