@@ -16,6 +16,7 @@ import numpy as np
 
 from . import kinematics, sag
 from .errors import InputError
+from .fileio import repo_relative
 from .robot import DEFAULT_ROBOT_FILE, JOINT_NAMES, LEG_NAMES, REPO_ROOT, Robot, load_robot
 
 FIRMWARE_DIR = REPO_ROOT / "firmware"
@@ -31,15 +32,6 @@ GENERATOR = "quadsim/firmware.py"
 FW_LIMIT_TOL_RAD = 1e-6
 # Vectors keep this far (rad) from a servo limit so float32 and float64 agree on the valid flags.
 _VECTOR_LIMIT_MARGIN_RAD = 1e-3
-
-
-def repo_relative(path: str | Path) -> str:
-    """``path`` relative to the repository root when it lies inside it, else as given (POSIX form)."""
-    p = Path(path).resolve()
-    try:
-        return p.relative_to(REPO_ROOT).as_posix()
-    except ValueError:
-        return Path(path).as_posix()
 
 
 def _sha256(path: str | Path) -> str:

@@ -55,6 +55,7 @@ int fw_api_pending(const void *state);
 int fw_api_action_kind(const void *state);
 int fw_api_fifo_capacity(void);
 int fw_api_pending_capacity(void);
+int fw_api_max_cycles(void);
 size_t fw_api_parser_size(void);
 void fw_api_parser_init(void *parser);
 size_t fw_api_proto_feed(void *parser, void *state, uint8_t byte, uint32_t now_ms, uint8_t reply[49]);
@@ -121,12 +122,17 @@ class FirmwareWalkScript:
         """Walks and turns the firmware holds before expanding them into actions."""
         return int(self._lib.fw_api_pending_capacity())
 
+    @property
+    def max_cycles(self) -> int:
+        """Most gait cycles the firmware takes in one walk or turn (WS_MAX_CYCLES)."""
+        return int(self._lib.fw_api_max_cycles())
+
     def _check(self, status: int, what: str) -> None:
         if status == WS_ERR_NONFINITE:
             raise ValueError(f"{what} must be finite")
         if status == WS_ERR_FULL:
             why = (f"the firmware holds {self.pending_capacity} pending walks and turns already"
-                   if self.pending >= self.pending_capacity else "more than 65535 gait cycles in one command")
+                   if self.pending >= self.pending_capacity else f"more than {self.max_cycles} gait cycles in one command")
             raise OverflowError(f"{what}: {why}; nothing queued")
 
     def add_walk_straight(self, distance_dm: float) -> None:

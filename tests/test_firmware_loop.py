@@ -128,6 +128,16 @@ def test_overflow_raises_and_queues_nothing():
     assert c.pending == 0
 
 
+def test_a_command_takes_up_to_max_cycles():
+    c = FirmwareWalkScript()
+    cycle_dm = 2.0 * load_gait_params().leg_stretch_half_mm / 100.0
+    c.add_walk_straight(c.max_cycles * cycle_dm)
+    assert c.pending == 1
+    with pytest.raises(OverflowError, match=f"more than {c.max_cycles} gait cycles in one command"):
+        c.add_walk_straight((c.max_cycles + 1) * cycle_dm)
+    assert c.pending == 1 and c.max_cycles == 65535  # WS_MAX_CYCLES: the count is stored in 16 bits
+
+
 def test_tuned_turn_360deg_tick_by_tick():
     """The committed tuned gait's 360 deg turn: 126 actions, three times the C FIFO, planned a cycle
     at a time as it drains, the same as the Python plan tick by tick."""

@@ -30,6 +30,7 @@ int fw_api_pending(const void *state);
 int fw_api_action_kind(const void *state);
 int fw_api_fifo_capacity(void);
 int fw_api_pending_capacity(void);
+int fw_api_max_cycles(void);
 
 size_t fw_api_parser_size(void);
 void fw_api_parser_init(void *parser);

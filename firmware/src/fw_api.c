@@ -123,6 +123,11 @@ int fw_api_pending_capacity(void)
     return WS_PENDING_CAPACITY;
 }
 
+int fw_api_max_cycles(void)
+{
+    return WS_MAX_CYCLES;
+}
+
 size_t fw_api_parser_size(void)
 {
     return sizeof(proto_parser_t);

@@ -4,7 +4,8 @@ from __future__ import annotations
 import sys
 
 from ..fileio import is_stale, write_atomic
-from ..firmware import DEFAULT_GAIT_FILE, render_headers, render_vectors, repo_relative
+from ..fileio import repo_relative
+from ..firmware import DEFAULT_GAIT_FILE, render_headers, render_vectors
 from .common import add_robot_arg
 
 
