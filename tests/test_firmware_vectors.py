@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from quadsim import firmware, kinematics
@@ -108,8 +108,10 @@ def _f32(x):
 
 @settings(max_examples=300, deadline=None)
 @given(leg=st.integers(0, 3), q=st.lists(st.floats(-1.5, 1.5), min_size=3, max_size=3))
+@example(leg=0, q=[0.0, 0.0, -0.78515625])  # found by hypothesis: the knee 0.04 deg from straight
 def test_c_ik_matches_python_over_the_workspace(leg, q):
-    """C IK agrees with the Python reference wherever the valid flags are not on a knife edge."""
+    """C IK agrees with the Python reference wherever the valid flags are not on a knife edge; with the
+    knee nearly straight the angles are ill-conditioned, and only the feet they reach must agree."""
     g = default_robot().leg(LEG_NAMES[leg])
     target = _f32(kinematics.forward(g, np.asarray(q) + g.alpha_arr))
     theta_py, valid_py = kinematics.inverse(g, target)
@@ -117,7 +119,10 @@ def test_c_ik_matches_python_over_the_workspace(leg, q):
     assert status == 0  # the target came from FK of in-range servos: reachable
     for k in range(4):
         if valid_py[k] and valid_c[k]:
-            np.testing.assert_allclose(theta_c[k], theta_py[k], atol=1e-4, rtol=0)
+            # d theta / d r grows as 1 / sin(theta3): a float32 rounding of the target (~1e-5 mm) moves
+            # the femur and tibia 3e-4 rad at 0.04 deg from straight, 2e-5 rad at 0.6 deg.
+            if abs(math.sin(theta_py[k][2])) > 0.01:
+                np.testing.assert_allclose(theta_c[k], theta_py[k], atol=1e-4, rtol=0)
             np.testing.assert_allclose(kin_forward(leg, theta_c[k]), target, atol=1e-3, rtol=0)
         elif valid_py[k] != valid_c[k]:
             # Only allowed right at a servo limit, where float32 and float64 may round apart.
