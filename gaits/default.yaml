@@ -16,3 +16,4 @@ turn_leg_order: [rb, rf, lf, lb]   # thesis: start with one back leg, end with t
 sag_compensation: 0.0         # thesis: none (1.0 commands each stance leg past its planned sag)
 turn_wave: false              # thesis: legs step, then the body turns once per cycle (true: the rotation wave)
 deadband_compensation: 0.0    # thesis: none (1.0 commands each coxa half the deadband on in its direction of motion)
+body_shift_to_margin: false   # a shift moves up to body_shift_mm towards the incentre (true: and stops once the centre is body_shift_mm inside)

@@ -9,6 +9,11 @@ variants:
   body_shift:
     description: before each lift, move the body up to 15 mm towards the next support triangle's incentre
     params: {body_shift_mm: 15.0}
+  margin_shift:
+    description: >-
+      before each lift, shift the body towards the next support triangle's incentre, at most 15 mm, but
+      only as far as it takes to put the centre 15 mm inside it (none when it already is)
+    params: {body_shift_mm: 15.0, body_shift_to_margin: true}
   diagonal_order:
     description: turn legs in diagonal order (RB LF RF LB) instead of around the body
     params: {turn_leg_order: [rb, lf, rf, lb]}

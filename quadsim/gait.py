@@ -52,9 +52,14 @@ class GaitParams:
     body_shift_mm: float = 0.0
     turn_leg_order: tuple = (RB, RF, LF, LB)
     sag_compensation: float = 0.0  # 0: the thesis; 1: command each stance leg past its target by its planned sag
-    # Optional (OPTIONAL_PARAMS): the rotation-wave turn, and the coxa deadband compensation.
+    # Optional (OPTIONAL_PARAMS): the rotation-wave turn, the coxa deadband compensation, and shifts
+    # that stop at the margin.
     turn_wave: bool = False
     deadband_compensation: float = 0.0
+    # False: a shift moves the body up to body_shift_mm towards the next support triangle's incentre;
+    # True: the same way, but only as far as it takes to put the centre body_shift_mm inside (none when
+    # it already is).
+    body_shift_to_margin: bool = False
 
     def to_dict(self) -> dict:
         """YAML-style dict (degrees for the turn, leg names for the order). An optional parameter at its
@@ -90,10 +95,10 @@ PARAM_BOUNDS: dict[str, tuple[float, float]] = {
     "sag_compensation": (0.0, 1.5),
     "deadband_compensation": (0.0, 1.5),
 }
-BOOL_KEYS = ("right_balanced", "turn_wave")
+BOOL_KEYS = ("right_balanced", "turn_wave", "body_shift_to_margin")
 PARAM_KEYS = tuple(PARAM_BOUNDS) + BOOL_KEYS + ("turn_leg_order",)
 # Parameters a complete gait file may leave out, with the value that then applies (the thesis').
-OPTIONAL_PARAMS = {"turn_wave": False, "deadband_compensation": 0.0}
+OPTIONAL_PARAMS = {"turn_wave": False, "deadband_compensation": 0.0, "body_shift_to_margin": False}
 
 
 def _check_value(source: str, field: str, key: str, value: Any):
@@ -220,7 +225,8 @@ def _centre_margin_xz(tri: np.ndarray) -> float:
 
 def _shift_to_margin_xz(tri: np.ndarray, margin_mm: float) -> np.ndarray:
     """Shortest body move (X, Z) mm towards the incentre of a triangle of feet (3, 3) that puts the
-    centre ``margin_mm`` inside it, or the move to the incentre when the triangle has less room."""
+    centre ``margin_mm`` inside it; never longer than ``margin_mm`` (the incentre rule's longest move,
+    so the feet stay in reach) nor past the incentre."""
     c = _incentre_xz(tri)
     dist = math.hypot(c[0], c[1])
     if dist <= 1e-9:
@@ -231,7 +237,7 @@ def _shift_to_margin_xz(tri: np.ndarray, margin_mm: float) -> np.ndarray:
         rate = float(n @ u)  # the margin to this edge gained per mm moved
         if d < margin_mm:
             t = max(t, (margin_mm - d) / rate if rate > 0.0 else dist)
-    return u * min(t, dist)
+    return u * min(t, dist, margin_mm)
 
 
 class WalkScript:
@@ -403,10 +409,15 @@ class WalkScript:
         p = self.params
         if shift and p.body_shift_mm > 0.0:
             # Classic creep fix: move the CoM towards the incentre of the next support triangle first.
-            c = _incentre_xz(np.delete(self._plan_feet, leg, axis=0))
-            dist = math.hypot(c[0], c[1])
-            if dist > 1e-9:
-                self._add_shift(c * min(1.0, p.body_shift_mm / dist))
+            others = np.delete(self._plan_feet, leg, axis=0)
+            if p.body_shift_to_margin:
+                if _centre_margin_xz(others) < p.body_shift_mm:
+                    self._add_shift(_shift_to_margin_xz(others, p.body_shift_mm))
+            else:
+                c = _incentre_xz(others)
+                dist = math.hypot(c[0], c[1])
+                if dist > 1e-9:
+                    self._add_shift(c * min(1.0, p.body_shift_mm / dist))
         sx, sz = self._plan_shift_xz
         t = np.array(nominal_target, dtype=float)
         t[0] -= sx

@@ -161,6 +161,13 @@ def test_wave_turn_tick_by_tick(angle_rad, shifts):
     assert worst < TOL_RAD
 
 
+@pytest.mark.parametrize("command", [("add_turn", 2 * math.pi), ("add_walk_straight", -1.0), ("add_turn", -0.2)])
+def test_shift_to_margin_tick_by_tick(command):
+    """body_shift_to_margin: the firmware stops each shift where the Python plan does."""
+    ticks, worst = _compare(_params(body_shift_mm=15.0, body_shift_to_margin=True), [command])
+    assert worst < TOL_RAD
+
+
 def test_commands_queued_back_to_back_tick_by_tick():
     """Four pending commands of mixed kinds, longer together than the FIFO, run as Python plans them."""
     _compare(load_gait_params(), [("add_walk_straight", 2.0), ("add_turn", 2 * math.pi),

@@ -191,12 +191,12 @@ def test_bad_gait_file(tmp_path, key, value, problem):
 WAVE = GaitParams(turn_wave=True, body_shift_mm=20.0, leg_x_pos_mm=90.0, leg_z_retracted_mm=65.0)
 
 
-def _lift_margins_mm(params, angle_deg):
+def _lift_margins_mm(params, angle_deg, gait="turn"):
     """Planned margin of the body centre in the support triangle at every tick with a leg in the air."""
     from analysis.stability import margin_of_point_mm
     from analysis.support import support_polygon
 
-    feet, stance = g.plan_command(params, "turn", angle_deg)
+    feet, stance = g.plan_command(params, gait, angle_deg)
     return [margin_of_point_mm(np.zeros(2), support_polygon(f[s][:, [0, 2]]))
             for f, s in zip(feet, stance) if s.sum() == 3]
 
@@ -256,3 +256,46 @@ def test_small_wave_turn_shifts_where_its_stagger_is_short(angle_deg):
     assert [a.kind for a in script].count("shift") == 4
     # Just far enough: each lift's centre ends body_shift_mm inside, not deeper (more shift, more slip).
     np.testing.assert_allclose(_lift_margins_mm(WAVE, angle_deg), 20.0, atol=1e-6)
+
+
+def _shifts(params, gait, amount):
+    """(length mm, centre's margin mm in the next lift's triangle after it) of every shift of a plan."""
+    ws = g.command_script(params, gait, amount)
+    actions = list(ws.script)
+    feet, out = home_stance(params), []
+    for k, a in enumerate(actions):
+        after = ws._end_feet(a, feet)
+        if a.kind == "shift":
+            lifted = actions[k + 1].who
+            out.append((float(np.hypot(*(feet - after).mean(axis=0)[[0, 2]])),
+                        g._centre_margin_xz(np.delete(after, lifted, axis=0))))
+        feet = after
+    return out
+
+
+@settings(max_examples=40, deadline=None)
+@given(shift_mm=st.floats(5.0, 25.0), x_mm=st.floats(75.0, 95.0), turn=st.booleans(),
+       amount=st.floats(0.05, 1.0), left=st.booleans())
+def test_shift_to_margin_law(shift_mm, x_mm, turn, amount, left):
+    """body_shift_to_margin, over turns and straight walks of any size: a shift is never longer than
+    body_shift_mm (the incentre rule's, so the feet stay in reach) and stops once the centre is
+    body_shift_mm inside (going deeper only costs slip); short of that only where it is that long."""
+    p = GaitParams(body_shift_mm=shift_mm, body_shift_to_margin=True, leg_x_pos_mm=x_mm,
+                   leg_z_retracted_mm=x_mm - 25.0)
+    gait, cmd = ("turn", 360.0 * amount) if turn else ("straight", 2.0 * amount)
+    shifts = _shifts(p, gait, cmd if left else -cmd)
+    assert shifts
+    for length_mm, margin_mm in shifts:
+        assert length_mm <= shift_mm + 1e-9 and margin_mm <= shift_mm + 1e-6
+        assert margin_mm >= shift_mm - 1e-6 or length_mm >= shift_mm - 1e-9
+
+
+def test_shift_to_margin_shifts_less_than_the_incentre_rule():
+    # The registered body_shift and margin_shift: the same margin with half the shifts on a 360 deg turn,
+    # and with shorter ones on a walk.
+    old, new = GaitParams(body_shift_mm=15.0), GaitParams(body_shift_mm=15.0, body_shift_to_margin=True)
+    for gait, amount, counts in (("turn", 360.0, (32, 16)), ("straight", 1.0, (10, 8))):
+        assert tuple(len(_shifts(q, gait, amount)) for q in (old, new)) == counts
+        assert min(_lift_margins_mm(new, amount, gait)) == pytest.approx(min(_lift_margins_mm(old, amount, gait)),
+                                                                         abs=1e-6)
+    assert sum(n for n, _ in _shifts(new, "straight", 1.0)) < 0.8 * sum(n for n, _ in _shifts(old, "straight", 1.0))

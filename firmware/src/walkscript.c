@@ -36,6 +36,7 @@ void ws_params_default(ws_params_t *params)
     params->sag_compensation = WALK_SAG_COMPENSATION;
     params->turn_wave = WALK_TURN_WAVE;
     params->deadband_compensation = WALK_DEADBAND_COMPENSATION;
+    params->body_shift_to_margin = WALK_BODY_SHIFT_TO_MARGIN;
 }
 
 static void copy_feet(float dst[4][3], const float src[4][3])
@@ -212,7 +213,8 @@ static float centre_margin_xz(const float feet[4][3], int skip)
 }
 
 /* Shortest body move (X, Z) mm towards the incentre of the feet other than `skip` that puts the centre
- * margin_mm inside their triangle, or the move to the incentre when it has less room. */
+ * margin_mm inside their triangle; never longer than margin_mm (the incentre rule's longest move, so
+ * the feet stay in reach) nor past the incentre. */
 static void shift_to_margin_xz(const float feet[4][3], int skip, float margin_mm, float delta[2])
 {
     float c[2], d[3], n[3][2];
@@ -230,7 +232,7 @@ static void shift_to_margin_xz(const float feet[4][3], int skip, float margin_mm
             t = fmaxf(t, rate > 0.0f ? (margin_mm - d[i]) / rate : dist);
         }
     }
-    t = fminf(t, dist);
+    t = fminf(t, fminf(dist, margin_mm));
     delta[0] = u[0] * t;
     delta[1] = u[1] * t;
 }
@@ -257,14 +259,24 @@ static ws_status_t add_leg_step(walkscript_t *ws, int leg, const float nominal_t
     const ws_params_t *p = &ws->params;
     if (shift && p->body_shift_mm > 0.0f) {
         /* Classic creep fix: move the CoM towards the incentre of the next support triangle first. */
-        float c[2];
-        incentre_xz(ws->plan_feet_mm, leg, c);
-        const float dist = hypotf(c[0], c[1]);
-        if (dist > 1e-9f) {
-            const float k = fminf(1.0f, p->body_shift_mm / dist);
-            const float delta[2] = {c[0] * k, c[1] * k};
-            if (add_shift(ws, delta) != WS_OK) {
-                return WS_ERR_FULL;
+        if (p->body_shift_to_margin) {
+            if (centre_margin_xz(ws->plan_feet_mm, leg) < p->body_shift_mm) {
+                float delta[2];
+                shift_to_margin_xz(ws->plan_feet_mm, leg, p->body_shift_mm, delta);
+                if (add_shift(ws, delta) != WS_OK) {
+                    return WS_ERR_FULL;
+                }
+            }
+        } else {
+            float c[2];
+            incentre_xz(ws->plan_feet_mm, leg, c);
+            const float dist = hypotf(c[0], c[1]);
+            if (dist > 1e-9f) {
+                const float k = fminf(1.0f, p->body_shift_mm / dist);
+                const float delta[2] = {c[0] * k, c[1] * k};
+                if (add_shift(ws, delta) != WS_OK) {
+                    return WS_ERR_FULL;
+                }
             }
         }
     }
