@@ -4,8 +4,16 @@ import sys
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 ROOT = Path(__file__).resolve().parent.parent
+
+# CI (CI set in the environment) draws the same property-test examples on every run, so a red build
+# always reproduces; elsewhere hypothesis explores new examples each run and keeps failures in
+# .hypothesis/. `--hypothesis-profile explore` or `ci` picks one explicitly.
+settings.register_profile("ci", derandomize=True, print_blob=True)
+settings.register_profile("explore", print_blob=True)
+settings.load_profile("ci" if os.environ.get("CI") else "explore")
 
 
 def run_cli(*args, cwd=ROOT, timeout=600):

@@ -211,6 +211,21 @@ static void test_body_shift_adds_shift_moves(void **state)
     assert_true(ws_idle(&ws));
 }
 
+/* Run the script until idle; returns how many of its actions were body shifts. */
+static int run_counting_shifts(void)
+{
+    int shifts = 0, ticks = 0, last = -1;
+    while (!ws_idle(&ws) && ticks < 100000) {
+        ws_update(&ws, 0.02f);
+        if (ws.step_index != last) {
+            shifts += ws.action.kind == WS_KIND_SHIFT;
+            last = ws.step_index;
+        }
+        ticks++;
+    }
+    return shifts;
+}
+
 /* The rotation-wave turn: 8 cycles of 4 steps and 4 body turns, plus the 2 shifts of its first and last
  * lift, and back on the home square; the same in the other sense. */
 static void test_wave_turn_cycles_and_square(void **state)
@@ -226,17 +241,8 @@ static void test_wave_turn_cycles_and_square(void **state)
     for (int a = 0; a < 2; a++) {
         ws_init(&ws, &p);
         assert_int_equal(ws_add_turn(&ws, angles[a]), WS_OK);
-        int shifts = 0, ticks = 0, last = -1;
-        while (!ws_idle(&ws) && ticks < 100000) {
-            ws_update(&ws, 0.02f);
-            if (ws.step_index != last) {
-                shifts += ws.action.kind == WS_KIND_SHIFT;
-                last = ws.step_index;
-            }
-            ticks++;
-        }
+        assert_int_equal(run_counting_shifts(), 2);
         assert_int_equal(ws.step_index + 1, 8 * 8 + 2);
-        assert_int_equal(shifts, 2);
         assert_feet_near((const float(*)[3])ws.feet_mm, (const float(*)[3])ws.home_mm, 1e-3f);
     }
 }
@@ -252,16 +258,7 @@ static void test_small_wave_turn_shifts_every_lift(void **state)
     p.body_shift_mm = 20.0f;
     ws_init(&ws, &p);
     assert_int_equal(ws_add_turn(&ws, 0.0872665f), WS_OK);
-    int shifts = 0, ticks = 0, last = -1;
-    while (!ws_idle(&ws) && ticks < 100000) {
-        ws_update(&ws, 0.02f);
-        if (ws.step_index != last) {
-            shifts += ws.action.kind == WS_KIND_SHIFT;
-            last = ws.step_index;
-        }
-        ticks++;
-    }
-    assert_int_equal(shifts, 4);
+    assert_int_equal(run_counting_shifts(), 4);
     assert_int_equal(ws.step_index + 1, 8 + 4);
     assert_feet_near((const float(*)[3])ws.feet_mm, (const float(*)[3])ws.home_mm, 1e-3f);
 }
