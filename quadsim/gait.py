@@ -363,12 +363,10 @@ class WalkScript:
             end = stagger if c < n - 1 else [0.0] * 4
             for k, leg in enumerate(order):
                 step = end[k] - start[k] + phi  # lands where 4 - k more body turns take it to `end`
+                # A lift from a square shifts by the gait's rule; the stagger's lifts only as far as it
+                # falls short (a small phi staggers the feet too little).
                 edge = (c == 0 and k == 0) or (c == n - 1 and k == 3)
-                others = np.delete(self._plan_feet, leg, axis=0)
-                if not edge and _centre_margin_xz(others) < p.body_shift_mm:
-                    # A small phi staggers the feet too little: shift just far enough to make up for it.
-                    self._add_shift(_shift_to_margin_xz(others, p.body_shift_mm))
-                self._add_leg_step(leg, rotate_ground(self._plan_nominal[leg], step), step, shift=edge)
+                self._add_leg_step(leg, rotate_ground(self._plan_nominal[leg], step), step, to_margin=not edge)
                 last = c == n - 1 and k == 3
                 self._add_body(self.home_mm.copy() if last else rotate_ground(self._plan_nominal, -phi / 4.0),
                                phi / 4.0)
@@ -405,12 +403,14 @@ class WalkScript:
         self._plan_feet = self._end_feet(action, self._plan_feet)
 
     def _add_leg_step(self, leg: int, nominal_target: np.ndarray, turn_rad: float, kind: str = "step",
-                      shift: bool = True) -> None:
+                      to_margin: bool = False) -> None:
+        """Queue a step of ``leg`` to ``nominal_target`` (mm, before any shift), after a body shift when
+        body_shift_mm > 0; ``to_margin`` asks for the margin rule whatever body_shift_to_margin says."""
         p = self.params
-        if shift and p.body_shift_mm > 0.0:
+        if p.body_shift_mm > 0.0:
             # Classic creep fix: move the CoM towards the incentre of the next support triangle first.
             others = np.delete(self._plan_feet, leg, axis=0)
-            if p.body_shift_to_margin:
+            if to_margin or p.body_shift_to_margin:
                 if _centre_margin_xz(others) < p.body_shift_mm:
                     self._add_shift(_shift_to_margin_xz(others, p.body_shift_mm))
             else:

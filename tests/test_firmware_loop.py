@@ -161,6 +161,17 @@ def test_wave_turn_tick_by_tick(angle_rad, shifts):
     assert worst < TOL_RAD
 
 
+def test_wave_turn_without_a_shift_tick_by_tick():
+    """A wave with body_shift_mm 0 whose order runs against the turn: the centre leaves the triangles,
+    and neither controller queues a shift (there is none to make). Sag compensation off: its first
+    lift has the centre on a diagonal, where the opposite foot's load is 0 in float64 but not in
+    float32, and the sag's half-deadband term jumps with that load's sign (a known knife edge)."""
+    params = _params(**{**WAVE, "body_shift_mm": 0.0, "turn_leg_order": (3, 2, 0, 1), "sag_compensation": 0.0})
+    ticks, worst = _compare(params, [("add_turn", math.pi / 2)])
+    assert ticks == 8 * 2 * round(50 / WAVE["speed_steps_per_s"])  # 4 steps and 4 turns a cycle, no shift
+    assert worst < TOL_RAD
+
+
 @pytest.mark.parametrize("command", [("add_turn", 2 * math.pi), ("add_walk_straight", -1.0), ("add_turn", -0.2)])
 def test_shift_to_margin_tick_by_tick(command):
     """body_shift_to_margin: the firmware stops each shift where the Python plan does."""

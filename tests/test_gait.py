@@ -220,6 +220,7 @@ def test_wave_turn_in_the_other_sense_has_to_shift_at_every_lift():
     backwards = GaitParams(**{**WAVE.__dict__, "turn_leg_order": (g.LB, g.LF, g.RF, g.RB)})
     no_shift = GaitParams(**{**backwards.__dict__, "body_shift_mm": 0.0})
     assert min(_lift_margins_mm(no_shift, 360.0)) < 0.0
+    assert [a.kind for a in g.command_script(no_shift, "turn", 360.0).script].count("shift") == 0  # none asked
     assert [a.kind for a in g.command_script(backwards, "turn", 360.0).script].count("shift") == 32
 
 

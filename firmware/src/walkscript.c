@@ -153,16 +153,22 @@ static void body_action(ws_action_t *a, const float target[4][3], float turn_rad
     a->centre_xz_mm[0] = a->centre_xz_mm[1] = 0.0f;
 }
 
-/* Incentre (X, Z) of the three feet other than `skip`: the point of largest stability margin. */
-static void incentre_xz(const float feet[4][3], int skip, float c[2])
+/* The three feet other than `skip`, in leg order. */
+static void other_feet(const float feet[4][3], int skip, const float *t[3])
 {
-    const float *t[3];
     int n = 0;
     for (int i = 0; i < 4; i++) {
         if (i != skip) {
             t[n++] = feet[i];
         }
     }
+}
+
+/* Incentre (X, Z) of the three feet other than `skip`: the point of largest stability margin. */
+static void incentre_xz(const float feet[4][3], int skip, float c[2])
+{
+    const float *t[3];
+    other_feet(feet, skip, t);
     const float a = hypotf(t[1][0] - t[2][0], t[1][2] - t[2][2]);
     const float b = hypotf(t[0][0] - t[2][0], t[0][2] - t[2][2]);
     const float cc = hypotf(t[0][0] - t[1][0], t[0][2] - t[1][2]);
@@ -176,17 +182,12 @@ static void incentre_xz(const float feet[4][3], int skip, float c[2])
     c[1] = (a * t[0][2] + b * t[1][2] + cc * t[2][2]) / w;
 }
 
-/* The three feet other than `skip`, and each edge's distance (mm) of the body centre inside its line
+/* For the three feet other than `skip`: each edge's distance (mm) of the body centre inside its line
  * and inward unit normal (X, Z) (gait.py _edges_xz); 0 for a degenerate triangle. */
 static int edges_xz(const float feet[4][3], int skip, float dist_mm[3], float normal[3][2])
 {
     const float *t[3];
-    int n = 0;
-    for (int i = 0; i < 4; i++) {
-        if (i != skip) {
-            t[n++] = feet[i];
-        }
-    }
+    other_feet(feet, skip, t);
     const float area2 = (t[1][0] - t[0][0]) * (t[2][2] - t[0][2]) - (t[1][2] - t[0][2]) * (t[2][0] - t[0][0]);
     if (area2 == 0.0f) {
         return 0;
@@ -253,13 +254,15 @@ static ws_status_t add_shift(walkscript_t *ws, const float delta[2])
     return append(ws, &move);
 }
 
+/* Queue a step of `leg` to nominal_target (mm, before any shift), after a body shift when
+ * body_shift_mm > 0; to_margin asks for the margin rule whatever body_shift_to_margin says. */
 static ws_status_t add_leg_step(walkscript_t *ws, int leg, const float nominal_target[3], float turn_rad, ws_kind_t kind,
-                                int shift)
+                                int to_margin)
 {
     const ws_params_t *p = &ws->params;
-    if (shift && p->body_shift_mm > 0.0f) {
+    if (p->body_shift_mm > 0.0f) {
         /* Classic creep fix: move the CoM towards the incentre of the next support triangle first. */
-        if (p->body_shift_to_margin) {
+        if (to_margin || p->body_shift_to_margin) {
             if (centre_margin_xz(ws->plan_feet_mm, leg) < p->body_shift_mm) {
                 float delta[2];
                 shift_to_margin_xz(ws->plan_feet_mm, leg, p->body_shift_mm, delta);
@@ -319,7 +322,7 @@ static ws_status_t reposition(walkscript_t *ws, const float stance[4][3])
         for (int j = 0; j < 3; j++) {
             dmax = fmaxf(dmax, fabsf(ws->plan_nominal_mm[leg][j] - stance[leg][j]));
         }
-        if (dmax > REPOSITION_TOL_MM && add_leg_step(ws, leg, stance[leg], 0.0f, WS_KIND_REPOSITION, 1) != WS_OK) {
+        if (dmax > REPOSITION_TOL_MM && add_leg_step(ws, leg, stance[leg], 0.0f, WS_KIND_REPOSITION, 0) != WS_OK) {
             return WS_ERR_FULL;
         }
     }
@@ -408,7 +411,7 @@ static ws_status_t expand_walk(walkscript_t *ws, float signed_unit, int first)
             const int leg = order[2 * side + k];
             float tgt[3] = {ws->plan_nominal_mm[leg][0], ws->plan_nominal_mm[leg][1], ws->plan_nominal_mm[leg][2]};
             tgt[2] += 2.0f * sign * unit;
-            if (add_leg_step(ws, leg, tgt, 0.0f, WS_KIND_STEP, 1) != WS_OK) {
+            if (add_leg_step(ws, leg, tgt, 0.0f, WS_KIND_STEP, 0) != WS_OK) {
                 return WS_ERR_FULL;
             }
         }
@@ -444,16 +447,10 @@ static ws_status_t expand_wave_cycle(walkscript_t *ws, float phi, int first, int
         const float step = end - start + phi;
         float tgt[3];
         rotate_ground(ws->plan_nominal_mm[leg], step, tgt);
+        /* A lift from a square shifts by the gait's rule; the stagger's lifts only as far as it falls
+         * short (a small phi staggers the feet too little). */
         const int edge = (first && k == 0) || (last && k == 3);
-        if (!edge && centre_margin_xz(ws->plan_feet_mm, leg) < p->body_shift_mm) {
-            /* A small phi staggers the feet too little: shift just far enough to make up for it. */
-            float delta[2];
-            shift_to_margin_xz(ws->plan_feet_mm, leg, p->body_shift_mm, delta);
-            if (add_shift(ws, delta) != WS_OK) {
-                return WS_ERR_FULL;
-            }
-        }
-        if (add_leg_step(ws, leg, tgt, step, WS_KIND_STEP, edge) != WS_OK) {
+        if (add_leg_step(ws, leg, tgt, step, WS_KIND_STEP, !edge) != WS_OK) {
             return WS_ERR_FULL;
         }
         float after[4][3];
@@ -485,7 +482,7 @@ static ws_status_t expand_turn(walkscript_t *ws, float phi, int first, int last)
         const int leg = p->turn_leg_order[k];
         float tgt[3];
         rotate_ground(ws->plan_nominal_mm[leg], phi, tgt);
-        if (add_leg_step(ws, leg, tgt, phi, WS_KIND_STEP, 1) != WS_OK) {
+        if (add_leg_step(ws, leg, tgt, phi, WS_KIND_STEP, 0) != WS_OK) {
             return WS_ERR_FULL;
         }
     }
