@@ -31,7 +31,8 @@ from .variants import VARIANTS_FILE, load_variants, params_from_file
 EPISODES_FILE = "episodes.jsonl"
 # Part of every task's hash. Bump it when a change to the simulation or the analysis changes what an
 # episode reports: committed comparisons then fail their --check until rerun (the inputs alone
-# cannot tell). 2: the analysis starts when three feet support the robot.
+# cannot tell; a change to the controller's plans needs no bump: the hash covers each plan's digest).
+# 2: the analysis starts when three feet support the robot.
 RESULTS_VERSION = 2
 GENERATOR = "quadsim compare"
 
@@ -128,13 +129,17 @@ def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, am
                physics_hz: float | None = None, robot_file: str | None = None,
                thresholds: dict | None = None) -> list[dict]:
     """One task per (variant, scenario), each with a key and a hash of everything that shapes it
-    (``thresholds``: Thresholds fields as a dict, None for the report's defaults)."""
+    (``thresholds``: Thresholds fields as a dict, None for the report's defaults), the controller's
+    whole plan included, so a code change that alters a plan makes its episodes stale."""
+    from .episode import commands_digest
+
     tasks = []
     for v in variants:
+        commands = commands_digest(robot_file, v.params, gait, amount)
         for s in scenarios:
             t = {"variant": v.name, "params": v.params.to_dict(), "scenario": s, "gait": gait,
                  "amount": amount, "seed": seed, "physics_hz": physics_hz, "robot_file": robot_file,
-                 "thresholds": thresholds, "results_version": RESULTS_VERSION}
+                 "thresholds": thresholds, "commands": commands, "results_version": RESULTS_VERSION}
             t["key"] = f"{v.name}#{s['index']}"
             t["hash"] = hashlib.sha256(json.dumps(t, sort_keys=True).encode()).hexdigest()[:16]
             tasks.append(t)

@@ -21,6 +21,7 @@ and a seeded numpy Generator for anything random.
 """
 from __future__ import annotations
 
+import hashlib
 import importlib
 import math
 from dataclasses import dataclass
@@ -205,6 +206,53 @@ def _plan_servos(robot, feet_mm: np.ndarray, q_home: np.ndarray) -> tuple[np.nda
     return q, bad
 
 
+@dataclass
+class ControllerCommands:
+    """Everything an episode commands, known before any physics (the controller is open loop)."""
+    plan: ControllerPlan
+    q_cmd_rad: np.ndarray   # (N, 4, 3) servo commands per control tick, rad
+    unreachable_ticks: int
+    q_home_rad: np.ndarray  # (4, 3) the home stance the robot spawns in, rad
+    stand_z_m: float        # spawn height of the base, m
+
+
+def controller_commands(robot, params, gait: str, amount: float, controller: str = "python") -> ControllerCommands:
+    """Plan one command with the named controller and turn it into servo commands, as run_episode does.
+
+    Raises EpisodeDiverged if the controller never gets idle."""
+    ctrl = make_controller(controller, params, robot)
+    q_home, stand_z_m = home_stance(robot, ctrl.feet_mm)
+    plan = plan_controller(ctrl, gait, amount)
+    if plan.q_cmd_rad is None:
+        q_plan, unreachable = _plan_servos(robot, plan.feet_mm, q_home)
+        # Planned loads are known ahead, so each stance leg can be commanded past its sag.
+        q_cmd = sag.compensate(robot, q_plan, plan.feet_mm, plan.planned_stance, params.sag_compensation)
+        q_cmd = sag.deadband_compensate(robot, q_cmd, q_plan, params.deadband_compensation)
+    else:
+        q_cmd, unreachable = plan.q_cmd_rad, plan.unreachable_ticks
+    return ControllerCommands(plan, q_cmd, int(unreachable), q_home, float(stand_z_m))
+
+
+def commands_digest(robot_file, params, gait: str, amount: float, controller: str = "python") -> str:
+    """A hex digest of everything the episode of this command will command and plan (servo commands,
+    foot targets, stance, steps, home pose), so a batch notices when a code change alters a plan.
+    A plan that raises digests to its error, which the episode will then record as its failure."""
+    h = hashlib.sha256()
+    try:
+        robot = default_robot() if robot_file is None else load_robot(robot_file)
+        cmd = controller_commands(robot, params, gait, check_amount(gait, amount, "commands_digest"), controller)
+    except Exception as exc:  # noqa: BLE001 - a batch records a failing episode, it does not stop
+        h.update(f"{type(exc).__name__}: {exc}".encode())
+        return h.hexdigest()[:16]
+    p = cmd.plan
+    for a in (cmd.q_cmd_rad, p.feet_mm, p.moving, p.step_index, p.planned_stance, cmd.q_home_rad):
+        a = np.ascontiguousarray(a)
+        h.update(f"{a.dtype.str}{a.shape}".encode())
+        h.update(a.tobytes())
+    h.update(repr((p.command_tick, cmd.unreachable_ticks, cmd.stand_z_m)).encode())
+    return h.hexdigest()[:16]
+
+
 def urdf_text_for(robot_file) -> str | None:
     """The URDF of a robot file other than the default one (None: the committed URDF serves)."""
     if robot_file is not None and Path(robot_file).resolve() != DEFAULT_ROBOT_FILE.resolve():
@@ -254,9 +302,9 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
                                    backlash_rad=None if backlash is None else math.radians(backlash))
     urdf_text = urdf_text_for(robot_file)
 
-    ctrl = make_controller(controller, params, robot)
+    cmd = controller_commands(robot, params, gait, amount, controller)
+    plan, q_cmd, q_home, stand_z_m = cmd.plan, cmd.q_cmd_rad, cmd.q_home_rad, cmd.stand_z_m
     bank = ServoBank.from_robot(robot, servo, _scenario_value(scn, "assembly_error_rad", None, shape=(4, 3)))
-    q_home, stand_z_m = home_stance(robot, ctrl.feet_mm)
 
     sim = Sim(robot, urdf_text=urdf_text, physics_hz=physics_hz, floor=floor, gui=gui, servo=servo,
               mass_scale=_scenario_value(scn, "mass_scale", 1.0, positive=True),
@@ -273,15 +321,7 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
     frames = []
     try:
         sim.reset_state([0.0, 0.0, stand_z_m + sim.floor_z_max_m], 0.0, bank.joint_from_command(q_home))
-        plan = plan_controller(ctrl, gait, amount)
         meta["command_tick"] = plan.command_tick
-        if plan.q_cmd_rad is None:
-            q_plan, unreachable = _plan_servos(robot, plan.feet_mm, q_home)
-            # Planned loads are known ahead, so each stance leg can be commanded past its sag.
-            q_cmd = sag.compensate(robot, q_plan, plan.feet_mm, plan.planned_stance, params.sag_compensation)
-            q_cmd = sag.deadband_compensate(robot, q_cmd, q_plan, params.deadband_compensation)
-        else:
-            q_cmd, unreachable = plan.q_cmd_rad, plan.unreachable_ticks
         frame_every = max(1, int(round(CONTROL_HZ / GIF_FPS)))
         q_meas = sim.joint_state()[0]
         for tick in range(len(plan.moving)):
@@ -296,7 +336,7 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
                                       _finish(rec, meta))
             if record is not None and tick % frame_every == 0:
                 frames.append(sim.render_rgb(*GIF_SIZE, target_m=rec["base_pos_m"][-1]))
-        meta["unreachable_ticks"] = unreachable
+        meta["unreachable_ticks"] = cmd.unreachable_ticks
     finally:
         sim.close()
     log = _finish(rec, meta)

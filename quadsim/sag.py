@@ -16,12 +16,15 @@ import numpy as np
 from .robot import LEG_NAMES, Robot
 
 G_M_S2 = 9.81
+# A planned load below this fraction of the total is none: with the centre on a diagonal the third
+# foot's comes out at 1e-16 N in float64 and 0 or 1e-7 N in float32, and the half-deadband takes its sign.
+LOAD_FLOOR_FRACTION = 1e-4
 
 
 def stance_loads_n(feet_mm, weights, weight_n: float, com_xz_mm=(0.0, 0.0)) -> np.ndarray:
     """Vertical load (N) on each foot (..., 4): the weighted least-norm split of the weight that puts
-    the centre of pressure under the CoM (minimise sum f^2 / w); a foot of weight 0 carries nothing
-    and none is negative.
+    the centre of pressure under the CoM (minimise sum f^2 / w); a foot of weight 0 carries nothing,
+    none is negative, and one below LOAD_FLOOR_FRACTION of the total carries nothing (the rest is renormalised).
 
     feet_mm (..., 4, 3) body frame; weights (..., 4) in [0, 1] (or stance bools); com_xz_mm: the CoM's
     (X, Z) in the body frame.
@@ -35,6 +38,7 @@ def stance_loads_n(feet_mm, weights, weight_n: float, com_xz_mm=(0.0, 0.0)) -> n
     b[..., 0] = weight_n
     f = sw * np.einsum("...ij,...j->...i", np.linalg.pinv(a * sw[..., None, :]), b)
     f = np.where(w > 0, np.maximum(f, 0.0), 0.0)
+    f = np.where(f > LOAD_FLOOR_FRACTION * f.sum(axis=-1, keepdims=True), f, 0.0)
     total = f.sum(axis=-1, keepdims=True)
     return np.where(total > 0, f * weight_n / np.where(total > 0, total, 1.0), 0.0)
 

@@ -138,6 +138,25 @@ def test_diverged_or_raising_episode_is_recorded_and_batch_goes_on(small_file, t
     assert "solver blew up" in (tmp_path / "summary.md").read_text()
 
 
+def test_a_plan_that_raises_is_a_failed_episode_not_a_failed_batch(small_file, tmp_path, monkeypatch):
+    """The task hash digests each variant's plan before anything runs; a controller that raises there
+    must still end as that variant's failed episodes, with the reason, and the batch goes on."""
+    import quadsim.episode as episode
+
+    real = episode.controller_commands
+
+    def broken(robot, params, *a, **kw):
+        if params.body_shift_mm == 15.0:
+            raise ZeroDivisionError("planner bug")
+        return real(robot, params, *a, **kw)
+
+    monkeypatch.setattr(episode, "controller_commands", broken)
+    compare(small_file, "turn", tmp_path, amount=AMOUNT, scenarios=1, workers=1, progress=False)
+    res = read_results(tmp_path / EPISODES_FILE)
+    assert res["shifted#0"]["status"] == "failed" and "ZeroDivisionError: planner bug" in res["shifted#0"]["reason"]
+    assert res["thesis#0"]["status"] == "ok"
+
+
 def test_dask_path_gives_the_same_summary(reference, tmp_path):
     distributed = pytest.importorskip("distributed", reason="optional extra quadsim[cluster]")
     f, ref_out, _ = reference
@@ -272,3 +291,17 @@ def test_results_version_is_part_of_every_task_hash(monkeypatch):
     before = batch.make_tasks(vs, scns, "turn", 15.0, 0)[0]["hash"]
     monkeypatch.setattr(batch, "RESULTS_VERSION", batch.RESULTS_VERSION + 1)
     assert batch.make_tasks(vs, scns, "turn", 15.0, 0)[0]["hash"] != before
+
+
+def test_a_change_to_a_plan_makes_only_that_variants_episodes_stale(monkeypatch):
+    """The task hash covers the controller's plan: with the sag model's load floor removed, the
+    `sag_compensated` turn plans differently (the thesis' square stance puts the centre on a diagonal)
+    and its hashes change; `thesis` (no sag compensation) and `wave_turn` plan as before."""
+    from quadsim import sag
+
+    scns = draw_scenarios(2, seed=0)
+    vs = [v for v in load_variants_file(batch.VARIANTS_FILE) if v.name in ("thesis", "sag_compensated", "wave_turn")]
+    before = {t["key"]: t["hash"] for t in batch.make_tasks(vs, scns, "turn", 45.0, 0)}
+    monkeypatch.setattr(sag, "LOAD_FLOOR_FRACTION", 0.0)
+    after = {t["key"]: t["hash"] for t in batch.make_tasks(vs, scns, "turn", 45.0, 0)}
+    assert sorted(k for k in before if before[k] != after[k]) == ["sag_compensated#0", "sag_compensated#1"]

@@ -10,6 +10,7 @@ from quadsim import kinematics, sag
 from quadsim.firmware_loop import FirmwareWalkScript
 from quadsim.gait import GaitParams, WalkScript, load_gait_params
 from quadsim.robot import REPO_ROOT, default_robot
+from quadsim.variants import resolve_params
 
 DT_S = 0.02
 TOL_RAD = 1e-3
@@ -163,12 +164,20 @@ def test_wave_turn_tick_by_tick(angle_rad, shifts):
 
 def test_wave_turn_without_a_shift_tick_by_tick():
     """A wave with body_shift_mm 0 whose order runs against the turn: the centre leaves the triangles,
-    and neither controller queues a shift (there is none to make). Sag compensation off: its first
-    lift has the centre on a diagonal, where the opposite foot's load is 0 in float64 but not in
-    float32, and the sag's half-deadband term jumps with that load's sign (a known knife edge)."""
-    params = _params(**{**WAVE, "body_shift_mm": 0.0, "turn_leg_order": (3, 2, 0, 1), "sag_compensation": 0.0})
+    and neither controller queues a shift (there is none to make). Its first lift has the centre on a
+    diagonal, where the third foot's load rounds to 1e-16 N in float64 and 0 or 1e-7 N in float32;
+    both drop it (sag LOAD_FLOOR_N), or the half-deadband term would take its sign."""
+    params = _params(**{**WAVE, "body_shift_mm": 0.0, "turn_leg_order": (3, 2, 0, 1)})
     ticks, worst = _compare(params, [("add_turn", math.pi / 2)])
     assert ticks == 8 * 2 * round(50 / WAVE["speed_steps_per_s"])  # 4 steps and 4 turns a cycle, no shift
+    assert worst < TOL_RAD
+
+
+@pytest.mark.parametrize("command", [("add_turn", math.pi / 2), ("add_turn", -math.pi / 2)])
+def test_sag_compensated_variant_tick_by_tick(command):
+    """The registered `sag_compensated` variant: the thesis' square stance puts the centre on a
+    diagonal at the first lift of every turn cycle, with the third foot's load at the float noise."""
+    ticks, worst = _compare(resolve_params("sag_compensated"), [command])
     assert worst < TOL_RAD
 
 

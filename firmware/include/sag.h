@@ -17,10 +17,10 @@
 float sag_weight_n(void);
 
 /* Vertical load (N) on each foot: the least-norm split of weight_n over the feet with stance[i] != 0
- * (sum F = W, sum F x = 0, sum F z = 0), negatives clipped to 0 and the rest renormalised to W. Three or
- * four non-collinear feet: exact (quadsim/sag.py). Two feet: the least-squares split numpy's pinv gives;
- * one foot carries everything; none, nothing. Collinear three or four feet (never planned by the
- * WalkScript) fall back to an equal split. */
+ * (sum F = W, sum F x = 0, sum F z = 0), negatives and loads under 1e-4 of the total set to 0 and the
+ * rest renormalised to W. Three or four non-collinear feet: exact (quadsim/sag.py). Two feet: the
+ * least-squares split numpy's pinv gives; one foot carries everything; none, nothing. Collinear three
+ * or four feet (never planned by the WalkScript) fall back to an equal split. */
 void sag_stance_loads(const float feet_mm[4][3], const uint8_t stance[4], float weight_n, float loads_n[4]);
 
 /* Servo torques (N m) that hold each leg against a vertical ground force loads_n: coxa 0,

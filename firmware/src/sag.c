@@ -11,6 +11,8 @@
 #define SAG_MOMENT_SCALE 0.01f
 /* Relative determinant below which three or more feet count as collinear. */
 #define SAG_COLLINEAR_RTOL 1e-5f
+/* A load below this fraction of the total is none (sag.py LOAD_FLOOR_FRACTION): float noise on a diagonal. */
+#define SAG_LOAD_FLOOR_FRACTION 1e-4f
 
 float sag_weight_n(void)
 {
@@ -81,6 +83,12 @@ void sag_stance_loads(const float feet_mm[4][3], const uint8_t stance[4], float 
     float total = 0.0f;
     for (int i = 0; i < 4; i++) {
         f[i] = (stance[i] && f[i] > 0.0f) ? f[i] : 0.0f;
+        total += f[i];
+    }
+    const float floor_n = SAG_LOAD_FLOOR_FRACTION * total;
+    total = 0.0f;
+    for (int i = 0; i < 4; i++) {
+        f[i] = f[i] > floor_n ? f[i] : 0.0f;
         total += f[i];
     }
     for (int i = 0; i < 4; i++) {

@@ -86,6 +86,33 @@ static void test_sag_loads_balance_the_weight(void **state)
     assert_true(loads[0] == 0.0f && loads[1] == 0.0f && loads[2] == 0.0f && loads[3] == 0.0f);
 }
 
+/* Three feet of a square, at any rotation, with the centre on the diagonal of two of them: the third
+ * carries nothing and is not commanded past its target, whatever float32 rounding leaves of its load
+ * (quadsim/sag.py gives the same, so the C and Python commands agree; tests/test_sag.py). */
+static void test_sag_centre_on_a_diagonal_loads_nothing(void **state)
+{
+    (void)state;
+    const uint8_t no_rb[4] = {1, 0, 1, 1}; /* RB lifted: RF and LB on the diagonal, LF off it */
+    for (int k = 0; k < 64; k++) {
+        const float a = 0.0491f * (float)k, c = cosf(a), s = sinf(a);
+        const float sq[4][2] = {{80, 70}, {80, -70}, {-80, 70}, {-80, -70}};
+        float feet[4][3], loads[4], q[4][3], out[4][3];
+        for (int leg = 0; leg < 4; leg++) {
+            feet[leg][0] = c * sq[leg][0] + s * sq[leg][1];
+            feet[leg][1] = -50.0f;
+            feet[leg][2] = -s * sq[leg][0] + c * sq[leg][1];
+            for (int j = 0; j < 3; j++) {
+                q[leg][j] = 0.1f * (float)(j + 1);
+            }
+        }
+        sag_stance_loads(feet, no_rb, sag_weight_n(), loads);
+        assert_true(loads[2] == 0.0f && loads[1] == 0.0f);
+        assert_true(fabsf(loads[0] + loads[3] - sag_weight_n()) < 1e-4f);
+        sag_compensate(robot_legs, (const float(*)[3])q, feet, no_rb, 1.0f, out);
+        assert_memory_equal(out[2], q[2], sizeof out[2]);
+    }
+}
+
 /* The control tick commands the compensated IK: a stepping leg none, the stance legs their sag. */
 static void test_control_tick_compensates(void **state)
 {
@@ -161,6 +188,7 @@ int main(void)
         cmocka_unit_test(test_sag_vectors),
         cmocka_unit_test(test_sag_in_place_and_gain_zero),
         cmocka_unit_test(test_sag_loads_balance_the_weight),
+        cmocka_unit_test(test_sag_centre_on_a_diagonal_loads_nothing),
         cmocka_unit_test(test_control_tick_compensates),
         cmocka_unit_test(test_protocol_set_positions_and_joints),
     };
