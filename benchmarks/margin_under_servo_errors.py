@@ -1,0 +1,87 @@
+"""Where a turn loses its stability margin under servo assembly errors: on three feet of four.
+
+Runs one variant's turn (default `wave_turn`, 360 deg) on issue 5's scenarios with only the servo
+assembly errors drawn (+-3 deg each, seed 0; every other factor nominal, as the robustness study's
+`servo_errors` group), and sorts every tick whose measured margin (turn_pass.yaml's 15 mm bar, the
+report's support polygon) is below the bar into:
+
+- stepping: a leg is in the air by plan, the support is its triangle;
+- rocking: all four feet are planned down but one is off the floor (more than contact_gap_mm above
+  where it touches): unequal leg lengths leave the robot on a tripod, and the centre is near the
+  diagonal it rocks about, which every creep or wave cycle must cross twice;
+- four feet: all four down and still under the bar.
+
+Per scenario it prints those counts, the measured margin at the lifts and overall, and how often
+four planned feet stand on three. Last line ``share_of_low_margin_ticks_rocking: X`` (0-1, over all
+scenarios).
+
+    .venv/bin/python benchmarks/margin_under_servo_errors.py [--variant wave_turn] [--scenarios 20] [--workers 2]
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from analysis.report import build_report  # noqa: E402
+from analysis.support import support_feet  # noqa: E402
+from analysis.thresholds import load_thresholds  # noqa: E402
+from quadsim.episode import run_episode  # noqa: E402
+from quadsim.robustness import group_ranges  # noqa: E402
+from quadsim.scenarios import RANGES, draw_scenarios  # noqa: E402
+
+THRESHOLDS = ROOT / "gaits" / "turn_pass.yaml"
+
+
+def classify(args) -> dict:
+    variant, amount, scenario = args
+    th = load_thresholds(THRESHOLDS)
+    log = run_episode(gait="turn", amount=amount, variant=variant,
+                      scenario={k: v for k, v in scenario.items() if k != "index"})
+    rep = build_report(log, th)
+    margin = np.array([np.nan if m is None else m for m in rep["samples"]["margin_mm"]], dtype=float)
+    planned = np.asarray(log.planned_stance, dtype=bool)
+    down = support_feet(log, th.contact_gap_mm)
+    low = margin < th.min_stability_margin_mm
+    four = planned.sum(axis=1) == 4
+    hanging = four & (planned & ~down).any(axis=1)
+    s = rep["summary"]
+    return {"index": scenario["index"], "stepping": int(np.sum(low & ~four)), "rocking": int(np.sum(low & hanging)),
+            "four_down": int(np.sum(low & four & ~hanging)), "on_three_of_four": float(hanging.sum() / max(four.sum(), 1)),
+            "min_margin_mm": s["min_stability_margin_mm"], "min_margin_at_lift_mm": s["min_margin_at_lift_mm"],
+            "slip_mm": s["max_slip_mm_per_stance_phase"]}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--variant", default="wave_turn")
+    ap.add_argument("--amount", type=float, default=360.0)
+    ap.add_argument("--scenarios", type=int, default=20)
+    ap.add_argument("--workers", type=int, default=2)
+    args = ap.parse_args()
+    scns = draw_scenarios(args.scenarios, seed=0, ranges=group_ranges(RANGES, "servo_errors"))
+    with ProcessPoolExecutor(max_workers=args.workers) as pool:
+        rows = list(pool.map(classify, [(args.variant, args.amount, s) for s in scns]))
+    print(f"{args.variant}, turn {args.amount:g} deg, servo assembly errors only (+-3 deg), ticks below the "
+          f"{load_thresholds(THRESHOLDS).min_stability_margin_mm:g} mm bar:")
+    print("scenario  stepping  rocking  four_down  margin_at_lifts_mm  min_margin_mm  4-foot_ticks_on_3  slip_mm")
+    for r in rows:
+        print(f"{r['index']:8d}  {r['stepping']:8d}  {r['rocking']:7d}  {r['four_down']:9d}  "
+              f"{r['min_margin_at_lift_mm']:18.1f}  {r['min_margin_mm']:13.1f}  {r['on_three_of_four']:17.0%}  "
+              f"{r['slip_mm']:7.2f}")
+    total = sum(r["stepping"] + r["rocking"] + r["four_down"] for r in rows)
+    rocking = sum(r["rocking"] for r in rows)
+    print(f"ticks below the bar: {total} ({rocking} rocking); scenarios whose lifts all keep the bar: "
+          f"{sum(r['min_margin_at_lift_mm'] >= 15.0 for r in rows)}/{len(rows)}")
+    print(f"share_of_low_margin_ticks_rocking: {rocking / total if total else 0.0:.3f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
