@@ -2,8 +2,8 @@
 
 Issue 5 asks for a turn gait that passes on 90 % of its drawn scenarios, each with every servo
 assembled up to 3 deg off. This study asks the question without physics, over the whole parameter
-space of the turn (classic creep with body shift, and the rotation wave), on the two figures that
-decide it:
+space of the turn (classic creep with body shift, to the incentre or to the margin, and the rotation
+wave), on the two figures that decide it:
 
 - the planned margin: the least distance (mm) of the body centre inside the support triangle at any
   lift, from the plan alone (the simulator's margin is lower still: the CoM is not at the centre,
@@ -22,7 +22,7 @@ the CoM offset) with scipy's differential evolution. Its last line is
 ``min_kinematic_slip_at_15mm_margin_mm: X``: above 1 mm, no gait in the space can pass 90 % of the
 issue's scenarios even in this kinematic model, before the floor and the compliance add their slip.
 
-    .venv/bin/python benchmarks/feasibility.py [--samples 512] [--maxiter 25] [--seed 0]
+    .venv/bin/python benchmarks/feasibility.py [--samples 512] [--maxiter 50] [--seed 0]
 """
 from __future__ import annotations
 
@@ -48,7 +48,7 @@ from quadsim.kinematics import UnreachableError  # noqa: E402
 from quadsim.robot import default_robot  # noqa: E402
 from quadsim.scenarios import RANGES, draw_scenarios  # noqa: E402
 
-# (name, low, high): the searched space; the last two are choices (rounded).
+# (name, low, high): the searched space; the last three are choices (rounded).
 SPACE = [
     ("leg_x_pos_mm", 70.0, 110.0),
     ("leg_z_retracted_mm", 45.0, 85.0),
@@ -58,6 +58,7 @@ SPACE = [
     ("max_turn_at_once_deg", 8.0, 45.0),
     ("turn_wave", 0.0, 1.0),
     ("diagonal_order", 0.0, 1.0),
+    ("body_shift_to_margin", 0.0, 1.0),
 ]
 MARGIN_BARS_MM = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0)
 REFINED_BAR_MM = 15.0  # gaits/turn_pass.yaml min_stability_margin_mm
@@ -75,7 +76,7 @@ def params_of(x) -> g.GaitParams:
     order = (g.RB, g.LF, g.RF, g.LB) if round(v.pop("diagonal_order")) else (g.RB, g.RF, g.LF, g.LB)
     turn = math.radians(v.pop("max_turn_at_once_deg"))
     return replace(g.GaitParams(), max_turn_at_once_rad=turn, turn_wave=bool(round(v.pop("turn_wave"))),
-                   turn_leg_order=order, **v)
+                   body_shift_to_margin=bool(round(v.pop("body_shift_to_margin"))), turn_leg_order=order, **v)
 
 
 def plan(p: g.GaitParams):
@@ -105,7 +106,7 @@ def evaluate(x, robot, errors) -> tuple[float, float]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=512, help="Sobol points (a power of 2)")
-    ap.add_argument("--maxiter", type=int, default=25, help="differential evolution generations")
+    ap.add_argument("--maxiter", type=int, default=50, help="differential evolution generations")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     if args.samples < 32 or args.samples & (args.samples - 1):
@@ -159,6 +160,7 @@ def main() -> int:
 def describe(x) -> str:
     p = params_of(x)
     kind = "wave" if p.turn_wave else ("classic, diagonal" if p.turn_leg_order[1] == g.LF else "classic")
+    kind += ", shift to margin" if p.body_shift_to_margin else ""
     return (f"{kind}, x {p.leg_x_pos_mm:.0f}, z {p.leg_z_retracted_mm:.0f}+{p.leg_stretch_half_mm:.0f}, "
             f"belly {p.belly_y_mm:.0f}, shift {p.body_shift_mm:.1f}, {math.degrees(p.max_turn_at_once_rad):.1f} deg/cycle")
 

@@ -12,8 +12,8 @@ def test_a_small_search_prints_its_headline_last_and_finds_no_passing_gait():
                           "--maxiter", "1"], capture_output=True, text=True, check=True).stdout.splitlines()
     m = re.fullmatch(r"min_kinematic_slip_at_15mm_margin_mm: (\d+\.\d\d)", out[-1])
     assert m, out[-1]
-    # The full search finds 1.92 mm; a small one finds more.
-    assert float(m.group(1)) >= 1.92
+    # The full search finds 1.89 mm; a small one finds more.
+    assert float(m.group(1)) >= 1.89
     rows = {int(float(line.split()[0])): line for line in out if re.match(r"\s+\d+\s+\d+\s", line)}
     assert set(rows) == {0, 5, 10, 15, 20, 25}
 
