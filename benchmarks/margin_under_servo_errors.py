@@ -36,19 +36,18 @@ from quadsim.episode import run_episode  # noqa: E402
 from quadsim.robustness import group_ranges  # noqa: E402
 from quadsim.scenarios import RANGES, draw_scenarios  # noqa: E402
 
-THRESHOLDS = ROOT / "gaits" / "turn_pass.yaml"
+TH = load_thresholds(ROOT / "gaits" / "turn_pass.yaml")
 
 
 def classify(args) -> dict:
     variant, amount, scenario = args
-    th = load_thresholds(THRESHOLDS)
     log = run_episode(gait="turn", amount=amount, variant=variant,
                       scenario={k: v for k, v in scenario.items() if k != "index"})
-    rep = build_report(log, th)
+    rep = build_report(log, TH)
     margin = np.array([np.nan if m is None else m for m in rep["samples"]["margin_mm"]], dtype=float)
     planned = np.asarray(log.planned_stance, dtype=bool)
-    down = support_feet(log, th.contact_gap_mm)
-    low = margin < th.min_stability_margin_mm
+    down = support_feet(log, TH.contact_gap_mm)
+    low = margin < TH.min_stability_margin_mm
     four = planned.sum(axis=1) == 4
     hanging = four & (planned & ~down).any(axis=1)
     s = rep["summary"]
@@ -69,7 +68,7 @@ def main() -> int:
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
         rows = list(pool.map(classify, [(args.variant, args.amount, s) for s in scns]))
     print(f"{args.variant}, turn {args.amount:g} deg, servo assembly errors only (+-3 deg), ticks below the "
-          f"{load_thresholds(THRESHOLDS).min_stability_margin_mm:g} mm bar:")
+          f"{TH.min_stability_margin_mm:g} mm bar:")
     print("scenario  stepping  rocking  four_down  margin_at_lifts_mm  min_margin_mm  4-foot_ticks_on_3  slip_mm")
     for r in rows:
         print(f"{r['index']:8d}  {r['stepping']:8d}  {r['rocking']:7d}  {r['four_down']:9d}  "
@@ -78,7 +77,7 @@ def main() -> int:
     total = sum(r["stepping"] + r["rocking"] + r["four_down"] for r in rows)
     rocking = sum(r["rocking"] for r in rows)
     print(f"ticks below the bar: {total} ({rocking} rocking); scenarios whose lifts all keep the bar: "
-          f"{sum(r['min_margin_at_lift_mm'] >= 15.0 for r in rows)}/{len(rows)}")
+          f"{sum(r['min_margin_at_lift_mm'] >= TH.min_stability_margin_mm for r in rows)}/{len(rows)}")
     print(f"share_of_low_margin_ticks_rocking: {rocking / total if total else 0.0:.3f}")
     return 0
 

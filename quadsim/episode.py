@@ -240,7 +240,7 @@ def commands_digest(robot_file, params, gait: str, amount: float, controller: st
     h = hashlib.sha256()
     try:
         robot = default_robot() if robot_file is None else load_robot(robot_file)
-        cmd = controller_commands(robot, params, gait, check_amount(gait, amount, "commands_digest"), controller)
+        cmd = controller_commands(robot, params, gait, amount, controller)
     except Exception as exc:  # noqa: BLE001 - a batch records a failing episode, it does not stop
         h.update(f"{type(exc).__name__}: {exc}".encode())
         return h.hexdigest()[:16]

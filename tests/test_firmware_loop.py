@@ -166,7 +166,7 @@ def test_wave_turn_without_a_shift_tick_by_tick():
     """A wave with body_shift_mm 0 whose order runs against the turn: the centre leaves the triangles,
     and neither controller queues a shift (there is none to make). Its first lift has the centre on a
     diagonal, where the third foot's load rounds to 1e-16 N in float64 and 0 or 1e-7 N in float32;
-    both drop it (sag LOAD_FLOOR_N), or the half-deadband term would take its sign."""
+    both drop it (sag LOAD_FLOOR_FRACTION), or the half-deadband term would take its sign."""
     params = _params(**{**WAVE, "body_shift_mm": 0.0, "turn_leg_order": (3, 2, 0, 1)})
     ticks, worst = _compare(params, [("add_turn", math.pi / 2)])
     assert ticks == 8 * 2 * round(50 / WAVE["speed_steps_per_s"])  # 4 steps and 4 turns a cycle, no shift
