@@ -122,15 +122,20 @@ def _analyse(log, th: Thresholds) -> dict:
     com = np.asarray(log.com_m, dtype=float)
     com_xy = ground_xy_mm(com)
     com_z = 1000.0 * com[:, 2]
+    down = support_feet(log, th.contact_gap_mm)
     verts, counts = measured_support(log, th.contact_gap_mm)
     pverts, pcounts = planned_support(log)
     margin = static_margin_mm(com_xy, verts, counts)
     planned_margin = static_margin_mm(com_xy, pverts, pcounts)
     contact = np.asarray(log.foot_contact, dtype=bool)
-    standing = np.flatnonzero(support_feet(log, th.contact_gap_mm).sum(axis=1) >= 3)
+    standing = np.flatnonzero(down.sum(axis=1) >= 3)
     landed = standing if len(standing) else np.flatnonzero(contact.any(axis=1))
     first = int(landed[0]) if len(landed) else n
     active = np.arange(n) >= first
+    stance = np.asarray(log.planned_stance, dtype=bool)
+    # Rocking: every foot planned down, one of them off the floor, so the robot stands on a tripod.
+    four_planned = active & stance.all(axis=1)
+    rocking = four_planned & (stance & ~down).any(axis=1)
     sl = slip_mod.analyse_slip(log, mu, th.slip_noise_floor_mm, th.min_normal_force_n)
     rpy = np.asarray(log.base_rpy_rad, dtype=float)
     roll_deg, pitch_deg = tipping.tilt_deg(rpy)
@@ -143,7 +148,7 @@ def _analyse(log, th: Thresholds) -> dict:
         nesm=np.where(active, nesm_mm(margin, com_z), np.nan), first=first, active=active,
         slip=sl, roll=roll_deg, pitch=pitch_deg, tilt=np.where(active, tilt, 0.0),
         base_xy=ground_xy_mm(base), base_z=1000.0 * base[:, 2], rpy=rpy, contact=contact,
-        stance=np.asarray(log.planned_stance, dtype=bool),
+        stance=stance, four_planned=four_planned, rocking=rocking,
         body_contact=np.asarray(log.body_contact, dtype=bool) & active,
         moving=np.asarray(log.moving, dtype=int), step_index=np.asarray(log.step_index, dtype=int),
     )
@@ -405,12 +410,36 @@ def build_report(log, thresholds: Thresholds | None = None) -> dict:
         "robot": {"file": str(meta.get("robot_file")), "total_mass_kg": _r(meta.get("total_mass_kg"), _KG)},
         "thresholds": _jsonable(th.as_dict()),
         "summary": summary,
+        "margin_loss": _margin_loss(a, th),
         "steps": [_step_json(st, t) for st in steps],
         "stance_phases": [_phase_json(p, t) for p in a["slip"].phases],
         "events": events,
         "samples": _samples_json(a),
     }
     return report
+
+
+def _margin_loss(a, th: Thresholds) -> dict:
+    """Where the measured margin is under the bar, in ticks: with a leg up by plan (``leg_up``), on
+    a tripod while all four feet are planned down (``rocking``: unequal legs, the fourth foot off the
+    floor), or on four feet. No support counts as under the bar. Times in s, margins in mm."""
+    active, margin = a["active"], a["margin"]
+    low = active & ~(margin >= th.min_stability_margin_mm)
+    leg_up = active & ~a["four_planned"]
+    rocking = a["rocking"]
+
+    def worst(mask):
+        return _r(_nanmin(margin[mask]), _MM) if mask.any() else None
+
+    return {
+        "bar_mm": _r(th.min_stability_margin_mm, _MM),
+        "ticks_below_bar": {"leg_up": int(np.sum(low & leg_up)), "rocking": int(np.sum(low & rocking)),
+                            "four_feet": int(np.sum(low & a["four_planned"] & ~rocking))},
+        "four_feet_planned_s": _r(a["four_planned"].sum() * a["dt"], _S),
+        "rocking_s": _r(rocking.sum() * a["dt"], _S),
+        "min_margin_leg_up_mm": worst(leg_up),
+        "min_margin_rocking_mm": worst(rocking),
+    }
 
 
 def _step_json(st, t) -> dict:
@@ -527,6 +556,18 @@ def _explanations(report) -> list[str]:
             f"**CoM outside the support polygon for {s['com_outside_support_s']:.2f} s.** While it is outside, "
             "only the lifted leg's servo (or the belly) can stop the body rotating onto that leg; on the real "
             "robot this looks like leaning onto the moving leg.")
+    loss = report.get("margin_loss")
+    if loss and loss["ticks_below_bar"]["rocking"] > 0:
+        out.append(
+            f"**The robot rocks on three of its four feet.** For {loss['rocking_s']:.2f} s of the "
+            f"{loss['four_feet_planned_s']:.2f} s with all four feet planned down, one of them was off the floor "
+            f"(more than {th['contact_gap_mm']:g} mm above where it touches), so the robot stood on a tripod: "
+            f"{loss['ticks_below_bar']['rocking']} ticks under the {th['min_stability_margin_mm']:g} mm bar, down to "
+            f"{_fmt(loss['min_margin_rocking_mm'])} mm (with a leg up by plan: "
+            f"{loss['ticks_below_bar']['leg_up']} ticks, down to {_fmt(loss['min_margin_leg_up_mm'])} mm). Legs "
+            "of unequal length do this (servo assembly errors, or sag), and every creep or wave cycle carries "
+            "the CoM across both diagonals, so it crosses the edge the robot rocks about: no body shift or "
+            "stance avoids it. Equal legs avoid it (calibrated servo offsets), as would feet that give by a few mm.")
     if s["max_slip_mm_per_step"] > th["max_slip_mm_per_step"] or s["total_slip_mm"] > th["max_total_slip_mm"]:
         worst = max(((v, st["index"], leg) for st in report["steps"] for leg, v in st["slip_mm"].items()),
                     default=None)
@@ -575,6 +616,15 @@ def _explanations(report) -> list[str]:
     return out
 
 
+def _scenario_line(scenario) -> str:
+    """' Scenario K of the draw: ...' for a report of one compare scenario, else ''."""
+    if not scenario or "index" not in scenario:
+        return ""
+    from quadsim.scenarios import describe
+
+    return f" Scenario {scenario['index']} of the seed's draw: {describe(scenario)}."
+
+
 def report_markdown(report: dict) -> str:
     """report.md text: banner, verdict, step table, events, explanations, plots."""
     s = report["summary"]
@@ -593,7 +643,8 @@ def report_markdown(report: dict) -> str:
     lines += [
         f"Commanded {s['commanded']:g} {unit}, achieved {_fmt(s['achieved'])} {unit}. "
         f"Robot {report['robot']['total_mass_kg'] * 1000:.0f} g, floor friction mu = {report['friction']}, "
-        f"controller {report['controller']}, seed {report['seed']}.",
+        f"controller {report['controller']}, seed {report['seed']}."
+        + _scenario_line(report.get("scenario")),
         "",
         "| quantity | value | limit |",
         "|---|---|---|",

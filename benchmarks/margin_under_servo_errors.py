@@ -2,14 +2,14 @@
 
 Runs one variant's turn (default `wave_turn`, 360 deg) on issue 5's scenarios with only the servo
 assembly errors drawn (+-3 deg each, seed 0; every other factor nominal, as the robustness study's
-`servo_errors` group), and sorts every tick whose measured margin (turn_pass.yaml's 15 mm bar, the
-report's support polygon) is below the bar into:
+`servo_errors` group), and prints the report's ``margin_loss`` (analysis.report): the ticks whose
+measured margin is below turn_pass.yaml's 15 mm bar, sorted into
 
-- stepping: a leg is in the air by plan, the support is its triangle;
+- leg_up: a leg is in the air by plan, the support is its triangle;
 - rocking: all four feet are planned down but one is off the floor (more than contact_gap_mm above
   where it touches): unequal leg lengths leave the robot on a tripod, and the centre is near the
   diagonal it rocks about, which every creep or wave cycle must cross twice;
-- four feet: all four down and still under the bar.
+- four_feet: all four down and still under the bar.
 
 Per scenario it prints those counts, the measured margin at the lifts and overall, and how often
 four planned feet stand on three. Last line ``share_of_low_margin_ticks_rocking: X`` (0-1, over all
@@ -24,13 +24,11 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from analysis.report import build_report  # noqa: E402
-from analysis.support import support_feet  # noqa: E402
 from analysis.thresholds import load_thresholds  # noqa: E402
 from quadsim.episode import run_episode  # noqa: E402
 from quadsim.robustness import group_ranges  # noqa: E402
@@ -41,18 +39,11 @@ TH = load_thresholds(ROOT / "gaits" / "turn_pass.yaml")
 
 def classify(args) -> dict:
     variant, amount, scenario = args
-    log = run_episode(gait="turn", amount=amount, variant=variant,
-                      scenario={k: v for k, v in scenario.items() if k != "index"})
+    log = run_episode(gait="turn", amount=amount, variant=variant, scenario=scenario)
     rep = build_report(log, TH)
-    margin = np.array([np.nan if m is None else m for m in rep["samples"]["margin_mm"]], dtype=float)
-    planned = np.asarray(log.planned_stance, dtype=bool)
-    down = support_feet(log, TH.contact_gap_mm)
-    low = margin < TH.min_stability_margin_mm
-    four = planned.sum(axis=1) == 4
-    hanging = four & (planned & ~down).any(axis=1)
-    s = rep["summary"]
-    return {"index": scenario["index"], "stepping": int(np.sum(low & ~four)), "rocking": int(np.sum(low & hanging)),
-            "four_down": int(np.sum(low & four & ~hanging)), "on_three_of_four": float(hanging.sum() / max(four.sum(), 1)),
+    loss, s = rep["margin_loss"], rep["summary"]
+    return {"index": scenario["index"], **loss["ticks_below_bar"],
+            "on_three_of_four": loss["rocking_s"] / loss["four_feet_planned_s"] if loss["four_feet_planned_s"] else 0.0,
             "min_margin_mm": s["min_stability_margin_mm"], "min_margin_at_lift_mm": s["min_margin_at_lift_mm"],
             "slip_mm": s["max_slip_mm_per_stance_phase"]}
 
@@ -69,12 +60,12 @@ def main() -> int:
         rows = list(pool.map(classify, [(args.variant, args.amount, s) for s in scns]))
     print(f"{args.variant}, turn {args.amount:g} deg, servo assembly errors only (+-3 deg), ticks below the "
           f"{TH.min_stability_margin_mm:g} mm bar:")
-    print("scenario  stepping  rocking  four_down  margin_at_lifts_mm  min_margin_mm  4-foot_ticks_on_3  slip_mm")
+    print("scenario    leg_up  rocking  four_feet  margin_at_lifts_mm  min_margin_mm  4-foot_time_on_3  slip_mm")
     for r in rows:
-        print(f"{r['index']:8d}  {r['stepping']:8d}  {r['rocking']:7d}  {r['four_down']:9d}  "
-              f"{r['min_margin_at_lift_mm']:18.1f}  {r['min_margin_mm']:13.1f}  {r['on_three_of_four']:17.0%}  "
+        print(f"{r['index']:8d}  {r['leg_up']:8d}  {r['rocking']:7d}  {r['four_feet']:9d}  "
+              f"{r['min_margin_at_lift_mm']:18.1f}  {r['min_margin_mm']:13.1f}  {r['on_three_of_four']:16.0%}  "
               f"{r['slip_mm']:7.2f}")
-    total = sum(r["stepping"] + r["rocking"] + r["four_down"] for r in rows)
+    total = sum(r["leg_up"] + r["rocking"] + r["four_feet"] for r in rows)
     rocking = sum(r["rocking"] for r in rows)
     print(f"ticks below the bar: {total} ({rocking} rocking); scenarios whose lifts all keep the bar: "
           f"{sum(r['min_margin_at_lift_mm'] >= TH.min_stability_margin_mm for r in rows)}/{len(rows)}")

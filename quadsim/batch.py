@@ -125,6 +125,16 @@ def load_variants_file(path: str | Path) -> list[Variant]:
     return out
 
 
+def find_variant(variants_file: str | Path, name: str) -> Variant:
+    """The variant called ``name`` in a variants file (list, include or grid); an unknown name is an
+    InputError naming the file."""
+    variants = load_variants_file(variants_file)
+    for v in variants:
+        if v.name == name:
+            return v
+    raise InputError(str(variants_file), "variant", f"unknown variant {name!r}; known: {[v.name for v in variants]}")
+
+
 def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, amount: float, seed: int,
                physics_hz: float | None = None, robot_file: str | None = None,
                thresholds: dict | None = None) -> list[dict]:
@@ -353,8 +363,26 @@ def summary_csv(rows: list[dict]) -> str:
     return buf.getvalue()
 
 
+def report_command(gait: str, amount: float, seed: int, variants_file, thresholds_file=None, ranges_file=None,
+                   physics_hz=None) -> str:
+    """The ``quadsim report`` command that reruns one episode of this comparison (VARIANT, scenario K)
+    with its full report: the same task, so the same summary, bit for bit. Files repo-relative."""
+    from .fileio import repo_relative
+
+    parts = ["quadsim report", gait, "--variants", repo_relative(variants_file), "--variant VARIANT",
+             "--scenario K", f"--amount {amount:g}", f"--seed {seed}"]
+    if thresholds_file is not None:
+        parts.append(f"--thresholds {repo_relative(thresholds_file)}")
+    if ranges_file is not None:
+        parts.append(f"--scenario-ranges {repo_relative(ranges_file)}")
+    if physics_hz is not None:
+        parts.append(f"--physics-hz {physics_hz:g}")
+    return " ".join(parts + ["--out DIR"])
+
+
 def summary_md(rows: list[dict], variants: list[Variant], scenarios: list[dict], gait: str, amount: float,
-               results: list[dict], source: str, thresholds_file=None, ranges_file=None) -> str:
+               results: list[dict], source: str, thresholds_file=None, ranges_file=None,
+               reproduce: str | None = None) -> str:
     unit = "deg" if gait == "turn" else "dm"
     crit = (f"pass criteria from `{Path(thresholds_file).name}`" if thresholds_file is not None
             else "the report's default pass criteria")
@@ -381,6 +409,8 @@ def summary_md(rows: list[dict], variants: list[Variant], scenarios: list[dict],
     lines += ["", "## Scenarios", "", f"Drawn within {describe_ranges(load_ranges(ranges_file))} ({origin}).", ""]
     for s in scenarios:
         lines.append(f"- {s['index']}: {describe(s)}")
+    if reproduce:
+        lines += ["", f"One episode's full report (steps, events, explanations, plots): `{reproduce}`."]
     failed = [r for r in results if r["status"] != "ok"]
     if failed:
         lines += ["", "## Episodes that failed to run", ""]
@@ -402,10 +432,11 @@ def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, threshold
 
 
 def _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file,
-                   ranges_file=None) -> dict:
+                   ranges_file=None, seed=0, physics_hz=None) -> dict:
+    again = report_command(gait, amount, seed, variants_file, thresholds_file, ranges_file, physics_hz)
     return {"summary.csv": summary_csv(rows),
             "summary.md": summary_md(rows, variants, scns, gait, amount, results, Path(variants_file).name,
-                                     thresholds_file, ranges_file)}
+                                     thresholds_file, ranges_file, again)}
 
 
 def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount: float | None = None,
@@ -420,7 +451,7 @@ def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount
     rows = summarise(results, variants)
     out = Path(out_dir)
     for name, text in _summary_files(rows, variants, scns, gait, amount, results, variants_file,
-                                     thresholds_file, ranges_file).items():
+                                     thresholds_file, ranges_file, seed, physics_hz).items():
         write_atomic(out / name, text)
     return rows
 
@@ -451,5 +482,6 @@ def check_compare(variants_file, gait, out_dir, *, amount=None, scenarios=1, see
         return why, None
     results = [done[t["key"]] for t in tasks]
     rows = summarise(results, variants)
-    files = _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file, ranges_file)
+    files = _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file, ranges_file,
+                           seed, physics_hz)
     return [f"{out / n}: differs from its episodes" for n, text in files.items() if is_stale(out / n, text)], rows

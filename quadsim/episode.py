@@ -18,6 +18,7 @@ and a seeded numpy Generator for anything random.
     backlash_deg           servo backlash (overrides the robot file's)
     floor_bump_height_mm   > 0: a heightfield floor with smooth random bumps up to this height
     floor_seed             seed of the bumps (default: the episode seed)
+    index                  which scenario of a draw this is (recorded in the log's meta, nothing else)
 """
 from __future__ import annotations
 
@@ -55,7 +56,7 @@ MAX_JOINT_VEL_RAD_S = 300.0
 MAX_BASE_DIST_M = 50.0
 
 SCENARIO_KEYS = ("friction", "mass_scale", "com_offset_mm", "assembly_error_rad", "torque_scale", "backlash_deg",
-                 "floor_bump_height_mm", "floor_seed")
+                 "floor_bump_height_mm", "floor_seed", "index")
 
 
 class EpisodeDiverged(RuntimeError):
@@ -272,19 +273,25 @@ def home_stance(robot, feet_mm) -> tuple[np.ndarray, float]:
 
 
 def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", params_file=None, friction=None,
-                seed=0, physics_hz=None, controller="python", scenario=None, gui=False, record=None) -> EpisodeLog:
+                seed=0, physics_hz=None, controller="python", scenario=None, gui=False, record=None,
+                params=None) -> EpisodeLog:
     """Simulate one command and return its :class:`EpisodeLog` (see :mod:`quadsim.episode_log`).
 
     ``gait``: "turn" (``amount`` degrees, positive = left, default 90) or "straight" (``amount``
     decimetres, default 1). ``friction``: floor lateral friction (default: the robot file's).
-    ``record``: path of a GIF to write. Raises :class:`EpisodeDiverged` if the physics explodes and
+    ``record``: path of a GIF to write. ``params``: a :class:`~quadsim.gait.GaitParams` to run instead of
+    resolving ``variant`` over ``params_file`` (``variant`` then only names it). Raises :class:`EpisodeDiverged` if the physics explodes and
     :class:`InputError` on bad arguments.
     """
     if gait not in DEFAULT_AMOUNT:
         raise InputError("run_episode", "gait", f"must be 'turn' or 'straight', got {gait!r}")
     amount = check_amount(gait, DEFAULT_AMOUNT[gait] if amount is None else amount, "run_episode")
     robot = default_robot() if robot_file is None else load_robot(robot_file)
-    params = resolve_params(variant, params_file)
+    if params is None:
+        params = resolve_params(variant, params_file)
+        label = variant_label(variant, params_file)
+    else:
+        label = variant
     scn = _check_scenario(scenario)
     physics_hz = float(DEFAULT_PHYSICS_HZ if physics_hz is None else physics_hz)
     if not (math.isfinite(physics_hz) and CONTROL_HZ <= physics_hz <= 20000.0):
@@ -312,7 +319,7 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
     meta = {
         "robot_file": repo_relative(robot_file or DEFAULT_ROBOT_FILE), "total_mass_kg": sim.total_mass_kg, "friction": mu,
         "physics_hz": physics_hz, "control_hz": CONTROL_HZ, "seed": int(seed), "gait": gait, "amount": amount,
-        "variant": variant_label(variant, params_file), "params": params.to_dict(), "link_names": list(sim.other_link_names),
+        "variant": label, "params": params.to_dict(), "link_names": list(sim.other_link_names),
         "commanded": amount if gait == "turn" else amount * 100.0, "scenario": _jsonable(scenario) if scenario else None,
         "controller": controller, "settle_before_s": SETTLE_BEFORE_S, "settle_after_s": SETTLE_AFTER_S,
         "stand_height_mm": stand_z_m * 1000.0, "floor_seed": floor_seed, "foot_radius_mm": robot.foot_radius_mm,

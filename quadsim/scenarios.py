@@ -133,6 +133,14 @@ def draw_scenarios(count: int, seed: int = 0, ranges: dict | None = None) -> lis
     return out
 
 
+def scenario_at(index: int, seed: int = 0, ranges: dict | None = None) -> dict:
+    """Scenario ``index`` of ``draw_scenarios(count, seed, ranges)`` for any count > index: the one a
+    comparison with that seed and those ranges ran as ``VARIANT#index``."""
+    if index < 0:
+        raise ValueError("index must be >= 0")
+    return draw_scenarios(index + 1, seed, ranges)[index]
+
+
 def describe(s: dict) -> str:
     """One line for tables: what is off in this scenario."""
     if s["index"] == 0:

@@ -70,6 +70,41 @@ def test_a_body_shift_into_the_triangle_gives_the_distance_to_the_diagonal():
     assert r["summary"]["verdict"] == "pass"
 
 
+def _rocking_log(hover_mm: float):
+    """The CoM moves from (-20, -20) to the centre of the square stance while LF hovers hover_mm."""
+    ep = SyntheticEpisode(com_xy_mm=(-20.0, -20.0))
+    log = ep.stand(2).body_step(10, com_to_xy_mm=(0.0, 0.0)).build()
+    lf = 2
+    log.arrays["foot_contact"][2:, lf] = hover_mm <= 0
+    log.arrays["foot_pos_m"][2:, lf, 2] += hover_mm / 1000.0
+    return log
+
+
+def test_four_feet_planned_down_on_a_tripod_is_rocking_and_the_report_says_so():
+    """With LF 1 mm up the robot stands on RF RB LB, whose long edge is the RF-LB diagonal through the
+    centre: the margin falls from 28.3 mm to 0 as the CoM reaches it, under the 15 mm bar for the
+    last 6 of the 10 ticks (28.3 (1 - s) < 15 for s = 0.5 .. 1.0)."""
+    th = Thresholds(min_stability_margin_mm=15.0)
+    r = build_report(_rocking_log(1.0), th)
+    loss = r["margin_loss"]
+    assert loss["ticks_below_bar"] == {"leg_up": 0, "rocking": 6, "four_feet": 0}
+    assert loss["rocking_s"] == pytest.approx(0.2) and loss["four_feet_planned_s"] == pytest.approx(0.24)
+    assert loss["min_margin_rocking_mm"] == 0.0 and loss["min_margin_leg_up_mm"] is None
+    assert "**The robot rocks on three of its four feet.** For 0.20 s of the 0.24 s" in report_markdown(r)
+    # A foot within contact_gap_mm of the floor still supports: the square stance keeps 60 mm.
+    flat = build_report(_rocking_log(0.1), th)
+    assert flat["margin_loss"]["ticks_below_bar"] == {"leg_up": 0, "rocking": 0, "four_feet": 0}
+    assert flat["summary"]["min_stability_margin_mm"] == 40.0 and "rocks" not in report_markdown(flat)
+
+
+def test_margin_loss_with_a_leg_up_is_not_rocking():
+    ep = SyntheticEpisode()
+    ep.stand(2).leg_step("RF", 6, to_xy_mm=(70.0, -50.0))
+    loss = build_report(ep.build())["margin_loss"]
+    assert loss["ticks_below_bar"]["rocking"] == 0 and loss["ticks_below_bar"]["leg_up"] > 0
+    assert loss["rocking_s"] == 0.0 and loss["min_margin_leg_up_mm"] <= 0.0
+
+
 def test_the_thesis_like_turn_reports_its_flaws():
     r = build_report(thesis_like_turn_log())
     s = r["summary"]

@@ -57,3 +57,39 @@ def report_check(why: list[str], out, command: str) -> int:
     if not why:
         print(f"{out}: up to date")
     return 1 if why else 0
+
+
+def add_episode_source_args(p) -> None:
+    """Which gait and which robot one episode runs: a compare's variants file and scenario (report, run)."""
+    p.add_argument("--variants", metavar="FILE", default=None,
+                   help="look --variant up in this variants file (a compare's VARIANTS.yaml: list, include or "
+                        "grid) instead of the registry gaits/variants.yaml")
+    p.add_argument("--scenario", type=int, default=None, metavar="K",
+                   help="run on scenario K of the draw `quadsim compare` makes with the same --seed (0: nominal); "
+                        "with compare's variants file, --amount, --seed and --thresholds this is its episode VARIANT#K")
+    p.add_argument("--scenario-ranges", metavar="FILE", default=None, dest="scenario_ranges",
+                   help="ranges of that draw, as compare's --scenario-ranges (default: issue 5's)")
+
+
+def episode_source(args) -> dict:
+    """run_episode keyword arguments (variant, params_file, params, scenario) for the arguments of
+    :func:`add_episode_source_args`; a bad combination or file is an InputError (exit 2)."""
+    from ..errors import InputError
+    from ..scenarios import load_ranges, scenario_at
+
+    if args.variants is not None and args.params is not None:
+        raise InputError("--params", "params", "cannot be combined with --variants (its variants are over "
+                                                "gaits/default.yaml, as in compare)")
+    if args.scenario_ranges is not None and args.scenario is None:
+        raise InputError("--scenario-ranges", "scenario_ranges", "needs --scenario K")
+    out = {"variant": args.variant, "params_file": args.params, "params": None, "scenario": None}
+    if args.variants is not None:
+        from ..batch import find_variant
+
+        out["params"] = find_variant(args.variants, args.variant).params
+    if args.scenario is not None:
+        if args.scenario < 0:
+            raise InputError("--scenario", "scenario", f"must be >= 0 (0 is the nominal robot), got {args.scenario}")
+        s = scenario_at(args.scenario, args.seed, load_ranges(args.scenario_ranges))
+        out["scenario"] = s
+    return out

@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
+from .common import add_episode_source_args, episode_source
 
 
 def register(sub) -> None:
@@ -13,6 +14,7 @@ def register(sub) -> None:
     p.add_argument("gait", choices=("turn", "straight"), help="gait to run")
     p.add_argument("--variant", default="thesis", help="gait variant name (default: thesis)")
     p.add_argument("--params", metavar="FILE", default=None, help="gait parameter YAML (default: gaits/default.yaml)")
+    add_episode_source_args(p)
     p.add_argument("--amount", type=float, default=None,
                    help="turn angle (deg) or straight distance (dm); default: the episode's default")
     p.add_argument("--friction", type=float, default=None, metavar="MU", help="floor friction coefficient")
@@ -44,6 +46,11 @@ def _episode(args):
     from ..episode_log import EpisodeLog
 
     if args.from_log:
+        given = [f"--{n.replace('_', '-')}" for n in ("variants", "scenario", "scenario_ranges")
+                 if getattr(args, n) is not None]
+        if given:
+            raise InputError(given[0], given[0][2:].replace("-", "_"), "cannot be combined with --from-log "
+                             "(the saved log is the episode)")
         try:
             return EpisodeLog.load(args.from_log)
         except (OSError, ValueError, KeyError) as exc:
@@ -54,11 +61,11 @@ def _episode(args):
         check_amount(args.gait, args.amount)
     if args.friction is not None and not (math.isfinite(args.friction) and args.friction > 0):
         raise InputError("--friction", "friction", f"must be a finite number > 0, got {args.friction}")
+    source = episode_source(args)
     from ..episode import run_episode  # imports pybullet; only when simulating
 
-    return run_episode(robot_file=args.robot, gait=args.gait, amount=args.amount, variant=args.variant,
-                       params_file=args.params, friction=args.friction, seed=args.seed,
-                       physics_hz=args.physics_hz, controller=args.controller)
+    return run_episode(robot_file=args.robot, gait=args.gait, amount=args.amount, friction=args.friction,
+                       seed=args.seed, physics_hz=args.physics_hz, controller=args.controller, **source)
 
 
 def run(args) -> int:

@@ -1,7 +1,7 @@
 """``quadsim run``: simulate one walk or turn and print a one-screen summary."""
 from __future__ import annotations
 
-from .common import add_robot_arg
+from .common import add_episode_source_args, add_robot_arg, episode_source
 
 
 def register(sub) -> None:
@@ -12,6 +12,7 @@ def register(sub) -> None:
                    help="degrees for turn (positive = left, default 90), decimetres for straight (default 1)")
     p.add_argument("--variant", default="thesis", help="gait variant name (gaits/variants.yaml)")
     p.add_argument("--params", metavar="FILE", default=None, help="gait parameter file (default gaits/default.yaml)")
+    add_episode_source_args(p)
     p.add_argument("--friction", type=float, default=None, metavar="MU",
                    help="floor lateral friction (default: the robot file's floor.friction)")
     p.add_argument("--physics-hz", type=float, default=None, metavar="HZ", help="physics rate (default: see quadsim.sim)")
@@ -30,10 +31,11 @@ def run(args) -> int:
 
     if args.amount is not None:
         check_amount(args.gait, args.amount)
+    source = episode_source(args)
     try:
-        log = run_episode(robot_file=args.robot, gait=args.gait, amount=args.amount, variant=args.variant,
-                          params_file=args.params, friction=args.friction, seed=args.seed,
-                          physics_hz=args.physics_hz, controller=args.controller, gui=args.gui, record=args.record)
+        log = run_episode(robot_file=args.robot, gait=args.gait, amount=args.amount, friction=args.friction,
+                          seed=args.seed, physics_hz=args.physics_hz, controller=args.controller, gui=args.gui,
+                          record=args.record, **source)
     except EpisodeDiverged as exc:
         print(f"quadsim: episode diverged: {exc}")
         if args.log and exc.log is not None:
@@ -46,6 +48,10 @@ def run(args) -> int:
     print(f"{s['gait']} {m['amount']:g} {'deg' if s['gait'] == 'turn' else 'dm'}, variant {m['variant']}, "
           f"controller {m['controller']}, friction {s['friction']:g}, physics {s['physics_hz']:g} Hz, "
           f"mass {s['total_mass_kg'] * 1000:.1f} g")
+    if m.get("scenario") and "index" in m["scenario"]:
+        from ..scenarios import describe
+
+        print(f"scenario {m['scenario']['index']}: {describe(m['scenario'])}")
     if s["gait"] == "turn":
         print(f"yaw: commanded {s['commanded']:.1f} deg, achieved {s['achieved']:.1f} deg "
               f"(error {s['heading_drift_deg']:+.1f} deg)")

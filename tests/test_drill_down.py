@@ -1,0 +1,98 @@
+"""From a comparison's row to one episode's full report: `quadsim report --variants F --scenario K`
+reruns exactly the episode `quadsim compare` ran as VARIANT#K, with the command summary.md prints."""
+import json
+import re
+import shlex
+
+import pytest
+import yaml
+
+from quadsim.batch import EPISODES_FILE, read_results
+from quadsim.scenarios import draw_scenarios, scenario_at
+
+from .conftest import ROOT
+
+AMOUNT = 15.0
+VARIANTS = {"include": ["wave_turn"],
+            "grids": [{"name": "shift", "base": "thesis", "params": {"body_shift_mm": [8.0, 12.0]}}]}
+RANGES = {"assembly_error_deg": [-2.0, 2.0], "floor_bump_height_mm": [0.0, 1.0]}
+
+
+@pytest.fixture(scope="module")
+def comparison(tmp_path_factory):
+    """3 variants (one registered, a grid of two) x 2 scenarios, seed 3, narrowed ranges, pass criteria."""
+    from .conftest import run_cli
+
+    d = tmp_path_factory.mktemp("drill")
+    f, ranges = d / "variants.yaml", d / "ranges.yaml"
+    f.write_text(yaml.safe_dump(VARIANTS))
+    ranges.write_text(yaml.safe_dump(RANGES))
+    out = d / "out"
+    r = run_cli("compare", f, "--gait", "turn", "--amount", AMOUNT, "--scenarios", 2, "--seed", 3,
+                "--thresholds", "gaits/turn_pass.yaml", "--scenario-ranges", ranges, "--out", out, "--no-progress")
+    assert r.returncode == 0, r.stderr
+    return f, ranges, out
+
+
+def test_scenario_at_is_the_drawn_scenario():
+    drawn = draw_scenarios(6, seed=4)
+    assert [scenario_at(k, seed=4) for k in range(6)] == drawn
+    with pytest.raises(ValueError):
+        scenario_at(-1)
+
+
+@pytest.mark.parametrize("variant", ["shift[body_shift_mm=12.0]", "wave_turn"])
+def test_the_printed_command_reproduces_the_episode_bit_for_bit(cli, comparison, tmp_path, variant):
+    f, ranges, out = comparison
+    md = (out / "summary.md").read_text()
+    command = re.search(r"full report \(steps, events, explanations, plots\): `([^`]+)`", md).group(1)
+    args = shlex.split(command)
+    assert args[:3] == ["quadsim", "report", "turn"]
+    args = [{"VARIANT": variant, "K": "1", "DIR": str(tmp_path / "rep")}.get(a, a) for a in args[2:]]
+    r = cli("report", *args)
+    assert r.returncode == 0, r.stderr
+    rep = json.loads((tmp_path / "rep" / "report.json").read_text())
+    episode = read_results(out / EPISODES_FILE)[f"{variant}#1"]
+    assert rep["summary"] == episode["summary"]
+    assert rep["variant"] == variant and rep["scenario"]["index"] == 1
+    assert "Scenario 1 of the seed's draw: mu " in (tmp_path / "rep" / "report.md").read_text()
+
+
+def test_a_different_scenario_is_a_different_episode(cli, comparison, tmp_path):
+    f, ranges, out = comparison
+    r = cli("report", "turn", "--variants", f, "--variant", "wave_turn", "--scenario", 0, "--amount", AMOUNT,
+            "--seed", 3, "--thresholds", "gaits/turn_pass.yaml", "--out", tmp_path)
+    assert r.returncode == 0, r.stderr
+    rep = json.loads((tmp_path / "report.json").read_text())
+    episodes = read_results(out / EPISODES_FILE)
+    assert rep["summary"] == episodes["wave_turn#0"]["summary"] != episodes["wave_turn#1"]["summary"]
+
+
+def test_run_names_the_scenario(cli):
+    r = cli("run", "--gait", "turn", "--amount", AMOUNT, "--variant", "wave_turn", "--scenario", 2, "--seed", 1)
+    assert r.returncode == 0, r.stderr
+    assert "scenario 2: mu " in r.stdout and "servo err <=" in r.stdout
+
+
+@pytest.mark.parametrize("extra, field, problem", [
+    (["--scenario", "-1"], "--scenario", "must be >= 0"),
+    (["--variants", "{variants}", "--variant", "nosuch"], "variants.yaml", "unknown variant 'nosuch'"),
+    (["--variants", "{variants}", "--params", "gaits/default.yaml"], "--params", "cannot be combined with --variants"),
+    (["--scenario-ranges", "{ranges}"], "--scenario-ranges", "needs --scenario"),
+    (["--from-log", "{variants}", "--scenario", "1"], "--scenario", "cannot be combined with --from-log"),
+])
+def test_bad_drill_down_arguments_are_one_line_and_exit_2(cli, comparison, tmp_path, extra, field, problem):
+    f, ranges, _ = comparison
+    extra = [a.format(variants=f, ranges=ranges) for a in extra]
+    r = cli("report", "turn", *extra, "--out", tmp_path / "rep")
+    assert r.returncode == 2, r.stderr
+    line = r.stderr.strip()
+    assert len(line.splitlines()) == 1 and field in line and problem in line and "Traceback" not in line
+    assert not (tmp_path / "rep").exists()
+
+
+def test_committed_summaries_print_a_command_that_names_their_inputs():
+    md = (ROOT / "results" / "compare-turn-calibrated" / "summary.md").read_text()
+    assert ("`quadsim report turn --variants gaits/variants.yaml --variant VARIANT --scenario K --amount 360 "
+            "--seed 0 --thresholds gaits/turn_pass.yaml --scenario-ranges gaits/scenarios_calibrated.yaml "
+            "--out DIR`") in md
