@@ -96,3 +96,25 @@ def test_committed_summaries_print_a_command_that_names_their_inputs():
     assert ("`quadsim report turn --variants gaits/variants.yaml --variant VARIANT --scenario K --amount 360 "
             "--seed 0 --thresholds gaits/turn_pass.yaml --scenario-ranges gaits/scenarios_calibrated.yaml "
             "--out DIR`") in md
+
+
+def test_the_tune_report_prints_commands_that_reproduce_its_episodes(cli, tmp_path):
+    out = tmp_path / "tuned"
+    r = cli("tune", "turn", "--out", out, "--budget", 1, "--scenarios", 2, "--amount", 5, "--seed", 2,
+            "--no-progress")
+    assert r.returncode == 0, r.stderr
+    rec = yaml.safe_load((out / "tuned.yaml").read_text())
+    md = (out / "report.md").read_text()
+    commands = re.findall(r"`(quadsim report turn [^`]+)`", md)
+    assert len(commands) == 2 and f"--params {out / 'tuned.yaml'}" in commands[0] and "--variant thesis" in commands[1]
+    for command, figures in zip(commands, (rec["after"], rec["before"])):
+        args = [{"K": "1", "DIR": str(tmp_path / "rep")}.get(a, a) for a in shlex.split(command)[2:]]
+        rep = cli("report", *args)
+        assert rep.returncode == 0, rep.stderr
+        s = json.loads((tmp_path / "rep" / "report.json").read_text())["summary"]
+        want = next(e for e in figures["episodes"] if e["scenario"] == 1)
+        assert {k: s[k] for k in ("verdict", "min_stability_margin_mm", "max_slip_mm_per_stance_phase",
+                                  "total_slip_mm", "belly_contact", "tipped", "yaw_error_deg")} == \
+            {k: want[k] for k in ("verdict", "min_stability_margin_mm", "max_slip_mm_per_stance_phase",
+                                  "total_slip_mm", "belly_contact", "tipped", "yaw_error_deg")}
+        assert s["achieved"] == want["achieved_deg"]
