@@ -431,10 +431,14 @@ def _margin_loss(a, th: Thresholds) -> dict:
     def worst(mask):
         return _r(_nanmin(margin[mask]), _MM) if mask.any() else None
 
+    low_rocking = low & rocking
     return {
         "bar_mm": _r(th.min_stability_margin_mm, _MM),
-        "ticks_below_bar": {"leg_up": int(np.sum(low & leg_up)), "rocking": int(np.sum(low & rocking)),
+        "ticks_below_bar": {"leg_up": int(np.sum(low & leg_up)), "rocking": int(np.sum(low_rocking)),
                             "four_feet": int(np.sum(low & a["four_planned"] & ~rocking))},
+        # Where the rocking ticks under the bar are: standing still (no step), and in which steps.
+        "rocking_below_bar_standing": int(np.sum(low_rocking & (a["step_index"] < 0))),
+        "rocking_below_bar_steps": sorted({int(k) for k in a["step_index"][low_rocking] if k >= 0}),
         "four_feet_planned_s": _r(a["four_planned"].sum() * a["dt"], _S),
         "rocking_s": _r(rocking.sum() * a["dt"], _S),
         "min_margin_leg_up_mm": worst(leg_up),
@@ -558,16 +562,26 @@ def _explanations(report) -> list[str]:
             "robot this looks like leaning onto the moving leg.")
     loss = report.get("margin_loss")
     if loss and loss["ticks_below_bar"]["rocking"] > 0:
+        where = []
+        if loss["rocking_below_bar_standing"]:
+            where.append(f"{loss['rocking_below_bar_standing']} standing still before or after the command")
+        steps = loss["rocking_below_bar_steps"]
+        if steps:
+            shown = ", ".join(str(k) for k in steps[:8]) + (f" and {len(steps) - 8} more" if len(steps) > 8 else "")
+            where.append(f"{'the rest ' if where else ''}in step{'s' if len(steps) > 1 else ''} {shown}")
         out.append(
             f"**The robot rocks on three of its four feet.** For {loss['rocking_s']:.2f} s of the "
             f"{loss['four_feet_planned_s']:.2f} s with all four feet planned down, one of them was off the floor "
             f"(more than {th['contact_gap_mm']:g} mm above where it touches), so the robot stood on a tripod: "
-            f"{loss['ticks_below_bar']['rocking']} ticks under the {th['min_stability_margin_mm']:g} mm bar, down to "
-            f"{_fmt(loss['min_margin_rocking_mm'])} mm (with a leg up by plan: "
+            f"{loss['ticks_below_bar']['rocking']} ticks under the {th['min_stability_margin_mm']:g} mm bar "
+            f"({'; '.join(where)}), down to {_fmt(loss['min_margin_rocking_mm'])} mm (with a leg up by plan: "
             f"{loss['ticks_below_bar']['leg_up']} ticks, down to {_fmt(loss['min_margin_leg_up_mm'])} mm). Legs "
-            "of unequal length do this (servo assembly errors, or sag), and every creep or wave cycle carries "
-            "the CoM across both diagonals, so it crosses the edge the robot rocks about: no body shift or "
-            "stance avoids it. Equal legs avoid it (calibrated servo offsets), as would feet that give by a few mm.")
+            "of unequal length do this (servo assembly errors, or sag). The tripod's inner edge is a diagonal "
+            "of the four feet, so the margin is the CoM's distance to that diagonal: a square stance (the "
+            "thesis' home) puts the CoM on both diagonals, and a body move that carries it across one passes "
+            "over it. Keep the CoM the bar's distance off both diagonals whenever four feet are down (the "
+            "rotation wave's stagger does, between its first and last cycle), or make the legs equal "
+            "(calibrated servo offsets).")
     if s["max_slip_mm_per_step"] > th["max_slip_mm_per_step"] or s["total_slip_mm"] > th["max_total_slip_mm"]:
         worst = max(((v, st["index"], leg) for st in report["steps"] for leg, v in st["slip_mm"].items()),
                     default=None)

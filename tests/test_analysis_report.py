@@ -90,11 +90,27 @@ def test_four_feet_planned_down_on_a_tripod_is_rocking_and_the_report_says_so():
     assert loss["ticks_below_bar"] == {"leg_up": 0, "rocking": 6, "four_feet": 0}
     assert loss["rocking_s"] == pytest.approx(0.2) and loss["four_feet_planned_s"] == pytest.approx(0.24)
     assert loss["min_margin_rocking_mm"] == 0.0 and loss["min_margin_leg_up_mm"] is None
-    assert "**The robot rocks on three of its four feet.** For 0.20 s of the 0.24 s" in report_markdown(r)
+    assert loss["rocking_below_bar_standing"] == 0 and loss["rocking_below_bar_steps"] == [0]
+    md = report_markdown(r)
+    assert "**The robot rocks on three of its four feet.** For 0.20 s of the 0.24 s" in md
+    assert "6 ticks under the 15 mm bar (in step 0), down to 0.0 mm" in md
     # A foot within contact_gap_mm of the floor still supports: the square stance keeps 60 mm.
     flat = build_report(_rocking_log(0.1), th)
     assert flat["margin_loss"]["ticks_below_bar"] == {"leg_up": 0, "rocking": 0, "four_feet": 0}
     assert flat["summary"]["min_stability_margin_mm"] == 40.0 and "rocks" not in report_markdown(flat)
+
+
+def test_rocking_in_the_square_stance_is_named_as_standing_still():
+    """Standing on the square with the CoM at its centre, on both diagonals: a hovering foot leaves 0 mm."""
+    log = SyntheticEpisode().stand(6).build()
+    log.arrays["foot_contact"][3:, 2] = False
+    log.arrays["foot_pos_m"][3:, 2, 2] += 0.001
+    r = build_report(log, Thresholds(min_stability_margin_mm=15.0))
+    loss = r["margin_loss"]
+    assert loss["ticks_below_bar"]["rocking"] == 3 and loss["rocking_below_bar_standing"] == 3
+    assert loss["rocking_below_bar_steps"] == [] and loss["min_margin_rocking_mm"] == 0.0
+    assert "3 ticks under the 15 mm bar (3 standing still before or after the command), down to 0.0 mm" in \
+        report_markdown(r)
 
 
 def test_margin_loss_with_a_leg_up_is_not_rocking():
