@@ -380,6 +380,47 @@ def report_command(gait: str, amount: float, seed: int, variants_file, threshold
     return " ".join(parts + ["--out DIR"])
 
 
+def _failed_on(summary: dict) -> list[str]:
+    """The criteria an episode failed, each with its figure, in a few words (the report's failure lines
+    end with the threshold's name in parentheses)."""
+    keys = [f[f.rindex("(") + 1:].split()[0].rstrip(")") for f in summary["failures"] if "(" in f]
+    m = summary["min_stability_margin_mm"]
+    words = {
+        "min_stability_margin_mm": "margin none" if m is None else f"margin {m:.2f}",
+        "max_slip_mm_per_stance_phase": f"slip {summary['max_slip_mm_per_stance_phase']:.2f}",
+        "max_slip_mm_per_step": f"slip/step {summary['max_slip_mm_per_step']:.2f}",
+        "max_total_slip_mm": f"total slip {summary['total_slip_mm']:.0f}",
+        "max_friction_use": f"friction {100 * summary['max_friction_use']:.0f}%",
+        "allow_body_contact": "belly",
+        "fall_height_mm": "fell",
+        "max_tilt_deg": f"tilt {summary['max_tilt_deg']:.0f}",
+        "max_yaw_error_deg": f"yaw {summary['yaw_error_deg']:+.2f}",
+        "max_position_error_mm": f"position {summary['position_error_mm']:.0f}",
+    }
+    if "max_slip_mm_per_stance_phase" in keys:  # a step's slip is part of its stance phases'
+        keys = [k for k in keys if k != "max_slip_mm_per_step"]
+    return [words.get(k, k) for k in dict.fromkeys(keys)]
+
+
+def _scenario_table(rows: list[dict], scenarios: list[dict], results: list[dict]) -> list[str]:
+    """Scenario x variant: pass, or what failed with its figure (mm, deg), or error."""
+    by = {(r["variant"], r["scenario"]): r for r in results}
+    lines = ["| scenario | " + " | ".join(f"`{r['variant']}`" for r in rows) + " |",
+             "|---:|" + "---|" * len(rows)]
+    for s in scenarios:
+        cells = []
+        for row in rows:
+            r = by.get((row["variant"], s["index"]))
+            if r is None:
+                cells.append("-")
+            elif r["status"] != "ok":
+                cells.append("error")
+            else:
+                cells.append("pass" if r["summary"]["verdict"] == "pass" else ", ".join(_failed_on(r["summary"])))
+        lines.append(f"| {s['index']} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def summary_md(rows: list[dict], variants: list[Variant], scenarios: list[dict], gait: str, amount: float,
                results: list[dict], source: str, thresholds_file=None, ranges_file=None,
                reproduce: str | None = None) -> str:
@@ -409,6 +450,10 @@ def summary_md(rows: list[dict], variants: list[Variant], scenarios: list[dict],
     lines += ["", "## Scenarios", "", f"Drawn within {describe_ranges(load_ranges(ranges_file))} ({origin}).", ""]
     for s in scenarios:
         lines.append(f"- {s['index']}: {describe(s)}")
+    lines += ["", "## Per scenario", "", "Each episode: `pass`, or the criteria it failed with its figure: "
+              "margin (min, mm), slip (worst per stance phase, mm), yaw (error, deg), belly (body on the floor), "
+              "fell, tilt (deg), friction (cone use), position (mm).", ""]
+    lines += _scenario_table(rows, scenarios, results)
     if reproduce:
         lines += ["", f"One episode's full report (steps, events, explanations, plots): `{reproduce}`."]
     failed = [r for r in results if r["status"] != "ok"]

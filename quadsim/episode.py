@@ -280,8 +280,8 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
     ``gait``: "turn" (``amount`` degrees, positive = left, default 90) or "straight" (``amount``
     decimetres, default 1). ``friction``: floor lateral friction (default: the robot file's).
     ``record``: path of a GIF to write. ``params``: a :class:`~quadsim.gait.GaitParams` to run instead of
-    resolving ``variant`` over ``params_file`` (``variant`` then only names it). Raises :class:`EpisodeDiverged` if the physics explodes and
-    :class:`InputError` on bad arguments.
+    resolving ``variant`` over ``params_file`` (``variant`` then only names it). Raises
+    :class:`EpisodeDiverged` if the physics explodes and :class:`InputError` on bad arguments.
     """
     if gait not in DEFAULT_AMOUNT:
         raise InputError("run_episode", "gait", f"must be 'turn' or 'straight', got {gait!r}")

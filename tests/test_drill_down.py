@@ -118,3 +118,48 @@ def test_the_tune_report_prints_commands_that_reproduce_its_episodes(cli, tmp_pa
             {k: want[k] for k in ("verdict", "min_stability_margin_mm", "max_slip_mm_per_stance_phase",
                                   "total_slip_mm", "belly_contact", "tipped", "yaw_error_deg")}
         assert s["achieved"] == want["achieved_deg"]
+
+
+def test_the_per_scenario_table_says_what_each_episode_failed(comparison):
+    """Every (variant, scenario) cell of summary.md is `pass` exactly when the episode passed, and
+    otherwise names each failed criterion with the episode's own figure."""
+    f, ranges, out = comparison
+    md = (out / "summary.md").read_text()
+    table = md[md.index("## Per scenario"):].splitlines()
+    head = next(line for line in table if line.startswith("| scenario |"))
+    variants = [c.strip().strip("`") for c in head.strip("|").split("|")[1:]]
+    assert sorted(variants) == sorted(["wave_turn", "shift[body_shift_mm=8.0]", "shift[body_shift_mm=12.0]"])
+    episodes = read_results(out / EPISODES_FILE)
+    rows = [line for line in table if re.match(r"\| \d+ \|", line)]
+    assert len(rows) == 2
+    for line in rows:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        k = int(cells[0])
+        for variant, cell in zip(variants, cells[1:]):
+            s = episodes[f"{variant}#{k}"]["summary"]
+            assert (cell == "pass") == (s["verdict"] == "pass")
+            if s["verdict"] != "pass":
+                if any("(min_stability_margin_mm)" in x for x in s["failures"]):
+                    assert f"margin {s['min_stability_margin_mm']:.2f}" in cell
+                if any("(max_slip_mm_per_stance_phase)" in x for x in s["failures"]):
+                    assert f"slip {s['max_slip_mm_per_stance_phase']:.2f}" in cell
+                both = sum("(max_slip_mm_per_step)" in x or "(max_slip_mm_per_stance_phase)" in x
+                           for x in s["failures"]) == 2
+                assert len(cell.split(", ")) == len(s["failures"]) - both  # a step's slip is its phase's
+
+
+def test_failed_on_names_each_criterion_once_with_its_figure():
+    from quadsim.batch import _failed_on
+
+    s = {"min_stability_margin_mm": 12.345, "max_slip_mm_per_stance_phase": 2.0, "max_slip_mm_per_step": 1.5,
+         "total_slip_mm": 9.0, "max_friction_use": 1.0, "max_tilt_deg": 1.0, "yaw_error_deg": -6.04,
+         "position_error_mm": 3.0,
+         "failures": ["stability margin fell to 12.3 mm, below 15 mm (min_stability_margin_mm)",
+                      "a stance foot slid 1.5 mm in one step, more than 1 mm (max_slip_mm_per_step)",
+                      "a foot slid 2.0 mm in one stance phase, more than 1 mm (max_slip_mm_per_stance_phase)",
+                      "the body touched the floor (allow_body_contact is false)",
+                      "the body turned -6.0 deg off target, more than 5 deg (max_yaw_error_deg)"]}
+    assert _failed_on(s) == ["margin 12.35", "slip 2.00", "belly", "yaw -6.04"]
+    only_step = {**s, "failures": [s["failures"][1]]}
+    assert _failed_on(only_step) == ["slip/step 1.50"]
+    assert _failed_on({**s, "min_stability_margin_mm": None, "failures": [s["failures"][0]]}) == ["margin none"]

@@ -90,6 +90,5 @@ def episode_source(args) -> dict:
     if args.scenario is not None:
         if args.scenario < 0:
             raise InputError("--scenario", "scenario", f"must be >= 0 (0 is the nominal robot), got {args.scenario}")
-        s = scenario_at(args.scenario, args.seed, load_ranges(args.scenario_ranges))
-        out["scenario"] = s
+        out["scenario"] = scenario_at(args.scenario, args.seed, load_ranges(args.scenario_ranges))
     return out
