@@ -17,10 +17,10 @@ import yaml
 from . import kinematics
 from .batch import Variant, make_tasks, run_task
 from .fileio import write_atomic
-from .gait import DEFAULT_GAIT_FILE, GaitParams, check_amount, load_gait_params, params_from_mapping, plan_command
+from .gait import GaitParams, check_amount, load_gait_params, params_from_mapping, plan_command
 from .robot import REPO_ROOT, default_robot
 from .scenarios import describe, describe_ranges, draw_scenarios, load_ranges
-from .variants import variant_label
+from .variants import VARIANTS_FILE, load_variants, resolve_params, variant_label
 
 GENERATOR = "quadsim tune"
 # Search space: YAML key -> (lower, upper). Kept inside gait.PARAM_BOUNDS; reachability is checked
@@ -121,13 +121,14 @@ class _Objective:
 
 def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budget: int = 60, scenarios: int = 3,
          seed: int = 0, workers: int = 2, physics_hz=None, params_file=None, progress: bool = True,
-         ranges_file=None) -> dict:
+         ranges_file=None, variant: str = "thesis") -> dict:
     """Search, then write ``tuned.yaml`` and ``report.md`` to ``out_dir``; returns the tuned record.
-    ``ranges_file``: scenario ranges (see :func:`quadsim.scenarios.load_ranges`), None for issue 5's."""
+    ``ranges_file``: scenario ranges (see :func:`quadsim.scenarios.load_ranges`), None for issue 5's.
+    The search starts from ``variant`` over ``params_file`` (default: thesis over gaits/default.yaml)."""
     from scipy.optimize import differential_evolution
 
     amount = check_amount(gait, amount)
-    base = load_gait_params(params_file or DEFAULT_GAIT_FILE)
+    base = resolve_params(variant, params_file)
     ranges = load_ranges(ranges_file)
     scns = draw_scenarios(scenarios, seed, ranges)
     keys = list(SEARCH_BOUNDS)
@@ -184,7 +185,7 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
         "score": round(float(after["score"]), 4),
         "params": tuned.to_dict(),
         "before_params": thesis.to_dict(),
-        "before": _figures(before, variant_label("thesis", params_file)),
+        "before": _figures(before, variant_label(variant, params_file)),
         "after": _figures(after, "tuned"),
     }
     out = Path(out_dir)
@@ -258,12 +259,19 @@ def rerun_commands(record: dict, tuned_file) -> list[str]:
     from .fileio import repo_relative
 
     start = record["before"]["label"]
+    # The label is variant_label(variant, params_file): "V", "FILE" or "V over FILE".
+    variant, _, over = start.partition(" over ")
+    if over:
+        start_args = f"--variant {variant} --params {over}"
+    elif start in load_variants(VARIANTS_FILE):
+        start_args = f"--variant {start}"
+    else:
+        start_args = f"--params {start}"
     common = (f"--scenario K --amount {record['amount']:g} --seed {record['seed']} "
               f"--thresholds {repo_relative(TURN_PASS_FILE)}"
               + (" --scenario-ranges RANGES" if record.get("scenario_ranges") else "") + " --out DIR")
     return [f"quadsim report {record['gait']} --params {repo_relative(tuned_file)} {common}",
-            f"quadsim report {record['gait']} " + ("--variant thesis" if start == "thesis" else f"--params {start}")
-            + f" {common}"]
+            f"quadsim report {record['gait']} {start_args} {common}"]
 
 
 def tune_report_md(record: dict, scenarios: list[dict], tuned_file=None) -> str:

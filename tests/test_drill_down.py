@@ -98,15 +98,19 @@ def test_committed_summaries_print_a_command_that_names_their_inputs():
             "--out DIR`") in md
 
 
-def test_the_tune_report_prints_commands_that_reproduce_its_episodes(cli, tmp_path):
+def test_tune_from_a_variant_prints_commands_that_reproduce_its_episodes(cli, tmp_path):
     out = tmp_path / "tuned"
     r = cli("tune", "turn", "--out", out, "--budget", 1, "--scenarios", 2, "--amount", 5, "--seed", 2,
-            "--no-progress")
+            "--variant", "wave_turn", "--no-progress")
     assert r.returncode == 0, r.stderr
     rec = yaml.safe_load((out / "tuned.yaml").read_text())
+    # Started from the wave: what the search does not set stays the wave's.
+    assert rec["before"]["label"] == "wave_turn" and rec["params"]["turn_wave"] is True
+    assert rec["params"]["deadband_compensation"] == 1.0
     md = (out / "report.md").read_text()
+    assert "vs `wave_turn`" in md
     commands = re.findall(r"`(quadsim report turn [^`]+)`", md)
-    assert len(commands) == 2 and f"--params {out / 'tuned.yaml'}" in commands[0] and "--variant thesis" in commands[1]
+    assert len(commands) == 2 and f"--params {out / 'tuned.yaml'}" in commands[0] and "--variant wave_turn" in commands[1]
     for command, figures in zip(commands, (rec["after"], rec["before"])):
         args = [{"K": "1", "DIR": str(tmp_path / "rep")}.get(a, a) for a in shlex.split(command)[2:]]
         rep = cli("report", *args)
@@ -163,3 +167,9 @@ def test_failed_on_names_each_criterion_once_with_its_figure():
     only_step = {**s, "failures": [s["failures"][1]]}
     assert _failed_on(only_step) == ["slip/step 1.50"]
     assert _failed_on({**s, "min_stability_margin_mm": None, "failures": [s["failures"][0]]}) == ["margin none"]
+
+
+def test_tune_refuses_an_unknown_starting_variant_before_searching(cli, tmp_path):
+    r = cli("tune", "turn", "--out", tmp_path / "t", "--variant", "nosuch", "--budget", 1, "--no-progress")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    assert "variants.yaml: variant: unknown variant 'nosuch'" in r.stderr and not (tmp_path / "t").exists()

@@ -14,6 +14,9 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--params", metavar="FILE", default=None, help="base gait file (default gaits/default.yaml)")
+    p.add_argument("--variant", default="thesis",
+                   help="start from this registered variant (gaits/variants.yaml) over the base, e.g. wave_turn; "
+                        "the parameters searched replace its values, the others (turn_wave, ...) stay")
     p.add_argument("--physics-hz", type=float, default=None)
     p.add_argument("--scenario-ranges", metavar="FILE", default=None,
                    help="YAML of factor: [low, high] for the scenario draw (default: issue 5's ranges)")
@@ -41,10 +44,13 @@ def run(args) -> int:
             raise InputError(f"--{name}", name, f"must be >= 1, got {getattr(args, name)}")
     from ..scenarios import load_ranges
 
-    load_ranges(args.scenario_ranges)  # refuse a bad file before the search starts
+    load_ranges(args.scenario_ranges)  # refuse bad files before the search starts
+    from ..variants import resolve_params
+
+    resolve_params(args.variant, args.params)
     amount = args.amount if args.amount is not None else (360.0 if args.gait == "turn" else 1.0)
     rec = tune(args.out, gait=args.gait, amount=amount, budget=args.budget, scenarios=args.scenarios, seed=args.seed,
-               workers=args.workers, physics_hz=args.physics_hz, params_file=args.params,
+               workers=args.workers, physics_hz=args.physics_hz, params_file=args.params, variant=args.variant,
                progress=not args.no_progress, ranges_file=args.scenario_ranges)
     b, a = rec["before"], rec["after"]
     print(f"{b['label']}: passes {b['passed']}/{rec['scenarios']} scenarios, score {b['score']:.3f}")
