@@ -136,7 +136,10 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
     dims = len(keys)
     pop = max(2, math.ceil(max(budget // 3, dims) / dims))  # individuals = pop * dims
     maxiter = max(0, budget // (pop * dims) - 1)
-    x0 = [min(max(float(SEARCH_START[k]), lo), hi) for k, (lo, hi) in zip(keys, bounds)]
+    # The thesis fails, so a search from it starts at SEARCH_START; any other start is its own values.
+    own = base.to_dict()
+    start = SEARCH_START if variant == "thesis" and params_file is None else {k: own[k] for k in keys}
+    x0 = [min(max(float(start[k]), lo), hi) for k, (lo, hi) in zip(keys, bounds)]
     objective = _Objective(base, scns, gait, amount, seed, physics_hz)
     pool = None
     if workers > 1:

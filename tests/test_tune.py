@@ -66,3 +66,30 @@ def test_a_nominal_pass_always_wins():
     assert lexicographic_score([0.1, 50.0, 80.0], True) < lexicographic_score([0.6, 0.0, 0.0], False)
     assert lexicographic_score([0.0, 1.0], True) < lexicographic_score([0.0, 2.0], True) < 0.5
     assert 1.0 < lexicographic_score([0.5, 9.0], False) < lexicographic_score([0.9, 0.0], False)
+
+
+@pytest.mark.parametrize("variant, expected", [
+    ("wave_turn", {"body_shift_mm": 20.0, "max_turn_at_once_deg": 45.0, "leg_lift_mm": 19.0, "sag_compensation": 1.17}),
+    ("thesis", {"body_shift_mm": 22.0, "max_turn_at_once_deg": 30.0, "leg_lift_mm": 12.0, "sag_compensation": 1.0}),
+])
+def test_the_search_starts_from_the_variant_and_from_the_hand_found_gait_for_the_thesis(monkeypatch, tmp_path,
+                                                                                       variant, expected):
+    import scipy.optimize
+
+    from quadsim import tune as tune_mod
+
+    seen = {}
+
+    class Result:
+        pass
+
+    def fake_search(objective, bounds, x0=None, **kw):
+        seen["x0"] = dict(zip(tune_mod.SEARCH_BOUNDS, x0))
+        res = Result()
+        res.x = x0
+        return res
+
+    monkeypatch.setattr(scipy.optimize, "differential_evolution", fake_search)
+    rec = tune_mod.tune(tmp_path, amount=5.0, budget=1, scenarios=1, workers=1, progress=False, variant=variant)
+    assert {k: seen["x0"][k] for k in expected} == pytest.approx(expected)
+    assert rec["before"]["label"] == variant
