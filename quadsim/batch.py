@@ -363,18 +363,18 @@ def summary_csv(rows: list[dict]) -> str:
     return buf.getvalue()
 
 
-def report_command(gait: str, amount: float, seed: int, variants_file, thresholds_file=None, ranges_file=None,
+def report_command(gait: str, amount: float, seed: int, gait_args: str, thresholds_file=None, ranges: str | None = None,
                    physics_hz=None) -> str:
-    """The ``quadsim report`` command that reruns one episode of this comparison (VARIANT, scenario K)
-    with its full report: the same task, so the same summary, bit for bit. Files repo-relative."""
+    """The ``quadsim report`` command that reruns one episode (scenario K) of a comparison or a tune with
+    its full report: the same task, so the same summary, bit for bit. ``gait_args`` picks the gait
+    (``--variants F --variant VARIANT``, ``--params F``); ``ranges`` is what follows --scenario-ranges."""
     from .fileio import repo_relative
 
-    parts = ["quadsim report", gait, "--variants", repo_relative(variants_file), "--variant VARIANT",
-             "--scenario K", f"--amount {amount:g}", f"--seed {seed}"]
+    parts = ["quadsim report", gait, gait_args, "--scenario K", f"--amount {amount:g}", f"--seed {seed}"]
     if thresholds_file is not None:
         parts.append(f"--thresholds {repo_relative(thresholds_file)}")
-    if ranges_file is not None:
-        parts.append(f"--scenario-ranges {repo_relative(ranges_file)}")
+    if ranges is not None:
+        parts.append(f"--scenario-ranges {ranges}")
     if physics_hz is not None:
         parts.append(f"--physics-hz {physics_hz:g}")
     return " ".join(parts + ["--out DIR"])
@@ -478,7 +478,10 @@ def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, threshold
 
 def _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file,
                    ranges_file=None, seed=0, physics_hz=None) -> dict:
-    again = report_command(gait, amount, seed, variants_file, thresholds_file, ranges_file, physics_hz)
+    from .fileio import repo_relative
+
+    again = report_command(gait, amount, seed, f"--variants {repo_relative(variants_file)} --variant VARIANT",
+                           thresholds_file, None if ranges_file is None else repo_relative(ranges_file), physics_hz)
     return {"summary.csv": summary_csv(rows),
             "summary.md": summary_md(rows, variants, scns, gait, amount, results, Path(variants_file).name,
                                      thresholds_file, ranges_file, again)}

@@ -15,12 +15,12 @@ import numpy as np
 import yaml
 
 from . import kinematics
-from .batch import Variant, make_tasks, run_task
-from .fileio import write_atomic
+from .batch import Variant, make_tasks, report_command, run_task
+from .fileio import repo_relative, write_atomic
 from .gait import GaitParams, check_amount, load_gait_params, params_from_mapping, plan_command
 from .robot import REPO_ROOT, default_robot
 from .scenarios import describe, describe_ranges, draw_scenarios, load_ranges
-from .variants import VARIANTS_FILE, load_variants, resolve_params, variant_label
+from .variants import resolve_params, variant_label
 
 GENERATOR = "quadsim tune"
 # Search space: YAML key -> (lower, upper). Kept inside gait.PARAM_BOUNDS; reachability is checked
@@ -183,6 +183,10 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
         "evaluations": evals["n"],
         "scenarios": scenarios,
         **({"scenario_ranges": {k: list(v) for k, v in ranges.items()}} if ranges_file is not None else {}),
+        # Where the search started and the physics rate, for the rerun commands (omitted when default).
+        **({"start_variant": variant} if variant != "thesis" else {}),
+        **({"start_params_file": repo_relative(params_file)} if params_file is not None else {}),
+        **({"physics_hz": physics_hz} if physics_hz is not None else {}),
         "thresholds": tune_thresholds().as_dict(),
         "bounds": {k: list(v) for k, v in SEARCH_BOUNDS.items()},
         "score": round(float(after["score"]), 4),
@@ -259,22 +263,13 @@ def rerun_commands(record: dict, tuned_file) -> list[str]:
     """``quadsim report`` commands that rerun one episode of the record (scenario K) with its full
     report, for the tuned gait and for its starting point: the same task as the tune's, so the same
     figures. The search keeps 3 decimals, so tuned.yaml holds exactly the gait it evaluated."""
-    from .fileio import repo_relative
-
-    start = record["before"]["label"]
-    # The label is variant_label(variant, params_file): "V", "FILE" or "V over FILE".
-    variant, _, over = start.partition(" over ")
-    if over:
-        start_args = f"--variant {variant} --params {over}"
-    elif start in load_variants(VARIANTS_FILE):
-        start_args = f"--variant {start}"
-    else:
-        start_args = f"--params {start}"
-    common = (f"--scenario K --amount {record['amount']:g} --seed {record['seed']} "
-              f"--thresholds {repo_relative(TURN_PASS_FILE)}"
-              + (" --scenario-ranges RANGES" if record.get("scenario_ranges") else "") + " --out DIR")
-    return [f"quadsim report {record['gait']} --params {repo_relative(tuned_file)} {common}",
-            f"quadsim report {record['gait']} {start_args} {common}"]
+    start = f"--variant {record.get('start_variant', 'thesis')}"
+    if record.get("start_params_file"):
+        start += f" --params {record['start_params_file']}"
+    ranges = "RANGES" if record.get("scenario_ranges") else None
+    return [report_command(record["gait"], record["amount"], record["seed"], gait_args, TURN_PASS_FILE, ranges,
+                           record.get("physics_hz"))
+            for gait_args in (f"--params {repo_relative(tuned_file)}", start)]
 
 
 def tune_report_md(record: dict, scenarios: list[dict], tuned_file=None) -> str:

@@ -93,3 +93,18 @@ def test_the_search_starts_from_the_variant_and_from_the_hand_found_gait_for_the
     rec = tune_mod.tune(tmp_path, amount=5.0, budget=1, scenarios=1, workers=1, progress=False, variant=variant)
     assert {k: seen["x0"][k] for k in expected} == pytest.approx(expected)
     assert rec["before"]["label"] == variant
+
+
+def test_rerun_commands_carry_the_start_and_the_physics_rate_of_the_record():
+    from quadsim.tune import rerun_commands
+
+    rec = {"gait": "turn", "amount": 360.0, "seed": 3, "start_variant": "wave_turn",
+           "start_params_file": "gaits/default.yaml", "physics_hz": 480.0, "scenario_ranges": {"friction": [0.2, 0.3]}}
+    tuned, start = rerun_commands(rec, "results/x/tuned.yaml")
+    tail = ("--scenario K --amount 360 --seed 3 --thresholds gaits/turn_pass.yaml --scenario-ranges RANGES "
+            "--physics-hz 480 --out DIR")
+    assert tuned.endswith(tail) and start.endswith(tail)
+    assert "--params results/x/tuned.yaml " in tuned
+    assert start.startswith("quadsim report turn --variant wave_turn --params gaits/default.yaml --scenario K")
+    plain = rerun_commands({"gait": "turn", "amount": 90.0, "seed": 0}, "t.yaml")[1]
+    assert plain.startswith("quadsim report turn --variant thesis --scenario K --amount 90 --seed 0 ")

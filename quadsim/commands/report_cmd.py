@@ -46,11 +46,10 @@ def _episode(args):
     from ..episode_log import EpisodeLog
 
     if args.from_log:
-        given = [f"--{n.replace('_', '-')}" for n in ("variants", "scenario", "scenario_ranges")
-                 if getattr(args, n) is not None]
-        if given:
-            raise InputError(given[0], given[0][2:].replace("-", "_"), "cannot be combined with --from-log "
-                             "(the saved log is the episode)")
+        for name in ("variants", "scenario", "scenario_ranges"):
+            if getattr(args, name) is not None:
+                raise InputError(f"--{name.replace('_', '-')}", name, "cannot be combined with --from-log "
+                                 "(the saved log is the episode)")
         try:
             return EpisodeLog.load(args.from_log)
         except (OSError, ValueError, KeyError) as exc:

@@ -44,10 +44,7 @@ def run(args) -> int:
             raise InputError(f"--{name}", name, f"must be >= 1, got {getattr(args, name)}")
     from ..scenarios import load_ranges
 
-    load_ranges(args.scenario_ranges)  # refuse bad files before the search starts
-    from ..variants import resolve_params
-
-    resolve_params(args.variant, args.params)
+    load_ranges(args.scenario_ranges)  # refuse a bad file before the search starts
     amount = args.amount if args.amount is not None else (360.0 if args.gait == "turn" else 1.0)
     rec = tune(args.out, gait=args.gait, amount=amount, budget=args.budget, scenarios=args.scenarios, seed=args.seed,
                workers=args.workers, physics_hz=args.physics_hz, params_file=args.params, variant=args.variant,
