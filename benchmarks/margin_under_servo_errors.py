@@ -8,7 +8,7 @@ measured margin is below turn_pass.yaml's 15 mm bar, sorted into
 - leg_up: a leg is in the air by plan, the support is its triangle;
 - rocking: all four feet are planned down but one is off the floor (more than contact_gap_mm above
   where it touches): unequal leg lengths leave the robot on a tripod, and the centre is near the
-  diagonal it rocks about, which every creep or wave cycle must cross twice;
+  diagonal it rocks about (on both in a square stance);
 - four_feet: all four down and still under the bar.
 
 Per scenario it prints those counts, where the rocking ticks under the bar are (standing still before
@@ -25,7 +25,6 @@ import argparse
 import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))

@@ -23,7 +23,7 @@ from typing import Callable, Iterable
 import yaml
 
 from .errors import InputError
-from .fileio import read_yaml, write_atomic
+from .fileio import is_stale, read_yaml, repo_relative, write_atomic
 from .gait import DEFAULT_GAIT_FILE, GaitParams, check_amount, load_gait_params, params_from_mapping
 from .scenarios import describe, describe_ranges, draw_scenarios, load_ranges
 from .variants import VARIANTS_FILE, load_variants, params_from_file
@@ -368,8 +368,6 @@ def report_command(gait: str, amount: float, seed: int, gait_args: str, threshol
     """The ``quadsim report`` command that reruns one episode (scenario K) of a comparison or a tune with
     its full report: the same task, so the same summary, bit for bit. ``gait_args`` picks the gait
     (``--variants F --variant VARIANT``, ``--params F``); ``ranges`` is what follows --scenario-ranges."""
-    from .fileio import repo_relative
-
     parts = ["quadsim report", gait, gait_args, "--scenario K", f"--amount {amount:g}", f"--seed {seed}"]
     if thresholds_file is not None:
         parts.append(f"--thresholds {repo_relative(thresholds_file)}")
@@ -478,8 +476,6 @@ def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, threshold
 
 def _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file,
                    ranges_file=None, seed=0, physics_hz=None) -> dict:
-    from .fileio import repo_relative
-
     again = report_command(gait, amount, seed, f"--variants {repo_relative(variants_file)} --variant VARIANT",
                            thresholds_file, None if ranges_file is None else repo_relative(ranges_file), physics_hz)
     return {"summary.csv": summary_csv(rows),
@@ -518,8 +514,6 @@ def check_compare(variants_file, gait, out_dir, *, amount=None, scenarios=1, see
                   thresholds_file=None, ranges_file=None) -> tuple[list[str], list[dict] | None]:
     """:func:`stale_compare`'s reasons, and the ranked summary rows of the committed episodes (None
     when some are missing or stale)."""
-    from .fileio import is_stale
-
     variants, amount, scns, tasks = _prepare(variants_file, gait, amount, scenarios, seed, physics_hz,
                                              thresholds_file, ranges_file)
     out = Path(out_dir)
