@@ -16,7 +16,9 @@ wave), on the two figures that decide it:
 A margin at a lift needs the body centre away from the diagonal of the lifted leg's neighbours, so
 the stance feet must move under the body between lifts (a shift, or the stagger of the wave); with
 per-servo errors each leg turns that motion by its own coxa error and the feet cannot follow one
-rigid motion. So margin costs slip. The study samples the space (seeded Sobol points), prints the
+rigid motion. So margin costs slip in this space. (A wave that runs round the body and back holds
+the margin with the steps alone; it is outside this space and slides for other reasons: README,
+"Always in the same sense".) The study samples the space (seeded Sobol points), prints the
 least slip found for each margin bar, then refines the 15 mm bar (the issue's, with nothing left for
 the CoM offset) with scipy's differential evolution. Its last line is
 ``min_kinematic_slip_at_15mm_margin_mm: X``: above 1 mm, no gait in the space can pass 90 % of the
