@@ -152,6 +152,7 @@ _WALK_COMMENTS = {
     "sag_compensation": "gain on each stance joint's planned sag added to its command (quadsim/sag.py); 0 in the thesis",
     "turn_wave": "1: rotation-wave turn (the body turns a quarter cycle after each leg step); 0: the thesis' turn",
     "deadband_compensation": "gain on half the deadband added to each coxa command in its direction of motion (quadsim/sag.py)",
+    "swing_vertical_fraction": "fraction of a step at each end in which the foot only rises or lowers, so an early touchdown is not dragged; 0 in the thesis",
     "body_shift_to_margin": "1: a shift towards the incentre stops once the centre is body_shift_mm inside the next support triangle; 0: it moves body_shift_mm (or to the incentre)",
 }
 

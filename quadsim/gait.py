@@ -60,6 +60,10 @@ class GaitParams:
     # True: the same way, but only as far as it takes to put the centre body_shift_mm inside (none when
     # it already is).
     body_shift_to_margin: bool = False
+    # Fraction of a step at each end in which the foot only rises (lowers) and does not move along: a
+    # foot that meets the floor early (a servo error or a bump puts it lower) is not dragged. 0: the
+    # thesis' step, which moves along all the way.
+    swing_vertical_fraction: float = 0.0
 
     def to_dict(self) -> dict:
         """YAML-style dict (degrees for the turn, leg names for the order). An optional parameter at its
@@ -94,11 +98,13 @@ PARAM_BOUNDS: dict[str, tuple[float, float]] = {
     "body_shift_mm": (0.0, 60.0),
     "sag_compensation": (0.0, 1.5),
     "deadband_compensation": (0.0, 1.5),
+    "swing_vertical_fraction": (0.0, 0.45),
 }
 BOOL_KEYS = ("right_balanced", "turn_wave", "body_shift_to_margin")
 PARAM_KEYS = tuple(PARAM_BOUNDS) + BOOL_KEYS + ("turn_leg_order",)
 # Parameters a complete gait file may leave out, with the value that then applies (the thesis').
-OPTIONAL_PARAMS = {"turn_wave": False, "deadband_compensation": 0.0, "body_shift_to_margin": False}
+OPTIONAL_PARAMS = {"turn_wave": False, "deadband_compensation": 0.0, "body_shift_to_margin": False,
+                   "swing_vertical_fraction": 0.0}
 
 
 def _check_value(source: str, field: str, key: str, value: Any):
@@ -472,6 +478,9 @@ class WalkScript:
         feet = start.copy()
         p0 = start[action.who]
         p1 = np.asarray(action.target, dtype=float)
+        lift = (1.0 - (2.0 * s - 1.0) ** 2) * self.params.leg_lift_mm
+        a = self.params.swing_vertical_fraction
+        s = min(max((s - a) / (1.0 - 2.0 * a), 0.0), 1.0)  # progress along the way, once clear of the floor
         if action.turn_rad != 0.0:
             # On the circle about the turn centre (a straight line would pass close to the leg's root).
             cx, cz = action.centre_xz
@@ -484,7 +493,7 @@ class WalkScript:
             foot[2] = foot[2] * k + cz
         else:
             foot = p0 + (p1 - p0) * s
-        foot[1] = p0[1] + (p1[1] - p0[1]) * s + (1.0 - (2.0 * s - 1.0) ** 2) * self.params.leg_lift_mm
+        foot[1] = p0[1] + (p1[1] - p0[1]) * s + lift
         feet[action.who] = foot
         return feet
 

@@ -300,3 +300,41 @@ def test_shift_to_margin_shifts_less_than_the_incentre_rule():
         assert min(_lift_margins_mm(new, amount, gait)) == pytest.approx(min(_lift_margins_mm(old, amount, gait)),
                                                                          abs=1e-6)
     assert sum(n for n, _ in _shifts(new, "straight", 1.0)) < 0.8 * sum(n for n, _ in _shifts(old, "straight", 1.0))
+
+
+@settings(max_examples=25, deadline=None)
+@given(fraction=st.floats(0.0, 0.45), angle_deg=st.floats(-90.0, 90.0).filter(lambda a: abs(a) > 1.0),
+       straight=st.booleans())
+def test_vertical_step_ends(fraction, angle_deg, straight):
+    """swing_vertical_fraction a: over the first and last a of every leg step the foot only rises or
+    lowers (its X and Z stay at the start or the target), its height is the thesis' parabola all the
+    way, and in between it moves along as the thesis' step does, compressed into [a, 1 - a]."""
+    p = GaitParams(swing_vertical_fraction=fraction, speed_steps_per_s=5.0)
+    ws = WalkScript(p)
+    ws.add_walk_straight(angle_deg / 100.0) if straight else ws.add_turn(math.radians(angle_deg))
+    legs = 0
+    while not ws.idle:
+        ws.update(0.02)
+        a = ws.action
+        if a.who == BODY or ws._action_done:
+            continue
+        s = ws.time_s * p.speed_steps_per_s
+        foot, p0, p1 = ws.feet_mm[a.who], ws._start_feet[a.who], np.asarray(a.target)
+        assert foot[1] == pytest.approx(p0[1] + (1.0 - (2.0 * s - 1.0) ** 2) * p.leg_lift_mm, abs=1e-9)
+        if s <= fraction:
+            np.testing.assert_allclose(foot[[0, 2]], p0[[0, 2]], atol=1e-9)
+        elif s >= 1.0 - fraction:
+            np.testing.assert_allclose(foot[[0, 2]], p1[[0, 2]], atol=1e-9)
+        else:
+            legs += 1
+            thesis = WalkScript(GaitParams(speed_steps_per_s=5.0))
+            thesis.action, thesis._start_feet = a, ws._start_feet
+            ref = thesis._pose(a, (s - fraction) / (1.0 - 2.0 * fraction))
+            np.testing.assert_allclose(foot[[0, 2]], ref[a.who][[0, 2]], atol=1e-9)
+    assert legs > 0
+
+
+def test_vertical_step_ends_bounds():
+    """A fraction of 0.5 or more would leave no time to move along: refused, naming the key."""
+    with pytest.raises(InputError, match="swing_vertical_fraction"):
+        g.params_from_mapping({"swing_vertical_fraction": 0.5}, "gaits/x.yaml", base=load_gait_params())

@@ -49,4 +49,7 @@
 /* 1: a shift towards the incentre stops once the centre is body_shift_mm inside the next support triangle; 0: it moves body_shift_mm (or to the incentre) */
 #define WALK_BODY_SHIFT_TO_MARGIN 0
 
+/* fraction of a step at each end in which the foot only rises or lowers, so an early touchdown is not dragged; 0 in the thesis */
+#define WALK_SWING_VERTICAL_FRACTION 0.0f
+
 #endif /* QUADSIM_WALK_PARAMS_H */

@@ -46,6 +46,7 @@ typedef struct {
     uint8_t turn_wave;      /* 1: rotation-wave turn (gait.py WalkScript._add_wave_turn) */
     float deadband_compensation; /* not used by the WalkScript: fw_command's coxa deadband gain */
     uint8_t body_shift_to_margin; /* 1: a shift stops once the centre is body_shift_mm inside */
+    float swing_vertical_fraction; /* fraction of a step at each end in which the foot only rises or lowers */
 } ws_params_t;
 
 /* One action. A leg step keeps its foot target and its arc centre; a body move keeps only the mean

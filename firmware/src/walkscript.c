@@ -37,6 +37,7 @@ void ws_params_default(ws_params_t *params)
     params->turn_wave = WALK_TURN_WAVE;
     params->deadband_compensation = WALK_DEADBAND_COMPENSATION;
     params->body_shift_to_margin = WALK_BODY_SHIFT_TO_MARGIN;
+    params->swing_vertical_fraction = WALK_SWING_VERTICAL_FRACTION;
 }
 
 static void copy_feet(float dst[4][3], const float src[4][3])
@@ -534,6 +535,11 @@ static void pose(const walkscript_t *ws, float s, float feet[4][3])
     copy_feet(feet, ws->start_feet_mm);
     const float *p0 = ws->start_feet_mm[a->who];
     const float *p1 = a->target_mm;
+    const float u = 2.0f * s - 1.0f;
+    const float lift = (1.0f - u * u) * ws->params.leg_lift_mm;
+    /* Progress along the way only once clear of the floor (gait.py WalkScript._pose). */
+    const float v = ws->params.swing_vertical_fraction;
+    s = fminf(fmaxf((s - v) / (1.0f - 2.0f * v), 0.0f), 1.0f);
     float foot[3];
     if (a->turn_rad != 0.0f) {
         /* On the circle about the turn centre (a straight line would pass close to the leg's root). */
@@ -550,8 +556,7 @@ static void pose(const walkscript_t *ws, float s, float feet[4][3])
             foot[j] = p0[j] + (p1[j] - p0[j]) * s;
         }
     }
-    const float u = 2.0f * s - 1.0f;
-    foot[1] = p0[1] + (p1[1] - p0[1]) * s + (1.0f - u * u) * ws->params.leg_lift_mm;
+    foot[1] = p0[1] + (p1[1] - p0[1]) * s + lift;
     for (int j = 0; j < 3; j++) {
         feet[a->who][j] = foot[j];
     }
