@@ -100,8 +100,9 @@ def test_committed_summaries_print_a_command_that_names_their_inputs():
 
 def test_tune_from_a_variant_prints_commands_that_reproduce_its_episodes(cli, tmp_path):
     out = tmp_path / "tuned"
+    # 500 Hz halves the physics, and the printed commands must carry the rate to reproduce the episodes.
     r = cli("tune", "turn", "--out", out, "--budget", 1, "--scenarios", 2, "--amount", 5, "--seed", 2,
-            "--variant", "wave_turn", "--no-progress")
+            "--variant", "wave_turn", "--physics-hz", 500, "--no-progress")
     assert r.returncode == 0, r.stderr
     rec = yaml.safe_load((out / "tuned.yaml").read_text())
     # Started from the wave: what the search does not set stays the wave's.
@@ -111,6 +112,7 @@ def test_tune_from_a_variant_prints_commands_that_reproduce_its_episodes(cli, tm
     assert "vs `wave_turn`" in md
     commands = re.findall(r"`(quadsim report turn [^`]+)`", md)
     assert len(commands) == 2 and f"--params {out / 'tuned.yaml'}" in commands[0] and "--variant wave_turn" in commands[1]
+    assert all("--physics-hz 500" in c for c in commands)
     for command, figures in zip(commands, (rec["after"], rec["before"])):
         args = [{"K": "1", "DIR": str(tmp_path / "rep")}.get(a, a) for a in shlex.split(command)[2:]]
         rep = cli("report", *args)

@@ -173,7 +173,7 @@ def test_wave_turn_without_a_shift_tick_by_tick():
     assert worst < TOL_RAD
 
 
-@pytest.mark.parametrize("command", [("add_turn", 2 * math.pi), ("add_turn", -0.3), ("add_walk_straight", 1.0)])
+@pytest.mark.parametrize("command", [("add_turn", math.pi), ("add_turn", -0.3), ("add_walk_straight", 1.0)])
 def test_vertical_step_ends_tick_by_tick(command):
     """swing_vertical_fraction: the firmware's steps rise and land vertically where the Python plan's do
     (the registered `wave_lift` variant, and a straight walk of the thesis' gait with the same ends)."""

@@ -22,13 +22,15 @@ def test_every_commanded_foot_target_is_reachable(variant, command):
         ctrl.add_walk_straight(amount)
     lo = np.array(robot.servo.lower)
     hi = np.array(robot.servo.upper)
-    ticks = 0
+    feet = []
     while not ctrl.idle:
         ctrl.update(CONTROL_DT_S)
-        q = kinematics.servos_from_feet(robot, ctrl.feet_mm)  # raises UnreachableError
-        assert np.all(q >= lo - 1e-9) and np.all(q <= hi + 1e-9)
-        # The IK solution lands where the controller asked.
-        np.testing.assert_allclose(kinematics.feet_from_servos(robot, q), ctrl.feet_mm, atol=1e-6)
-        ticks += 1
-        assert ticks < 20000
-    assert ticks > 10
+        feet.append(ctrl.feet_mm.copy())
+        assert len(feet) < 20000
+    assert len(feet) > 10
+    # Every tick in one vectorised call (the same IK per target as tick by tick).
+    feet = np.array(feet)
+    q = kinematics.servos_from_feet(robot, feet)  # raises UnreachableError
+    assert np.all(q >= lo - 1e-9) and np.all(q <= hi + 1e-9)
+    # The IK solution lands where the controller asked.
+    np.testing.assert_allclose(kinematics.feet_from_servos(robot, q), feet, atol=1e-6)
