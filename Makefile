@@ -55,12 +55,14 @@ results: report
 	$(BIN)/quadsim robustness $(ROBUSTNESS_ARGS)
 	$(BIN)/python benchmarks/timestep_study.py
 
-# C tests first (seconds), then every pytest test.
+# C tests first (seconds), then every pytest test, a test file per core (pytest-xdist; a file's
+# module fixtures run once). PYTEST_WORKERS=0 runs them in this process.
+PYTEST_WORKERS ?= auto
 test: setup firmware-test
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(PYTEST_WORKERS) --dist loadfile
 
 test-python: setup
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(PYTEST_WORKERS) --dist loadfile
 
 # Host firmware build (core, host HAL, cmocka tests, libquadsim_fw.so for the Python binding).
 FW_BUILD := firmware/build

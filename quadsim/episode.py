@@ -70,7 +70,7 @@ class EpisodeDiverged(RuntimeError):
 
 # ---- controllers: built by name; each has WalkScript's interface -------------------------------------
 def _python_controller(params, robot):
-    return WalkScript(params)
+    return WalkScript(params, robot)
 
 
 def _firmware_controller(params, robot):

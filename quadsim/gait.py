@@ -24,7 +24,8 @@ import numpy as np
 
 from .errors import InputError
 from .fileio import read_yaml
-from .robot import LEG_NAMES, REPO_ROOT
+from .kinematics import max_reach_mm
+from .robot import LEG_NAMES, REPO_ROOT, Robot, default_robot
 
 DEFAULT_GAIT_FILE = REPO_ROOT / "gaits" / "default.yaml"
 BODY = 4  # action target meaning "the whole body"
@@ -35,6 +36,9 @@ NOOP_WALK_MM = 1e-9
 NOOP_TURN_RAD = 1e-12
 # An action ends when its progress is within this of 1, so float32 (C) and float64 agree on the tick.
 _PROGRESS_EPS = 1e-4
+# A body shift stops short of taking a planned foot nearer than this (mm) to full stretch (a straight
+# knee: out of reach a hair further, and no give left for the servo). walkscript.c alike.
+REACH_MARGIN_MM = 2.0
 
 
 @dataclass(frozen=True)
@@ -254,8 +258,10 @@ class WalkScript:
     ``action.kind`` says what the current action is for.
     """
 
-    def __init__(self, params: GaitParams):
+    def __init__(self, params: GaitParams, robot: Robot | None = None):
         self.params = params
+        # The legs' geometry bounds body shifts by reach (default: the robot file's).
+        self._legs = [(robot or default_robot()).leg(n) for n in LEG_NAMES]
         self.home_mm = home_stance(params)
         self.feet_mm = self.home_mm.copy()
         self.script: deque[QuadAction] = deque()
@@ -418,12 +424,12 @@ class WalkScript:
             others = np.delete(self._plan_feet, leg, axis=0)
             if to_margin or p.body_shift_to_margin:
                 if _centre_margin_xz(others) < p.body_shift_mm:
-                    self._add_shift(_shift_to_margin_xz(others, p.body_shift_mm))
+                    self._add_shift(_shift_to_margin_xz(others, p.body_shift_mm), leg, nominal_target)
             else:
                 c = _incentre_xz(others)
                 dist = math.hypot(c[0], c[1])
                 if dist > 1e-9:
-                    self._add_shift(c * min(1.0, p.body_shift_mm / dist))
+                    self._add_shift(c * min(1.0, p.body_shift_mm / dist), leg, nominal_target)
         sx, sz = self._plan_shift_xz
         t = np.array(nominal_target, dtype=float)
         t[0] -= sx
@@ -432,8 +438,38 @@ class WalkScript:
                                 centre_xz=(-sx, -sz)))
         self._plan_nominal[leg] = nominal_target
 
-    def _add_shift(self, delta_xz) -> None:
-        """A body shift by ``delta_xz`` (X, Z) mm in the body frame: the feet move by its opposite."""
+    def _reach_limited(self, delta_xz, leg: int, nominal_target) -> np.ndarray:
+        """``delta_xz`` (X, Z) mm, cut to the fraction t in [0, 1] of it that keeps every foot and the
+        landing of ``leg``'s step at ``nominal_target`` (mm, before any shift) REACH_MARGIN_MM inside
+        full stretch (:func:`quadsim.kinematics.max_reach_mm`); the whole of it when that holds.
+
+        A point at a (X, Z) from its mount moves to a - t d; the largest t with |a - t d| <= R is the
+        larger root of |d|^2 t^2 - 2 (a.d) t + |a|^2 - R^2 (the closest approach when there is none),
+        continuous in a, so float32 (C) and float64 agree even for a foot that sits on the limit.
+        """
+        d = np.asarray(delta_xz, dtype=float)
+        dd = float(d @ d)
+        if dd < 1e-12:
+            return d
+        pts = self._plan_feet.copy()
+        land = np.array(nominal_target, dtype=float)
+        land[0] -= self._plan_shift_xz[0]
+        land[2] -= self._plan_shift_xz[1]
+        t = 1.0
+        for i, pt in zip([0, 1, 2, 3, leg], np.vstack([pts, land])):
+            g = self._legs[i]
+            r = float(max_reach_mm(g, pt[1])) - REACH_MARGIN_MM
+            a = np.array([pt[0] - g.mount_mm[0], pt[2] - g.mount_mm[2]])
+            ad = float(a @ d)
+            disc = ad * ad - dd * (float(a @ a) - r * r)
+            t = min(t, max(0.0, (ad + math.sqrt(max(disc, 0.0))) / dd))
+        return d * t if t < 1.0 else d
+
+    def _add_shift(self, delta_xz, leg: int, nominal_target) -> None:
+        """A body shift by ``delta_xz`` (X, Z) mm in the body frame, cut short where it would take a foot
+        out of reach (:meth:`_reach_limited`), before ``leg`` steps to ``nominal_target``: the feet move
+        by its opposite."""
+        delta_xz = self._reach_limited(delta_xz, leg, nominal_target)
         after = self._plan_feet.copy()
         after[:, 0] -= delta_xz[0]
         after[:, 2] -= delta_xz[1]

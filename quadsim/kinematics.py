@@ -176,6 +176,22 @@ def servos_from_feet(robot: Robot, p, knee: str = "up") -> np.ndarray:
     )
 
 
+def max_reach_mm(leg: LegLike, height_mm) -> np.ndarray:
+    """Largest horizontal distance (mm) from the leg's mount (its first servo axis) at which the foot
+    can stand at height ``height_mm`` (thesis Y, any shape): the femur and tibia in one straight line.
+
+    From the IK (SPEC 4): the leg plane holds the foot at r1 = sqrt(rho^2 - d3x^2) from the axis, and
+    the knee reaches l = r1 - d1 out only while l^2 + h^2 <= (d2 + d3)^2, h the mount's height above
+    the foot. So rho_max = sqrt(d3x^2 + (d1 + sqrt((d2 + d3)^2 - h^2))^2); 0 where the foot is out of
+    reach at any distance. Servo limits do not bind at full stretch on this robot (tested).
+    """
+    g = _leg(leg)
+    h = g.mount_mm[1] - np.asarray(height_mm, dtype=float)
+    span2 = (g.d2_mm + g.d3_mm) ** 2 - h * h
+    out = np.sqrt(g.d3x_mm ** 2 + (g.d1_mm + np.sqrt(np.maximum(span2, 0.0))) ** 2)
+    return np.where(span2 >= 0.0, out, 0.0)
+
+
 def reach_annulus_mm(leg: LegLike, height_mm: float, n: int = 4001) -> tuple[float, float]:
     """Min and max horizontal distance (mm) from the first servo axis at which the foot can stand.
 

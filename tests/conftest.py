@@ -16,6 +16,19 @@ settings.register_profile("explore", print_blob=True)
 settings.load_profile("ci" if os.environ.get("CI") else "explore")
 
 
+def pytest_configure(config):
+    # Build the host firmware once, before xdist's workers start, so they never run cmake on one
+    # build directory at the same time (make test has built it already; then this is a no-op).
+    if hasattr(config, "workerinput"):
+        return
+    from quadsim.firmware_loop import build_library
+
+    try:
+        build_library()
+    except (OSError, subprocess.CalledProcessError):
+        pass  # no cmake or a broken build: the firmware tests say so themselves
+
+
 def run_cli(*args, cwd=ROOT, timeout=600):
     """Run the real console entry point in a subprocess; returns CompletedProcess (text)."""
     env = dict(os.environ, PYTHONHASHSEED="0")

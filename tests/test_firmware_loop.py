@@ -8,8 +8,8 @@ import pytest
 
 from quadsim import kinematics, sag
 from quadsim.firmware_loop import FirmwareWalkScript
-from quadsim.gait import GaitParams, WalkScript, load_gait_params
-from quadsim.robot import REPO_ROOT, default_robot
+from quadsim.gait import REACH_MARGIN_MM, GaitParams, WalkScript, load_gait_params
+from quadsim.robot import LEG_NAMES, REPO_ROOT, default_robot
 from quadsim.variants import resolve_params
 
 DT_S = 0.02
@@ -73,6 +73,30 @@ def test_other_commands_tick_by_tick(commands):
 def test_body_shift_and_left_balanced_variant():
     p = _params(body_shift_mm=10.0, right_balanced=False)
     _compare(p, [("add_walk_straight", 0.5), ("add_turn", math.pi / 4)])
+
+
+@pytest.mark.parametrize("variant,commands", [
+    ("wave_turn", [("add_walk_straight", -0.5)]),  # its 20 mm shifts would take RF out of reach
+    ("tuned", [("add_walk_straight", 0.5), ("add_walk_straight", -0.5)]),
+])
+def test_reach_limited_body_shifts_tick_by_tick(variant, commands):
+    """Where a full body shift would stretch a leg past full reach, both controllers cut it short the
+    same way (the test fails if the C port shifted in full: RF's IK fails, or the joints disagree)."""
+    p = resolve_params(variant)
+    py = WalkScript(p)
+    for name, arg in commands:
+        getattr(py, name)(arg)
+    robot = default_robot()
+    slack = []
+    for a in py.script:
+        if a.kind == "shift":  # how far inside full stretch each foot stands after the shift
+            feet = np.asarray(a.target)
+            for i, name in enumerate(LEG_NAMES):
+                g = robot.leg(name)
+                rho = math.hypot(feet[i, 0] - g.mount_mm[0], feet[i, 2] - g.mount_mm[2])
+                slack.append(float(kinematics.max_reach_mm(g, feet[i, 1])) - rho)
+    assert min(slack) == pytest.approx(REACH_MARGIN_MM, abs=1e-6), "no shift was cut short by reach"
+    _compare(p, commands)
 
 
 # A tuned gait that uses the sag compensation (body shift, so three feet always carry the weight well inside).

@@ -6,7 +6,7 @@ import pytest
 import yaml
 from hypothesis import given, settings, strategies as st
 
-from quadsim import gait as g
+from quadsim import gait as g, kinematics
 from quadsim.errors import InputError
 from quadsim.gait import BODY, IDLE, GaitParams, WalkScript, home_stance, load_gait_params
 
@@ -274,21 +274,52 @@ def _shifts(params, gait, amount):
     return out
 
 
+def _shift_reach_slack_mm(params, gait, amount):
+    """How far (mm) inside full stretch the nearest foot stands after each shift of a plan, counting the
+    landing of the step that follows it."""
+    ws = g.command_script(params, gait, amount)
+    actions, legs = list(ws.script), ws._legs
+    feet, out = home_stance(params), []
+    for k, a in enumerate(actions):
+        after = ws._end_feet(a, feet)
+        if a.kind == "shift":
+            nxt = actions[k + 1]
+            pts = [(i, after[i]) for i in range(4)] + [(nxt.who, np.asarray(nxt.target))]
+            out.append(min(float(kinematics.max_reach_mm(legs[i], p[1]))
+                           - math.hypot(p[0] - legs[i].mount_mm[0], p[2] - legs[i].mount_mm[2]) for i, p in pts))
+        feet = after
+    return out
+
+
 @settings(max_examples=40, deadline=None)
 @given(shift_mm=st.floats(5.0, 25.0), x_mm=st.floats(75.0, 95.0), turn=st.booleans(),
        amount=st.floats(0.05, 1.0), left=st.booleans())
 def test_shift_to_margin_law(shift_mm, x_mm, turn, amount, left):
     """body_shift_to_margin, over turns and straight walks of any size: a shift is never longer than
-    body_shift_mm (the incentre rule's, so the feet stay in reach) and stops once the centre is
-    body_shift_mm inside (going deeper only costs slip); short of that only where it is that long."""
+    body_shift_mm (the incentre rule's) and stops once the centre is body_shift_mm inside (going deeper
+    only costs slip); short of that only where it is that long, or where a foot reached the limit."""
     p = GaitParams(body_shift_mm=shift_mm, body_shift_to_margin=True, leg_x_pos_mm=x_mm,
                    leg_z_retracted_mm=x_mm - 25.0)
     gait, cmd = ("turn", 360.0 * amount) if turn else ("straight", 2.0 * amount)
     shifts = _shifts(p, gait, cmd if left else -cmd)
+    slack = _shift_reach_slack_mm(p, gait, cmd if left else -cmd)
     assert shifts
-    for length_mm, margin_mm in shifts:
+    for (length_mm, margin_mm), slack_mm in zip(shifts, slack):
         assert length_mm <= shift_mm + 1e-9 and margin_mm <= shift_mm + 1e-6
-        assert margin_mm >= shift_mm - 1e-6 or length_mm >= shift_mm - 1e-9
+        assert (margin_mm >= shift_mm - 1e-6 or length_mm >= shift_mm - 1e-9
+                or slack_mm <= g.REACH_MARGIN_MM + 1e-6)
+
+
+@settings(max_examples=40, deadline=None)
+@given(shift_mm=st.floats(5.0, 40.0), x_mm=st.floats(75.0, 100.0), stretch_mm=st.floats(15.0, 35.0),
+       turn=st.booleans(), to_margin=st.booleans(), amount=st.floats(-1.0, 1.0).filter(lambda a: abs(a) > 0.05))
+def test_a_shift_never_takes_a_foot_past_the_reach_margin(shift_mm, x_mm, stretch_mm, turn, to_margin, amount):
+    """Whatever the shift asks, the feet it moves and the step after it stay REACH_MARGIN_MM inside full
+    stretch (the home stance of these gaits is well inside it), walking either way or turning."""
+    p = GaitParams(body_shift_mm=shift_mm, body_shift_to_margin=to_margin, leg_x_pos_mm=x_mm,
+                   leg_z_retracted_mm=x_mm - 25.0, leg_stretch_half_mm=stretch_mm)
+    gait, cmd = ("turn", 360.0 * amount) if turn else ("straight", 2.0 * amount)
+    assert min(_shift_reach_slack_mm(p, gait, cmd), default=math.inf) >= g.REACH_MARGIN_MM - 1e-6
 
 
 def test_shift_to_margin_shifts_less_than_the_incentre_rule():

@@ -235,3 +235,24 @@ def test_forward_matches_the_thesis_formula_at_centred_servos():
     c = math.cos(math.pi / 4)
     reach = c * 80 + 40 + 18
     np.testing.assert_allclose(p, [c * 4 + c * reach + 35, -c * 80 + 21, -c * 4 + c * reach + 40], atol=1e-12)
+
+
+@settings(max_examples=300, deadline=None)
+@given(leg_i=st.integers(0, 3), height=st.floats(-95.0, -5.0), turn=st.floats(-1.2, 1.2))
+def test_max_reach_is_the_edge_of_the_ik(leg_i, height, turn):
+    """A foot max_reach_mm from its mount (in any direction the coxa can point) is reachable a hair
+    inside that distance and out of reach a hair beyond it: the planner's shift limit is the IK's."""
+    g = ROBOT.leg(LEG_NAMES[leg_i])
+    rho = float(k.max_reach_mm(g, height))
+    assert rho > 0.0
+    a = g.alpha[0] + turn  # direction from the mount, measured from +Z towards +X like alpha_1
+    for dist, reachable in ((rho - 1e-3, True), (rho + 1e-3, False)):
+        p = np.array([g.mount_mm[0] + math.sin(a) * dist, height, g.mount_mm[2] + math.cos(a) * dist])
+        assert bool(np.any(k.inverse(g, p)[1])) == reachable, (dist, rho)
+
+
+def test_max_reach_is_zero_where_no_distance_reaches():
+    g = ROBOT.leg("rf")
+    assert float(k.max_reach_mm(g, g.mount_mm[1] - (g.d2_mm + g.d3_mm) - 1.0)) == 0.0
+    lo, hi = k.reach_annulus_mm(g, -48.0)
+    assert hi <= float(k.max_reach_mm(g, -48.0)) < hi + 0.1  # the scan along the neutral direction agrees

@@ -10,7 +10,7 @@ from quadsim.robot import default_robot
 from quadsim.variants import load_variants, resolve_params
 
 
-@pytest.mark.parametrize("command", [("straight", 1.0), ("turn", 360.0), ("turn", -90.0)], ids=str)
+@pytest.mark.parametrize("command", [("straight", 1.0), ("straight", -1.0), ("turn", 360.0), ("turn", -90.0)], ids=str)
 @pytest.mark.parametrize("variant", sorted(load_variants()))
 def test_every_commanded_foot_target_is_reachable(variant, command):
     robot = default_robot()

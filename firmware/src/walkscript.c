@@ -9,6 +9,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "robot.h"
 #include "walk_params.h"
 
 enum { RF = 0, RB = 1, LF = 2, LB = 3 };
@@ -19,6 +20,9 @@ enum { RF = 0, RB = 1, LF = 2, LB = 3 };
 #define COUNT_EPS 1e-5f
 /* A foot this close (mm) to its stance needs no reposition step; float32 noise is ~1e-5 mm. */
 #define REPOSITION_TOL_MM 1e-3f
+/* A body shift stops short of taking a planned foot nearer than this (mm) to full stretch (gait.py's
+ * REACH_MARGIN_MM). */
+#define REACH_MARGIN_MM 2.0f
 
 void ws_params_default(ws_params_t *params)
 {
@@ -239,9 +243,59 @@ static void shift_to_margin_xz(const float feet[4][3], int skip, float margin_mm
     delta[1] = u[1] * t;
 }
 
-/* A body shift by delta (X, Z) mm in the body frame: the feet move by its opposite. */
-static ws_status_t add_shift(walkscript_t *ws, const float delta[2])
+/* Horizontal distance (mm) from a leg's mount at which its foot, at height y_mm, is at full stretch
+ * (kinematics.py max_reach_mm). */
+static float max_reach_mm(const kin_leg_t *g, float y_mm)
 {
+    const float h = g->mount_mm[1] - y_mm;
+    const float span = g->d2_mm + g->d3_mm;
+    const float span2 = span * span - h * h;
+    if (span2 < 0.0f) {
+        return 0.0f;
+    }
+    const float r1 = g->d1_mm + sqrtf(span2);
+    return sqrtf(g->d3x_mm * g->d3x_mm + r1 * r1);
+}
+
+/* delta cut to the fraction t in [0, 1] that keeps every foot and the landing of `leg` at
+ * nominal_target REACH_MARGIN_MM inside full stretch (gait.py _reach_limited: the larger root of
+ * |d|^2 t^2 - 2 (a.d) t + |a|^2 - R^2, or the closest approach). */
+static void reach_limited(const walkscript_t *ws, int leg, const float nominal_target[3], float delta[2])
+{
+    const float dd = delta[0] * delta[0] + delta[1] * delta[1];
+    if (dd < 1e-12f) {
+        return;
+    }
+    float t = 1.0f;
+    for (int k = 0; k < 5; k++) {
+        const int i = k < 4 ? k : leg;
+        const kin_leg_t *g = &robot_legs[i];
+        float pt[3];
+        if (k < 4) {
+            memcpy(pt, ws->plan_feet_mm[i], sizeof pt);
+        } else {
+            pt[0] = nominal_target[0] - ws->plan_shift_xz_mm[0];
+            pt[1] = nominal_target[1];
+            pt[2] = nominal_target[2] - ws->plan_shift_xz_mm[1];
+        }
+        const float r = max_reach_mm(g, pt[1]) - REACH_MARGIN_MM;
+        const float ax = pt[0] - g->mount_mm[0], az = pt[2] - g->mount_mm[2];
+        const float ad = ax * delta[0] + az * delta[1];
+        const float disc = ad * ad - dd * (ax * ax + az * az - r * r);
+        t = fminf(t, fmaxf(0.0f, (ad + sqrtf(fmaxf(disc, 0.0f))) / dd));
+    }
+    if (t < 1.0f) {
+        delta[0] *= t;
+        delta[1] *= t;
+    }
+}
+
+/* A body shift by delta (X, Z) mm in the body frame, cut short where it would take a foot out of reach
+ * (reach_limited), before `leg` steps to nominal_target: the feet move by its opposite. */
+static ws_status_t add_shift(walkscript_t *ws, const float delta_in[2], int leg, const float nominal_target[3])
+{
+    float delta[2] = {delta_in[0], delta_in[1]};
+    reach_limited(ws, leg, nominal_target, delta);
     float after[4][3];
     copy_feet(after, ws->plan_feet_mm);
     for (int i = 0; i < 4; i++) {
@@ -267,7 +321,7 @@ static ws_status_t add_leg_step(walkscript_t *ws, int leg, const float nominal_t
             if (centre_margin_xz(ws->plan_feet_mm, leg) < p->body_shift_mm) {
                 float delta[2];
                 shift_to_margin_xz(ws->plan_feet_mm, leg, p->body_shift_mm, delta);
-                if (add_shift(ws, delta) != WS_OK) {
+                if (add_shift(ws, delta, leg, nominal_target) != WS_OK) {
                     return WS_ERR_FULL;
                 }
             }
@@ -278,7 +332,7 @@ static ws_status_t add_leg_step(walkscript_t *ws, int leg, const float nominal_t
             if (dist > 1e-9f) {
                 const float k = fminf(1.0f, p->body_shift_mm / dist);
                 const float delta[2] = {c[0] * k, c[1] * k};
-                if (add_shift(ws, delta) != WS_OK) {
+                if (add_shift(ws, delta, leg, nominal_target) != WS_OK) {
                     return WS_ERR_FULL;
                 }
             }
