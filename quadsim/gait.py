@@ -65,7 +65,7 @@ class GaitParams:
     # it already is).
     body_shift_to_margin: bool = False
     # Fraction of a step at each end in which the foot only rises (lowers) and does not move along: a
-    # foot that meets the floor early (a servo error or a bump puts it lower) is not dragged. 0: the
+    # foot that meets the floor early (a servo error puts it lower than planned) is not dragged. 0: the
     # thesis' step, which moves along all the way.
     swing_vertical_fraction: float = 0.0
 

@@ -46,7 +46,8 @@ def test_candidates_keep_a_square_stance_and_bounds():
 
 def test_reachability_check_catches_unreachable_candidates():
     assert unreachable_ticks(GaitParams(), "turn", 360.0) == 0
-    far = GaitParams(leg_x_pos_mm=95.0, leg_z_retracted_mm=70.0, body_shift_mm=30.0)
+    # A stance this wide turns its feet out of reach on the arcs (a body shift cannot: it stops at reach).
+    far = GaitParams(leg_x_pos_mm=110.0, leg_z_retracted_mm=85.0)
     assert unreachable_ticks(far, "turn", 360.0) > 0
 
 

@@ -7,7 +7,7 @@ OUT := ../build-arm
 ARCH := -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard
 # float32 only: single-precision literals and no silent double promotion on a single-precision FPU.
 CFLAGS := $(ARCH) -Os -std=c99 -Wall -Wextra -Werror -Wdouble-promotion -Wfloat-conversion -Wshadow -Wvla \
-	-fsingle-precision-constant -ffunction-sections -fdata-sections -fno-common \
+	-fsingle-precision-constant -fno-math-errno -ffunction-sections -fdata-sections -fno-common \
 	-I../include -I../hal
 LDFLAGS := $(ARCH) --specs=nano.specs --specs=nosys.specs -nostartfiles -Wl,--gc-sections \
 	-Wl,-T,stm32l476.ld -Wl,-Map,$(OUT)/quadsim.map

@@ -158,6 +158,13 @@ static void body_action(ws_action_t *a, const float target[4][3], float turn_rad
     a->centre_xz_mm[0] = a->centre_xz_mm[1] = 0.0f;
 }
 
+/* Length of (x, z): sqrtf (one FPU instruction) rather than libm's hypotf (about 400 B of flash); the
+ * values are millimetres, far from hypotf's overflow range. */
+static float len_xz(float x, float z)
+{
+    return sqrtf(x * x + z * z);
+}
+
 /* The three feet other than `skip`, in leg order. */
 static void other_feet(const float feet[4][3], int skip, const float *t[3])
 {
@@ -174,9 +181,9 @@ static void incentre_xz(const float feet[4][3], int skip, float c[2])
 {
     const float *t[3];
     other_feet(feet, skip, t);
-    const float a = hypotf(t[1][0] - t[2][0], t[1][2] - t[2][2]);
-    const float b = hypotf(t[0][0] - t[2][0], t[0][2] - t[2][2]);
-    const float cc = hypotf(t[0][0] - t[1][0], t[0][2] - t[1][2]);
+    const float a = len_xz(t[1][0] - t[2][0], t[1][2] - t[2][2]);
+    const float b = len_xz(t[0][0] - t[2][0], t[0][2] - t[2][2]);
+    const float cc = len_xz(t[0][0] - t[1][0], t[0][2] - t[1][2]);
     const float w = a + b + cc;
     if (w <= 0.0f) {
         c[0] = t[0][0];
@@ -200,7 +207,7 @@ static int edges_xz(const float feet[4][3], int skip, float dist_mm[3], float no
     for (int i = 0; i < 3; i++) {
         const float *a = t[i], *b = t[(i + 1) % 3];
         const float ex = b[0] - a[0], ez = b[2] - a[2];
-        const float s = copysignf(1.0f, area2) / hypotf(ex, ez);
+        const float s = copysignf(1.0f, area2) / len_xz(ex, ez);
         normal[i][0] = -ez * s;
         normal[i][1] = ex * s;
         dist_mm[i] = -(normal[i][0] * a[0] + normal[i][1] * a[2]); /* n . (centre - a), centre at 0 */
@@ -225,7 +232,7 @@ static void shift_to_margin_xz(const float feet[4][3], int skip, float margin_mm
 {
     float c[2], d[3], n[3][2];
     incentre_xz(feet, skip, c);
-    const float dist = hypotf(c[0], c[1]);
+    const float dist = len_xz(c[0], c[1]);
     delta[0] = delta[1] = 0.0f;
     if (dist <= 1e-9f || !edges_xz(feet, skip, d, n)) {
         return;
@@ -328,7 +335,7 @@ static ws_status_t add_leg_step(walkscript_t *ws, int leg, const float nominal_t
         } else {
             float c[2];
             incentre_xz(ws->plan_feet_mm, leg, c);
-            const float dist = hypotf(c[0], c[1]);
+            const float dist = len_xz(c[0], c[1]);
             if (dist > 1e-9f) {
                 const float k = fminf(1.0f, p->body_shift_mm / dist);
                 const float delta[2] = {c[0] * k, c[1] * k};
@@ -600,8 +607,8 @@ static void pose(const walkscript_t *ws, float s, float feet[4][3])
         const float cx = a->centre_xz_mm[0], cz = a->centre_xz_mm[1];
         const float rel0[3] = {p0[0] - cx, p0[1], p0[2] - cz};
         rotate_ground(rel0, a->turn_rad * s, foot);
-        const float r0 = hypotf(rel0[0], rel0[2]);
-        const float r1 = hypotf(p1[0] - cx, p1[2] - cz);
+        const float r0 = len_xz(rel0[0], rel0[2]);
+        const float r1 = len_xz(p1[0] - cx, p1[2] - cz);
         const float k = r0 > 1e-9f ? (r0 + (r1 - r0) * s) / r0 : 1.0f;
         foot[0] = foot[0] * k + cx;
         foot[2] = foot[2] * k + cz;
