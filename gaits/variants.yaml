@@ -38,8 +38,9 @@ variants:
   wave_lift:
     description: >-
       wave_turn with steps that rise and land vertically over their first and last 15 % (so a foot that
-      meets the floor early, where servo errors put it lower than planned, is not dragged) and less coxa
-      deadband compensation (those steps drag less, so 1.0 over-turns); found on the calibrated scenarios
-    params: {turn_wave: true, deadband_compensation: 0.75, body_shift_mm: 20.0, leg_x_pos_mm: 85.0,
+      meets the floor early, where servo errors put it lower than planned, is not dragged), less coxa
+      deadband compensation (those steps drag less, so 1.0 over-turns) and a 23 mm first and last shift
+      (a straight walk's shifts stop at reach); found on the calibrated scenarios
+    params: {turn_wave: true, deadband_compensation: 0.75, body_shift_mm: 23.0, leg_x_pos_mm: 85.0,
              leg_z_retracted_mm: 60.0, belly_y_mm: 48.0, sag_compensation: 1.17, speed_steps_per_s: 0.668,
              leg_lift_mm: 19.0, swing_vertical_fraction: 0.15}
