@@ -58,11 +58,12 @@ results: report
 # C tests first (seconds), then every pytest test, a test file per core (pytest-xdist; a file's
 # module fixtures run once). PYTEST_WORKERS=0 runs them in this process.
 PYTEST_WORKERS ?= auto
+PYTEST := $(BIN)/python -m pytest -q -n $(PYTEST_WORKERS) --dist loadfile
 test: setup firmware-test
-	$(BIN)/python -m pytest -q -n $(PYTEST_WORKERS) --dist loadfile
+	$(PYTEST)
 
 test-python: setup
-	$(BIN)/python -m pytest -q -n $(PYTEST_WORKERS) --dist loadfile
+	$(PYTEST)
 
 # Host firmware build (core, host HAL, cmocka tests, libquadsim_fw.so for the Python binding).
 FW_BUILD := firmware/build

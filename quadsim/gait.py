@@ -451,12 +451,11 @@ class WalkScript:
         dd = float(d @ d)
         if dd < 1e-12:
             return d
-        pts = self._plan_feet.copy()
         land = np.array(nominal_target, dtype=float)
         land[0] -= self._plan_shift_xz[0]
         land[2] -= self._plan_shift_xz[1]
         t = 1.0
-        for i, pt in zip([0, 1, 2, 3, leg], np.vstack([pts, land])):
+        for i, pt in zip([0, 1, 2, 3, leg], np.vstack([self._plan_feet, land])):
             g = self._legs[i]
             r = float(max_reach_mm(g, pt[1])) - REACH_MARGIN_MM
             a = np.array([pt[0] - g.mount_mm[0], pt[2] - g.mount_mm[2]])

@@ -192,6 +192,18 @@ def max_reach_mm(leg: LegLike, height_mm) -> np.ndarray:
     return np.where(span2 >= 0.0, out, 0.0)
 
 
+def reach_slack_mm(robot: Robot, feet_mm) -> np.ndarray:
+    """How far (mm) inside full stretch (:func:`max_reach_mm`) each foot of ``feet_mm`` (..., 4, 3),
+    thesis frame, stands, horizontally from its leg's mount; negative past it. Shape (..., 4)."""
+    p = np.asarray(feet_mm, dtype=float)
+    out = []
+    for i, name in enumerate(LEG_NAMES):
+        g = robot.leg(name)
+        rho = np.hypot(p[..., i, 0] - g.mount_mm[0], p[..., i, 2] - g.mount_mm[2])
+        out.append(max_reach_mm(g, p[..., i, 1]) - rho)
+    return np.stack(out, axis=-1)
+
+
 def reach_annulus_mm(leg: LegLike, height_mm: float, n: int = 4001) -> tuple[float, float]:
     """Min and max horizontal distance (mm) from the first servo axis at which the foot can stand.
 

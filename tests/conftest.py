@@ -19,7 +19,7 @@ settings.load_profile("ci" if os.environ.get("CI") else "explore")
 def pytest_configure(config):
     # Build the host firmware once, before xdist's workers start, so they never run cmake on one
     # build directory at the same time (make test has built it already; then this is a no-op).
-    if hasattr(config, "workerinput"):
+    if hasattr(config, "workerinput") or not getattr(config.option, "numprocesses", None):
         return
     from quadsim.firmware_loop import build_library
 

@@ -9,7 +9,7 @@ import pytest
 from quadsim import kinematics, sag
 from quadsim.firmware_loop import FirmwareWalkScript
 from quadsim.gait import REACH_MARGIN_MM, GaitParams, WalkScript, load_gait_params
-from quadsim.robot import LEG_NAMES, REPO_ROOT, default_robot
+from quadsim.robot import REPO_ROOT, default_robot
 from quadsim.variants import resolve_params
 
 DT_S = 0.02
@@ -86,16 +86,9 @@ def test_reach_limited_body_shifts_tick_by_tick(variant, commands):
     py = WalkScript(p)
     for name, arg in commands:
         getattr(py, name)(arg)
-    robot = default_robot()
-    slack = []
-    for a in py.script:
-        if a.kind == "shift":  # how far inside full stretch each foot stands after the shift
-            feet = np.asarray(a.target)
-            for i, name in enumerate(LEG_NAMES):
-                g = robot.leg(name)
-                rho = math.hypot(feet[i, 0] - g.mount_mm[0], feet[i, 2] - g.mount_mm[2])
-                slack.append(float(kinematics.max_reach_mm(g, feet[i, 1])) - rho)
-    assert min(slack) == pytest.approx(REACH_MARGIN_MM, abs=1e-6), "no shift was cut short by reach"
+    # How far inside full stretch each foot stands after each shift.
+    slack = kinematics.reach_slack_mm(default_robot(), [a.target for a in py.script if a.kind == "shift"])
+    assert slack.min() == pytest.approx(REACH_MARGIN_MM, abs=1e-6), "no shift was cut short by reach"
     _compare(p, commands)
 
 

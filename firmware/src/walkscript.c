@@ -273,18 +273,13 @@ static void reach_limited(const walkscript_t *ws, int leg, const float nominal_t
     if (dd < 1e-12f) {
         return;
     }
+    const float land[3] = {nominal_target[0] - ws->plan_shift_xz_mm[0], nominal_target[1],
+                           nominal_target[2] - ws->plan_shift_xz_mm[1]};
     float t = 1.0f;
     for (int k = 0; k < 5; k++) {
         const int i = k < 4 ? k : leg;
         const kin_leg_t *g = &robot_legs[i];
-        float pt[3];
-        if (k < 4) {
-            memcpy(pt, ws->plan_feet_mm[i], sizeof pt);
-        } else {
-            pt[0] = nominal_target[0] - ws->plan_shift_xz_mm[0];
-            pt[1] = nominal_target[1];
-            pt[2] = nominal_target[2] - ws->plan_shift_xz_mm[1];
-        }
+        const float *pt = k < 4 ? ws->plan_feet_mm[i] : land;
         const float r = max_reach_mm(g, pt[1]) - REACH_MARGIN_MM;
         const float ax = pt[0] - g->mount_mm[0], az = pt[2] - g->mount_mm[2];
         const float ad = ax * delta[0] + az * delta[1];
