@@ -1,4 +1,5 @@
 """The WalkScript port, without physics: step structure, step height, arcs, FIFO, parameter file."""
+import dataclasses
 import math
 
 import numpy as np
@@ -9,6 +10,7 @@ from hypothesis import given, settings, strategies as st
 from quadsim import gait as g, kinematics
 from quadsim.errors import InputError
 from quadsim.gait import BODY, IDLE, GaitParams, WalkScript, home_stance, load_gait_params
+from quadsim.robot import default_robot
 
 DT = 0.02
 
@@ -275,18 +277,24 @@ def _shifts(params, gait, amount):
 
 
 def _shift_reach_slack_mm(params, gait, amount):
-    """How far (mm) inside full stretch the nearest foot stands after each shift of a plan, counting the
-    landing of the step that follows it."""
+    """(before, after) of each shift of a plan: how far (mm) inside full stretch the nearest foot stands,
+    counting the landing of the step that follows it (before: where it would land with no such shift)."""
     ws = g.command_script(params, gait, amount)
-    actions, legs = list(ws.script), ws._legs
+    actions, robot = list(ws.script), default_robot()
     feet, out = home_stance(params), []
+
+    def nearest(stance, step):
+        landed = ws._end_feet(step, stance)
+        return min(float(kinematics.reach_slack_mm(robot, stance).min()),
+                   float(kinematics.reach_slack_mm(robot, landed)[step.who]))
+
     for k, a in enumerate(actions):
         after = ws._end_feet(a, feet)
         if a.kind == "shift":
             nxt = actions[k + 1]
-            pts = [(i, after[i]) for i in range(4)] + [(nxt.who, np.asarray(nxt.target))]
-            out.append(min(float(kinematics.max_reach_mm(legs[i], p[1]))
-                           - math.hypot(p[0] - legs[i].mount_mm[0], p[2] - legs[i].mount_mm[2]) for i, p in pts))
+            delta = (feet - after)[0]  # the shift: every foot moves by its opposite
+            unshifted = dataclasses.replace(nxt, target=tuple(np.asarray(nxt.target) + delta * [1.0, 0.0, 1.0]))
+            out.append((nearest(feet, unshifted), nearest(after, nxt)))
         feet = after
     return out
 
@@ -304,7 +312,7 @@ def test_shift_to_margin_law(shift_mm, x_mm, turn, amount, left):
     shifts = _shifts(p, gait, cmd if left else -cmd)
     slack = _shift_reach_slack_mm(p, gait, cmd if left else -cmd)
     assert shifts
-    for (length_mm, margin_mm), slack_mm in zip(shifts, slack):
+    for (length_mm, margin_mm), (_, slack_mm) in zip(shifts, slack):
         assert length_mm <= shift_mm + 1e-9 and margin_mm <= shift_mm + 1e-6
         assert (margin_mm >= shift_mm - 1e-6 or length_mm >= shift_mm - 1e-9
                 or slack_mm <= g.REACH_MARGIN_MM + 1e-6)
@@ -315,11 +323,13 @@ def test_shift_to_margin_law(shift_mm, x_mm, turn, amount, left):
        turn=st.booleans(), to_margin=st.booleans(), amount=st.floats(-1.0, 1.0).filter(lambda a: abs(a) > 0.05))
 def test_a_shift_never_takes_a_foot_past_the_reach_margin(shift_mm, x_mm, stretch_mm, turn, to_margin, amount):
     """Whatever the shift asks, the feet it moves and the step after it stay REACH_MARGIN_MM inside full
-    stretch (the home stance of these gaits is well inside it), walking either way or turning."""
+    stretch, walking either way or turning; where the gait itself puts one nearer (a wide stance's turn
+    lands its feet within 2 mm of full stretch), the shift brings none nearer still."""
     p = GaitParams(body_shift_mm=shift_mm, body_shift_to_margin=to_margin, leg_x_pos_mm=x_mm,
                    leg_z_retracted_mm=x_mm - 25.0, leg_stretch_half_mm=stretch_mm)
     gait, cmd = ("turn", 360.0 * amount) if turn else ("straight", 2.0 * amount)
-    assert min(_shift_reach_slack_mm(p, gait, cmd), default=math.inf) >= g.REACH_MARGIN_MM - 1e-6
+    for before_mm, after_mm in _shift_reach_slack_mm(p, gait, cmd):
+        assert after_mm >= min(g.REACH_MARGIN_MM - 1e-6, before_mm - 1e-9)
 
 
 def test_shift_to_margin_shifts_less_than_the_incentre_rule():
