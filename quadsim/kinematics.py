@@ -73,6 +73,27 @@ def forward(leg: LegLike, theta) -> np.ndarray:
     return np.stack([px, py, pz], axis=-1)
 
 
+
+def jacobian_mm_per_rad(leg: LegLike, theta) -> np.ndarray:
+    """d(foot tip)/d(theta) (..., 3, 3), mm/rad, thesis frame: row = X, Y, Z of the foot, column =
+    joint 1..3, at thesis joint angles theta (..., 3) rad. The derivative of :func:`forward`."""
+    g = _leg(leg)
+    th = _finite(theta, "theta")
+    t1, t2, t23 = th[..., 0], th[..., 1], th[..., 1] + th[..., 2]
+    s1, c1 = np.sin(t1), np.cos(t1)
+    reach = np.cos(t23) * g.d3_mm + np.cos(t2) * g.d2_mm + g.d1_mm
+    dreach = np.stack([np.zeros_like(t1), -np.sin(t23) * g.d3_mm - np.sin(t2) * g.d2_mm,
+                       -np.sin(t23) * g.d3_mm], axis=-1)
+    j = np.empty(th.shape[:-1] + (3, 3))
+    j[..., 0, :] = s1[..., None] * dreach
+    j[..., 0, 0] = c1 * reach - s1 * g.d3x_mm
+    j[..., 1, 0] = 0.0
+    j[..., 1, 1] = -np.cos(t23) * g.d3_mm - np.cos(t2) * g.d2_mm
+    j[..., 1, 2] = -np.cos(t23) * g.d3_mm
+    j[..., 2, :] = c1[..., None] * dreach
+    j[..., 2, 0] = -s1 * reach - c1 * g.d3x_mm
+    return j
+
 def inverse(leg: LegLike, p):
     """Every IK solution for foot targets p (..., 3), mm, thesis frame.
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import kinematics
 from .robot import LEG_NAMES, Robot
 
 G_M_S2 = 9.81
@@ -67,6 +68,32 @@ def servo_stiffness_nm_per_rad(robot: Robot) -> float:
     sv = robot.servo
     return sv.stall_torque_nm * sv.position_gain_per_s / sv.no_load_speed_rad_s
 
+
+
+def foot_compliance_mm_per_n(robot: Robot, q) -> np.ndarray:
+    """How each foot gives under a force on it: C (..., 4, 3, 3) mm/N, body frame, at servo angles q
+    (..., 4, 3) rad; a force F (N) on foot i moves it by C[i] @ F (mm) with the body held.
+
+    Each joint yields tau / k (k: :func:`servo_stiffness_nm_per_rad`, the same for all twelve), so
+    C = J J^T / k with J the foot Jacobian. Linear, outside the deadband (inside it a joint is free
+    for half the deadband either way)."""
+    q = np.asarray(q, dtype=float)
+    j = np.stack([kinematics.jacobian_mm_per_rad(robot.leg(n), kinematics.joint_from_servo(robot.leg(n), q[..., i, :]))
+                  for i, n in enumerate(LEG_NAMES)], axis=-3)
+    # J is mm/rad: torque from a force is J^T F in N mm, hence the 1000 against k in N m/rad.
+    return np.einsum("...ij,...kj->...ik", j, j) / (1000.0 * servo_stiffness_nm_per_rad(robot))
+
+
+def horizontal_sag_mm_per_n(robot: Robot, q) -> np.ndarray:
+    """How far (..., 4) mm each loaded foot would move sideways per newton of vertical load, at servo
+    angles q (..., 4, 3) rad: what friction must hold, and what a load change on that foot releases.
+
+    Standing on four feet, the legs' sideways give under their share of the weight cannot all follow
+    one rigid body, so the floor holds it as sideways force (the standing friction use). Where the
+    femur's and the tibia's sideways give cancel, a foot gives straight down and needs none.
+    hypot(C_xy, C_zy) of :func:`foot_compliance_mm_per_n`."""
+    c = foot_compliance_mm_per_n(robot, q)
+    return np.hypot(c[..., 0, 1], c[..., 2, 1])
 
 def expected_sag_rad(robot: Robot, q, feet_mm, stance) -> np.ndarray:
     """How far (..., 4, 3) rad each joint will yield under its planned load: the holding torque over

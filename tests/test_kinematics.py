@@ -256,3 +256,23 @@ def test_max_reach_is_zero_where_no_distance_reaches():
     assert float(k.max_reach_mm(g, g.mount_mm[1] - (g.d2_mm + g.d3_mm) - 1.0)) == 0.0
     lo, hi = k.reach_annulus_mm(g, -48.0)
     assert hi <= float(k.max_reach_mm(g, -48.0)) < hi + 0.1  # the scan along the neutral direction agrees
+
+
+@settings(max_examples=300, deadline=None)
+@given(leg_i=st.integers(0, 3), q1=servo_angle, q2=servo_angle, q3=servo_angle)
+def test_jacobian_is_the_derivative_of_forward(leg_i, q1, q2, q3):
+    """Central differences of FK (step 1e-6 rad) agree with the analytic Jacobian to 1e-5 mm/rad."""
+    leg = LEGS[leg_i]
+    theta = k.joint_from_servo(leg, np.array([q1, q2, q3]))
+    h = 1e-6
+    numeric = np.stack([(k.forward(leg, theta + h * e) - k.forward(leg, theta - h * e)) / (2 * h)
+                        for e in np.eye(3)], axis=-1)
+    np.testing.assert_allclose(k.jacobian_mm_per_rad(leg, theta), numeric, rtol=0, atol=1e-5)
+
+
+def test_jacobian_vectorises_over_leading_dimensions():
+    rng = np.random.default_rng(3)
+    theta = k.joint_from_servo(LEGS[2], rng.uniform(-1.0, 1.0, size=(5, 7, 3)))
+    j = k.jacobian_mm_per_rad(LEGS[2], theta)
+    assert j.shape == (5, 7, 3, 3)
+    np.testing.assert_array_equal(j[3, 4], k.jacobian_mm_per_rad(LEGS[2], theta[3, 4]))

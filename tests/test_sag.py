@@ -2,9 +2,9 @@
 import math
 
 import numpy as np
-from hypothesis import given, strategies as st
+from hypothesis import given, settings, strategies as st
 
-from quadsim import sag
+from quadsim import kinematics, sag
 from quadsim.robot import default_robot
 
 SQUARE_XZ_MM = np.array([[80.0, 70.0], [80.0, -70.0], [-80.0, 70.0], [-80.0, -70.0]])  # RF RB LF LB
@@ -38,3 +38,49 @@ def test_a_small_real_load_is_kept():
     feet = _feet(0.0, 1.0)
     loads = sag.stance_loads_n(feet, np.array([True, False, True, True]), 3.0, com_xz_mm=(-0.7, 0.7))
     assert loads[2] > 10 * sag.LOAD_FLOOR_FRACTION * 3.0
+
+
+servo_angle = st.floats(-1.2, 1.2, allow_nan=False)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(servo_angle, min_size=12, max_size=12), st.integers(0, 3), st.floats(0.1, 2.0))
+def test_compliance_is_the_sag_models_give(angles, leg_i, load_n):
+    """A vertical load F on one foot: the joints yield by its holding torque over the stiffness (the
+    model sag.compensate commands against), and FK moves the foot by C[:, Y] * F to first order. Checked
+    at F / 1000, where the second order is below 1e-3 of the move (at 0.3 N it reaches 10 % in some
+    poses: C is the tangent, not the secant)."""
+    robot = default_robot()
+    q = np.array(angles).reshape(4, 3)
+    loads = np.zeros(4)
+    loads[leg_i] = load_n / 1000.0
+    yield_rad = -sag.holding_torques_nm(robot, q, loads) / sag.servo_stiffness_nm_per_rad(robot)
+    moved = kinematics.feet_from_servos(robot, q + yield_rad) - kinematics.feet_from_servos(robot, q)
+    predicted = sag.foot_compliance_mm_per_n(robot, q)[leg_i, :, 1] * loads[leg_i]
+    np.testing.assert_allclose(moved[leg_i], predicted, atol=1e-3 * np.linalg.norm(predicted) + 1e-12)
+    np.testing.assert_array_equal(np.delete(moved, leg_i, axis=0), 0.0)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(servo_angle, min_size=12, max_size=12))
+def test_compliance_is_symmetric_positive_semidefinite(angles):
+    c = sag.foot_compliance_mm_per_n(default_robot(), np.array(angles).reshape(4, 3))
+    np.testing.assert_allclose(c, np.swapaxes(c, -1, -2), atol=1e-12)
+    assert np.all(np.linalg.eigvalsh(c) > -1e-9)
+
+
+def test_a_wide_stance_gives_sideways_under_load_and_a_narrow_one_does_not():
+    """The registered stance (feet 85 mm out and forward, 48 mm below the body origin) moves a loaded
+    foot 1.9 mm sideways per N; feet 65 mm out and forward, 45 mm below, about 37 mm from the coxa
+    axis, give almost straight down (the femur's and the tibia's sideways give cancel)."""
+    robot = default_robot()
+    signs = np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]])
+
+    def coupling(half_mm, height_mm):
+        feet = np.stack([signs[:, 0] * half_mm, np.full(4, -height_mm), signs[:, 1] * half_mm], axis=1)
+        return sag.horizontal_sag_mm_per_n(robot, kinematics.servos_from_feet(robot, feet))
+
+    wide = coupling(85.0, 48.0)
+    np.testing.assert_allclose(wide, wide[0], rtol=1e-9)  # the legs mirror each other
+    assert 1.8 < wide[0] < 2.0
+    assert np.all(coupling(65.0, 45.0) < 0.05)
