@@ -119,6 +119,17 @@ class _Objective:
         return evaluate(params_from_vector(x, base), scenarios, gait, amount, seed, physics_hz)["score"]
 
 
+
+def search_plan(budget: int) -> tuple[int, int, int]:
+    """How a ``--budget`` of candidates is spent: (population per searched parameter, generations
+    after the first, candidates simulated). Differential evolution needs at least 2 individuals per
+    parameter, so a budget below 2 x len(SEARCH_BOUNDS) still simulates that many; above it, whole
+    generations up to the budget."""
+    dims = len(SEARCH_BOUNDS)
+    pop = max(2, math.ceil(max(budget // 3, dims) / dims))  # individuals = pop * dims
+    maxiter = max(0, budget // (pop * dims) - 1)
+    return pop, maxiter, (maxiter + 1) * pop * dims
+
 def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budget: int = 60, scenarios: int = 3,
          seed: int = 0, workers: int = 2, physics_hz=None, params_file=None, progress: bool = True,
          ranges_file=None, variant: str = "thesis") -> dict:
@@ -134,8 +145,7 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
     keys = list(SEARCH_BOUNDS)
     bounds = [SEARCH_BOUNDS[k] for k in keys]
     dims = len(keys)
-    pop = max(2, math.ceil(max(budget // 3, dims) / dims))  # individuals = pop * dims
-    maxiter = max(0, budget // (pop * dims) - 1)
+    pop, maxiter, _ = search_plan(budget)
     # The thesis fails, so a search from it starts at SEARCH_START; any other start is its own values.
     own = base.to_dict()
     start = SEARCH_START if variant == "thesis" and params_file is None else {k: own[k] for k in keys}
@@ -151,7 +161,7 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=(maxiter + 1) * pop * dims, unit="candidate", desc="tune", dynamic_ncols=True)
+        bar = tqdm(total=search_plan(budget)[2], unit="candidate", desc="tune", dynamic_ncols=True)
 
     def mapper(f, xs):
         xs = list(xs)

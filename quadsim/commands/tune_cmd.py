@@ -8,7 +8,9 @@ def register(sub) -> None:
     p = sub.add_parser("tune", help="search the gait parameters with scipy.optimize (differential evolution)")
     p.add_argument("gait", choices=("turn", "straight"))
     p.add_argument("--out", metavar="DIR", required=True, help="writes DIR/tuned.yaml and DIR/report.md")
-    p.add_argument("--budget", type=int, default=60, help="candidate parameter sets to simulate (default 60)")
+    p.add_argument("--budget", type=int, default=60,
+                   help="candidate parameter sets to simulate, in whole generations of differential evolution and "
+                        "at least 2 per searched parameter (default 60)")
     p.add_argument("--scenarios", type=int, default=3, help="scenarios per candidate; 0 is nominal (default 3)")
     p.add_argument("--amount", type=float, default=None, help="deg for turn (default 360), dm for straight (default 1)")
     p.add_argument("--seed", type=int, default=0)
@@ -29,7 +31,7 @@ def register(sub) -> None:
 def run(args) -> int:
     import sys
 
-    from ..tune import stale_tuned_files, tune
+    from ..tune import SEARCH_BOUNDS, search_plan, stale_tuned_files, tune
 
     if args.check:
         stale = stale_tuned_files(args.out)
@@ -43,9 +45,17 @@ def run(args) -> int:
         if getattr(args, name) < 1:
             raise InputError(f"--{name}", name, f"must be >= 1, got {getattr(args, name)}")
     from ..scenarios import load_ranges
+    from ..variants import resolve_params
 
     load_ranges(args.scenario_ranges)  # refuse a bad file before the search starts
+    resolve_params(args.variant, args.params)  # and a bad starting gait
     amount = args.amount if args.amount is not None else (360.0 if args.gait == "turn" else 1.0)
+    pop, generations, candidates = search_plan(args.budget)
+    if candidates != args.budget:
+        # Say up front what the search will cost when it is not what was asked.
+        print(f"tune: --budget {args.budget} runs {candidates} candidates ({generations + 1} generation(s) of "
+              f"{pop} per parameter x {len(SEARCH_BOUNDS)} parameters; differential evolution needs at least 2 "
+              f"per parameter)", file=sys.stderr)
     rec = tune(args.out, gait=args.gait, amount=amount, budget=args.budget, scenarios=args.scenarios, seed=args.seed,
                workers=args.workers, physics_hz=args.physics_hz, params_file=args.params, variant=args.variant,
                progress=not args.no_progress, ranges_file=args.scenario_ranges)
