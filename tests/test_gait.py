@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 import yaml
-from hypothesis import given, settings, strategies as st
+from hypothesis import example, given, settings, strategies as st
 
 from quadsim import gait as g, kinematics
 from quadsim.errors import InputError
@@ -242,14 +242,20 @@ def test_optional_parameters_default_and_stay_out_of_the_dict(tmp_path):
 @settings(max_examples=40, deadline=None)
 @given(phi_deg=st.floats(8.0, 45.0), x_mm=st.floats(70.0, 100.0), shift_mm=st.floats(5.0, 30.0),
        cycles=st.floats(0.05, 3.0), left=st.booleans())
+@example(phi_deg=8.0, x_mm=98.0, shift_mm=30.0, cycles=1.0, left=False)  # every shift stops at reach
 def test_wave_margin_law(phi_deg, x_mm, shift_mm, cycles, left):
     """Over the whole space, a turn of any size down to a twentieth of a cycle: every lift of a wave turn
     keeps the centre body_shift_mm inside its support triangle, by the stagger where it is large enough
-    and by a shift where it is not (these stances' triangles have room for 30 mm)."""
+    and by a shift where it is not (these stances' triangles have room for 30 mm), but where that shift
+    would take a foot nearer than REACH_MARGIN_MM to full stretch (feet 98 mm out: 29.8 mm)."""
     p = GaitParams(turn_wave=True, body_shift_mm=shift_mm, leg_x_pos_mm=x_mm, leg_z_retracted_mm=x_mm - 25.0,
                    max_turn_at_once_rad=math.radians(phi_deg))
     angle = cycles * phi_deg * (1 if left else -1)
-    assert min(_lift_margins_mm(p, angle)) >= shift_mm - 0.05
+    cut_by_reach = [after_mm <= g.REACH_MARGIN_MM + 1e-6 for _, after_mm in _shift_reach_slack_mm(p, "turn", angle)]
+    for (_, margin_mm), cut in zip(_shifts(p, "turn", angle), cut_by_reach):
+        assert margin_mm >= shift_mm - 0.05 or cut
+    if not any(cut_by_reach):
+        assert min(_lift_margins_mm(p, angle)) >= shift_mm - 0.05
 
 
 @pytest.mark.parametrize("angle_deg", [5.0, -5.0, 15.0])
