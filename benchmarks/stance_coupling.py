@@ -36,7 +36,7 @@ SATURATED = 0.99  # a friction use this close to 1 is a foot at the cone's edge,
 SIGNS = np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]])  # RF RB LF LB: X right, Z forward
 
 
-def measured_ratios() -> dict[str, float]:
+def measured_ratios(robot) -> dict[str, float]:
     """Median standing sideways/normal force ratio per variant on the committed friction draws."""
     episodes = FRICTION_GROUP / "episodes.jsonl"
     if not episodes.exists():
@@ -48,7 +48,7 @@ def measured_ratios() -> dict[str, float]:
         use = (rec.get("summary") or {}).get("standing_friction_use")
         if use is None or use >= SATURATED or rec["scenario"] >= len(draws):
             continue
-        mu = draws[rec["scenario"]]["friction"] or 0.4  # scenario 0: the robot file's floor
+        mu = draws[rec["scenario"]]["friction"] or robot.floor_friction  # scenario 0: the robot file's floor
         ratios.setdefault(rec["variant"], []).append(use * mu)
     return {k: statistics.median(v) for k, v in ratios.items()}
 
@@ -64,7 +64,7 @@ def square_coupling(robot, half_mm: float, height_mm: float) -> float:
 
 def main() -> int:
     robot = default_robot()
-    measured = measured_ratios()
+    measured = measured_ratios(robot)
     print("sideways give of a loaded foot (mm per N of vertical load), 360 deg turn:")
     print(f"{'variant':<16} {'home':>6} {'turn median':>12} {'sag comp.':>10} {'measured standing sideways/normal':>34}")
     home_of = {}
