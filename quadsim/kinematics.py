@@ -73,7 +73,6 @@ def forward(leg: LegLike, theta) -> np.ndarray:
     return np.stack([px, py, pz], axis=-1)
 
 
-
 def jacobian_mm_per_rad(leg: LegLike, theta) -> np.ndarray:
     """d(foot tip)/d(theta) (..., 3, 3), mm/rad, thesis frame: row = X, Y, Z of the foot, column =
     joint 1..3, at thesis joint angles theta (..., 3) rad. The derivative of :func:`forward`."""

@@ -130,6 +130,16 @@ def search_plan(budget: int) -> tuple[int, int, int]:
     maxiter = max(0, budget // (pop * dims) - 1)
     return pop, maxiter, (maxiter + 1) * pop * dims
 
+
+def budget_notice(budget: int) -> str | None:
+    """What a ``--budget`` will cost when it is not the budget itself (None when it is), said up front."""
+    pop, generations, candidates = search_plan(budget)
+    if candidates == budget:
+        return None
+    why = "differential evolution needs at least 2 per parameter" if candidates > budget else "whole generations only"
+    return (f"--budget {budget} runs {candidates} candidates ({generations + 1} generation(s) of {pop} per parameter "
+            f"x {len(SEARCH_BOUNDS)} parameters; {why})")
+
 def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budget: int = 60, scenarios: int = 3,
          seed: int = 0, workers: int = 2, physics_hz=None, params_file=None, progress: bool = True,
          ranges_file=None, variant: str = "thesis") -> dict:

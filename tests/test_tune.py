@@ -5,7 +5,8 @@ import pytest
 import yaml
 
 from quadsim.gait import GaitParams, load_gait_params
-from quadsim.tune import SEARCH_BOUNDS, episode_cost, params_from_vector, search_plan, unreachable_ticks
+from quadsim.tune import (SEARCH_BOUNDS, budget_notice, episode_cost, params_from_vector, search_plan,
+                          unreachable_ticks)
 
 from .conftest import run_cli
 
@@ -135,3 +136,14 @@ def test_search_plan_spends_whole_generations_and_never_less_than_the_smallest_p
         if budget >= 2 * dims:
             assert candidates <= budget  # whole generations, never over the budget
             assert candidates > budget - pop * dims  # and no whole generation left unspent
+
+
+def test_budget_notice_says_what_a_budget_costs_only_when_it_is_not_the_budget():
+    dims = len(SEARCH_BOUNDS)
+    assert budget_notice(1) == (f"--budget 1 runs {2 * dims} candidates (1 generation(s) of 2 per parameter x {dims} "
+                                "parameters; differential evolution needs at least 2 per parameter)")
+    exact = search_plan(60)[2]
+    assert budget_notice(exact) is None
+    over = budget_notice(exact + 1)
+    assert over.startswith(f"--budget {exact + 1} runs {search_plan(exact + 1)[2]} candidates")
+    assert over.endswith("whole generations only)")

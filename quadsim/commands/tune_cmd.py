@@ -31,7 +31,7 @@ def register(sub) -> None:
 def run(args) -> int:
     import sys
 
-    from ..tune import SEARCH_BOUNDS, search_plan, stale_tuned_files, tune
+    from ..tune import budget_notice, stale_tuned_files, tune
 
     if args.check:
         stale = stale_tuned_files(args.out)
@@ -50,12 +50,9 @@ def run(args) -> int:
     load_ranges(args.scenario_ranges)  # refuse a bad file before the search starts
     resolve_params(args.variant, args.params)  # and a bad starting gait
     amount = args.amount if args.amount is not None else (360.0 if args.gait == "turn" else 1.0)
-    pop, generations, candidates = search_plan(args.budget)
-    if candidates != args.budget:
-        # Say up front what the search will cost when it is not what was asked.
-        print(f"tune: --budget {args.budget} runs {candidates} candidates ({generations + 1} generation(s) of "
-              f"{pop} per parameter x {len(SEARCH_BOUNDS)} parameters; differential evolution needs at least 2 "
-              f"per parameter)", file=sys.stderr)
+    notice = budget_notice(args.budget)
+    if notice:
+        print(f"tune: {notice}", file=sys.stderr)
     rec = tune(args.out, gait=args.gait, amount=amount, budget=args.budget, scenarios=args.scenarios, seed=args.seed,
                workers=args.workers, physics_hz=args.physics_hz, params_file=args.params, variant=args.variant,
                progress=not args.no_progress, ranges_file=args.scenario_ranges)
