@@ -15,6 +15,7 @@ it over square stances. Last line ``wave_lift_horizontal_sag_mm_per_n: X``.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import statistics
 import sys
@@ -27,13 +28,12 @@ sys.path.insert(0, str(ROOT))
 
 from quadsim import kinematics, sag  # noqa: E402
 from quadsim.batch import VARIANTS_FILE, load_variants_file  # noqa: E402
-from quadsim.gait import plan_command  # noqa: E402
+from quadsim.gait import GaitParams, home_stance, plan_command  # noqa: E402
 from quadsim.robot import default_robot  # noqa: E402
 from quadsim.scenarios import draw_scenarios, load_ranges  # noqa: E402
 
 FRICTION_GROUP = ROOT / "results" / "robustness-turn" / "friction"
 SATURATED = 0.99  # a friction use this close to 1 is a foot at the cone's edge, not a ratio
-SIGNS = np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]])  # RF RB LF LB: X right, Z forward
 
 
 def measured_ratios(robot) -> dict[str, float]:
@@ -54,7 +54,10 @@ def measured_ratios(robot) -> dict[str, float]:
 
 
 def square_coupling(robot, half_mm: float, height_mm: float) -> float:
-    feet = np.stack([SIGNS[:, 0] * half_mm, np.full(4, -height_mm), SIGNS[:, 1] * half_mm], axis=1)
+    """The largest home give (mm/N) of the square home stance with feet half_mm out and forward."""
+    base = GaitParams()
+    feet = home_stance(dataclasses.replace(base, leg_x_pos_mm=half_mm, belly_y_mm=height_mm,
+                                           leg_z_retracted_mm=half_mm - base.leg_stretch_half_mm))
     try:
         q = kinematics.servos_from_feet(robot, feet)
     except kinematics.UnreachableError:

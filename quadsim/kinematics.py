@@ -93,6 +93,7 @@ def jacobian_mm_per_rad(leg: LegLike, theta) -> np.ndarray:
     j[..., 2, 0] = -s1 * reach - c1 * g.d3x_mm
     return j
 
+
 def inverse(leg: LegLike, p):
     """Every IK solution for foot targets p (..., 3), mm, thesis frame.
 

@@ -69,7 +69,6 @@ def servo_stiffness_nm_per_rad(robot: Robot) -> float:
     return sv.stall_torque_nm * sv.position_gain_per_s / sv.no_load_speed_rad_s
 
 
-
 def foot_compliance_mm_per_n(robot: Robot, q) -> np.ndarray:
     """How each foot gives under a force on it: C (..., 4, 3, 3) mm/N, body frame, at servo angles q
     (..., 4, 3) rad; a force F (N) on foot i moves it by C[i] @ F (mm) with the body held.
@@ -94,6 +93,7 @@ def horizontal_sag_mm_per_n(robot: Robot, q) -> np.ndarray:
     hypot(C_xy, C_zy) of :func:`foot_compliance_mm_per_n`."""
     c = foot_compliance_mm_per_n(robot, q)
     return np.hypot(c[..., 0, 1], c[..., 2, 1])
+
 
 def expected_sag_rad(robot: Robot, q, feet_mm, stance) -> np.ndarray:
     """How far (..., 4, 3) rad each joint will yield under its planned load: the holding torque over

@@ -119,7 +119,6 @@ class _Objective:
         return evaluate(params_from_vector(x, base), scenarios, gait, amount, seed, physics_hz)["score"]
 
 
-
 def search_plan(budget: int) -> tuple[int, int, int]:
     """How a ``--budget`` of candidates is spent: (population per searched parameter, generations
     after the first, candidates simulated). Differential evolution needs at least 2 individuals per
@@ -140,6 +139,7 @@ def budget_notice(budget: int) -> str | None:
     return (f"--budget {budget} runs {candidates} candidates ({generations + 1} generation(s) of {pop} per parameter "
             f"x {len(SEARCH_BOUNDS)} parameters; {why})")
 
+
 def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budget: int = 60, scenarios: int = 3,
          seed: int = 0, workers: int = 2, physics_hz=None, params_file=None, progress: bool = True,
          ranges_file=None, variant: str = "thesis") -> dict:
@@ -154,8 +154,7 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
     scns = draw_scenarios(scenarios, seed, ranges)
     keys = list(SEARCH_BOUNDS)
     bounds = [SEARCH_BOUNDS[k] for k in keys]
-    dims = len(keys)
-    pop, maxiter, _ = search_plan(budget)
+    pop, maxiter, candidates = search_plan(budget)
     # The thesis fails, so a search from it starts at SEARCH_START; any other start is its own values.
     own = base.to_dict()
     start = SEARCH_START if variant == "thesis" and params_file is None else {k: own[k] for k in keys}
@@ -171,7 +170,7 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=search_plan(budget)[2], unit="candidate", desc="tune", dynamic_ncols=True)
+        bar = tqdm(total=candidates, unit="candidate", desc="tune", dynamic_ncols=True)
 
     def mapper(f, xs):
         xs = list(xs)

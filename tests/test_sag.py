@@ -5,6 +5,7 @@ import numpy as np
 from hypothesis import given, settings, strategies as st
 
 from quadsim import kinematics, sag
+from quadsim.gait import GaitParams, home_stance
 from quadsim.robot import default_robot
 
 SQUARE_XZ_MM = np.array([[80.0, 70.0], [80.0, -70.0], [-80.0, 70.0], [-80.0, -70.0]])  # RF RB LF LB
@@ -74,10 +75,10 @@ def test_a_wide_stance_gives_sideways_under_load_and_a_narrow_one_does_not():
     foot 1.9 mm sideways per N; feet 65 mm out and forward, 45 mm below, about 37 mm from the coxa
     axis, give almost straight down (the femur's and the tibia's sideways give cancel)."""
     robot = default_robot()
-    signs = np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]])
 
     def coupling(half_mm, height_mm):
-        feet = np.stack([signs[:, 0] * half_mm, np.full(4, -height_mm), signs[:, 1] * half_mm], axis=1)
+        feet = home_stance(GaitParams(leg_x_pos_mm=half_mm, leg_z_retracted_mm=half_mm - 25.0, leg_stretch_half_mm=25.0,
+                                      belly_y_mm=height_mm))
         return sag.horizontal_sag_mm_per_n(robot, kinematics.servos_from_feet(robot, feet))
 
     wide = coupling(85.0, 48.0)
