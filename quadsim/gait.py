@@ -68,6 +68,10 @@ class GaitParams:
     # foot that meets the floor early (a servo error puts it lower than planned) is not dragged. 0: the
     # thesis' step, which moves along all the way.
     swing_vertical_fraction: float = 0.0
+    # > 0: the sweep turn (:meth:`WalkScript._add_sweep_turn`), whose stagger alone holds the centre
+    # this far inside every support triangle (mm), and the robot rests in that stagger
+    # (:func:`rest_stance`) instead of the square. 0: off.
+    turn_sweep_margin_mm: float = 0.0
 
     def to_dict(self) -> dict:
         """YAML-style dict (degrees for the turn, leg names for the order). An optional parameter at its
@@ -103,12 +107,17 @@ PARAM_BOUNDS: dict[str, tuple[float, float]] = {
     "sag_compensation": (0.0, 1.5),
     "deadband_compensation": (0.0, 1.5),
     "swing_vertical_fraction": (0.0, 0.45),
+    "turn_sweep_margin_mm": (0.0, 40.0),
 }
 BOOL_KEYS = ("right_balanced", "turn_wave", "body_shift_to_margin")
 PARAM_KEYS = tuple(PARAM_BOUNDS) + BOOL_KEYS + ("turn_leg_order",)
 # Parameters a complete gait file may leave out, with the value that then applies (the thesis').
 OPTIONAL_PARAMS = {"turn_wave": False, "deadband_compensation": 0.0, "body_shift_to_margin": False,
-                   "swing_vertical_fraction": 0.0}
+                   "swing_vertical_fraction": 0.0, "turn_sweep_margin_mm": 0.0}
+# The sweep's two stagger patterns, in units of its stagger angle, for legs o0..o3 of the wave order:
+# a sweep up steps the feet from A to B (o0 first), a sweep down from B back to A (o3 first).
+SWEEP_A = (-3.0, -3.0, -1.0, -1.0)
+SWEEP_B = (1.0, 1.0, 3.0, 3.0)
 
 
 def _check_value(source: str, field: str, key: str, value: Any):
@@ -170,6 +179,29 @@ def home_stance(p: GaitParams) -> np.ndarray:
     """Feet (4, 3) mm of the square home stance, body frame, order RF RB LF LB."""
     x, z, y = p.leg_x_pos_mm, p.leg_z_nominal_mm, -p.belly_y_mm
     return np.array([[x, y, z], [x, y, -z], [-x, y, z], [-x, y, -z]], dtype=float)
+
+
+def sweep_stagger_rad(p: GaitParams) -> float:
+    """The sweep turn's stagger angle q (rad): R sin(q) = turn_sweep_margin_mm, R the home feet's least
+    distance from the body centre (ground plane)."""
+    home = home_stance(p)
+    r_mm = float(np.min(np.hypot(home[:, 0], home[:, 2])))
+    return math.asin(min(1.0, p.turn_sweep_margin_mm / r_mm))
+
+
+def rest_stance(p: GaitParams) -> np.ndarray:
+    """Feet (4, 3) mm the controller stands in before its first command (the robot powers up in it),
+    body frame: the square home stance, or for a sweep turn its stagger A for a left turn (which is
+    stagger B of a right one), each foot turned about the centre from its square position by
+    SWEEP_A x the stagger angle, so the centre is off both diagonals of the four feet."""
+    home = home_stance(p)
+    if p.turn_sweep_margin_mm <= 0.0:
+        return home
+    q = sweep_stagger_rad(p)
+    out = home.copy()
+    for k, leg in enumerate(p.turn_leg_order):
+        out[leg] = rotate_ground(home[leg], SWEEP_A[k] * q)
+    return out
 
 
 def rotate_ground(p: np.ndarray, angle_rad: float) -> np.ndarray:
@@ -263,7 +295,7 @@ class WalkScript:
         # The legs' geometry bounds body shifts by reach (default: the robot file's).
         self._legs = [(robot or default_robot()).leg(n) for n in LEG_NAMES]
         self.home_mm = home_stance(params)
-        self.feet_mm = self.home_mm.copy()
+        self.feet_mm = rest_stance(params)
         self.script: deque[QuadAction] = deque()
         self.action: QuadAction | None = None
         self.prev_action: QuadAction | None = None
@@ -278,6 +310,9 @@ class WalkScript:
         self._plan_feet = self.feet_mm.copy()
         self._plan_nominal = self.feet_mm.copy()
         self._plan_shift_xz = np.zeros(2)
+        # The sweep stagger the planned feet stand in: (in A of a left turn, their common turn c, rad,
+        # left positive), or None (no sweep gait, or the feet left it).
+        self._sweep: tuple[bool, float] | None = (True, 0.0) if params.turn_sweep_margin_mm > 0.0 else None
 
     # ---- public interface of the thesis' WalkScript ---------------------------------------------
     @property
@@ -305,6 +340,7 @@ class WalkScript:
         self._plan_feet = end.copy()
         self._plan_nominal = end.copy()
         self._plan_shift_xz = np.zeros(2)
+        self._sweep = None
 
     def add_walk_straight(self, distance_dm: float) -> None:
         """Queue a creep walk of ``distance_dm`` decimetres forward (negative: backward)."""
@@ -321,6 +357,7 @@ class WalkScript:
         order = (RB, RF, LB, LF) if sign > 0 else (RF, RB, LF, LB)
         if not self.params.right_balanced:
             order = order[2:] + order[:2]
+        self._sweep = None  # the walk's square is no sweep stagger
         # Creep start (thesis fig. 15): the first side's feet one unit behind, the others at home.
         start = self.home_mm.copy()
         for leg in order[:2]:
@@ -346,6 +383,9 @@ class WalkScript:
         p = self.params
         n = math.ceil(abs(angle) / p.max_turn_at_once_rad - 1e-9)
         phi = angle / n
+        if p.turn_sweep_margin_mm > 0.0:
+            self._add_sweep_turn(n, phi)
+            return
         self._reposition(self.home_mm)
         if p.turn_wave:
             self._add_wave_turn(n, phi)
@@ -382,6 +422,46 @@ class WalkScript:
                 last = c == n - 1 and k == 3
                 self._add_body(self.home_mm.copy() if last else rotate_ground(self._plan_nominal, -phi / 4.0),
                                phi / 4.0)
+
+    def _add_sweep_turn(self, n: int, phi: float) -> None:
+        """``n`` sweep cycles of ``phi`` rad: the rotation wave run round the body and back.
+
+        Legs o0..o3 of the wave order (:meth:`_wave_order`) stand in stagger A (SWEEP_A x q from their
+        square positions, in the turn's sense, q = :func:`sweep_stagger_rad`) or B = A + 4 q. A sweep up
+        steps o0, o1, o2, o3 from A to B, a sweep down o3, o2, o1, o0 from B to A; each step carries its
+        foot across the diagonal through the centre and the opposite foot, so when any leg lifts the
+        two beside it lean towards it and the centre is ``turn_sweep_margin_mm`` inside their diagonal,
+        with the body standing still. After each sweep the body turns phi / 2, the only time the
+        stance feet move: R phi / 2 per stance phase, however large the margin.
+
+        All four feet of a stagger may sit turned by a common angle c (the body turn after the last
+        sweep). A lift's margin depends only on the feet's offsets from each other, so a sweep up lands
+        at B + max(c, 0) and a sweep down at A + min(c, 0): the stepped feet never lean less than the
+        pattern asks. The planner remembers the stagger it leaves the feet in, as A or B of a left turn
+        (A of a left turn is B of a right one, turned the other way). After a walk (or a clear) there
+        is none, and the feet first step into :func:`rest_stance`.
+        """
+        order = self._wave_order(phi)
+        sense = 1.0 if phi > 0 else -1.0
+        q = sweep_stagger_rad(self.params)
+        if self._sweep is None:
+            self._reposition(rest_stance(self.params))
+            if np.any(self._plan_shift_xz != 0.0):
+                self._add_body(self._plan_nominal.copy(), 0.0)  # take the repositioning's shifts back
+            self._sweep = (True, 0.0)
+        for _ in range(2 * n):
+            in_a_left, c_left = self._sweep
+            up = in_a_left == (sense > 0)  # in A, in the turn's sense
+            c0 = sense * c_left
+            c = max(c0, 0.0) if up else min(c0, 0.0)
+            units = SWEEP_B if up else SWEEP_A
+            arc = sense * ((4.0 if up else -4.0) * q + c - c0)  # from one pattern turned by c0 to the other by c
+            for k in ((0, 1, 2, 3) if up else (3, 2, 1, 0)):
+                leg = order[k]
+                target = rotate_ground(self.home_mm[leg], sense * (units[k] * q + c))
+                self._add_leg_step(leg, target, arc, to_margin=True)
+            self._add_body(rotate_ground(self._plan_nominal, -phi / 2.0), phi / 2.0)
+            self._sweep = ((not up) == (sense > 0), sense * (c - abs(phi) / 2.0))
 
     def _wave_order(self, phi: float) -> tuple:
         """turn_leg_order for a left turn, reversed for a right one: the wave runs round the body in the

@@ -267,11 +267,92 @@ def test_small_wave_turn_shifts_where_its_stagger_is_short(angle_deg):
     np.testing.assert_allclose(_lift_margins_mm(WAVE, angle_deg), 20.0, atol=1e-6)
 
 
+SWEEP = GaitParams(turn_sweep_margin_mm=20.0, body_shift_mm=15.0, max_turn_at_once_rad=math.radians(20.0),
+                   leg_x_pos_mm=85.0, leg_z_retracted_mm=60.0)
+
+
+def _queue(ws, commands):
+    """Queue turns (deg, positive left) and walks ('w', dm) on ``ws``."""
+    for c in commands:
+        if isinstance(c, tuple):
+            ws.add_walk_straight(c[1])
+        else:
+            ws.add_turn(math.radians(c))
+
+
+def _planned_lifts(ws, feet):
+    """(kind, centre's planned margin mm in the other three feet) of every leg step queued on ``ws``,
+    planning from ``feet``; and the feet after the last action."""
+    out = []
+    for a in list(ws.script):
+        if a.who != BODY:
+            out.append((a.kind, g._centre_margin_xz(np.delete(feet, a.who, axis=0))))
+        feet = ws._end_feet(a, feet)
+    return out, feet
+
+
+def _diagonal_distances_mm(feet):
+    """Distances (mm) of the body centre from the RF-LB and RB-LF diagonals of four feet (4, 3)."""
+    out = []
+    for a, b in ((g.RF, g.LB), (g.RB, g.LF)):
+        pa, pb = feet[a][[0, 2]], feet[b][[0, 2]]
+        d = pb - pa
+        out.append(abs(d[0] * pa[1] - d[1] * pa[0]) / math.hypot(*d))
+    return out
+
+
+def test_sweep_gait_rests_in_its_stagger_off_both_diagonals():
+    rest = g.rest_stance(SWEEP)
+    np.testing.assert_allclose(_diagonal_distances_mm(rest), [20.0, 20.0], atol=1e-9)
+    np.testing.assert_allclose(np.hypot(rest[:, 0], rest[:, 2]), np.hypot(85.0, 85.0), atol=1e-9)
+    np.testing.assert_allclose(WalkScript(SWEEP).feet_mm, rest)
+    np.testing.assert_allclose(_diagonal_distances_mm(home_stance(SWEEP)), [0.0, 0.0], atol=1e-9)
+    np.testing.assert_allclose(g.rest_stance(WAVE), home_stance(WAVE))  # every other gait rests in the square
+
+
+@pytest.mark.parametrize("angle_deg", [360.0, -360.0, 90.0, 30.0, -5.0])
+def test_sweep_turn_holds_its_margin_with_no_shift(angle_deg):
+    ws = g.command_script(SWEEP, "turn", angle_deg)
+    script = list(ws.script)
+    n = math.ceil(abs(angle_deg) / 20.0 - 1e-9)
+    assert [a.kind for a in script] == (["step"] * 4 + ["body"]) * 2 * n
+    assert sum(a.turn_rad for a in script if a.who == BODY) == pytest.approx(math.radians(angle_deg))
+    lifts, _ = _planned_lifts(ws, g.rest_stance(SWEEP))
+    assert min(m for _, m in lifts) == pytest.approx(20.0, abs=1e-6)
+    # The stance feet move only while the body turns: a body move carries no translation.
+    assert all(a.turn_rad != 0.0 for a in script if a.who == BODY)
+
+
+@settings(max_examples=40, deadline=None)
+@given(margin_mm=st.floats(10.0, 22.0), phi_deg=st.floats(5.0, 30.0), x_mm=st.floats(75.0, 95.0),
+       turns=st.lists(st.floats(-120.0, 120.0).filter(lambda a: abs(a) > 0.5), min_size=1, max_size=4),
+       walk_first=st.booleans())
+@example(margin_mm=20.0, phi_deg=20.0, x_mm=85.0, turns=[90.0, -90.0, 45.0, -7.0], walk_first=True)
+def test_sweep_margin_law(margin_mm, phi_deg, x_mm, turns, walk_first):
+    """Whatever turns follow each other, left or right, of any size, after a walk or from rest: every
+    lift of a sweep keeps the centre turn_sweep_margin_mm inside the other three feet, with no body
+    shift, and each turn's body turns add up to its angle. Only a walk's square needs repositioning."""
+    p = GaitParams(turn_sweep_margin_mm=margin_mm, body_shift_mm=margin_mm - 2.0, leg_x_pos_mm=x_mm,
+                   leg_z_retracted_mm=x_mm - 25.0, max_turn_at_once_rad=math.radians(phi_deg))
+    ws = WalkScript(p)
+    _queue(ws, [("w", 0.5)] if walk_first else [])
+    walk_steps = sum(a.who != BODY for a in ws.script)
+    _queue(ws, turns)
+    script = list(ws.script)
+    lifts, _ = _planned_lifts(ws, g.rest_stance(p))
+    assert min(m for kind, m in lifts[walk_steps:] if kind == "step") >= margin_mm - 1e-6
+    turned = sum(a.turn_rad for a in script if a.who == BODY)
+    assert turned == pytest.approx(math.radians(sum(turns)), abs=1e-9)
+    assert [a.kind for a in script].count("reposition") == (8 if walk_first else 0)  # into the walk, out of it
+    if not walk_first:
+        assert [a.kind for a in script].count("shift") == 0
+
+
 def _shifts(params, gait, amount):
     """(length mm, centre's margin mm in the next lift's triangle after it) of every shift of a plan."""
     ws = g.command_script(params, gait, amount)
     actions = list(ws.script)
-    feet, out = home_stance(params), []
+    feet, out = g.rest_stance(params), []
     for k, a in enumerate(actions):
         after = ws._end_feet(a, feet)
         if a.kind == "shift":
@@ -287,7 +368,7 @@ def _shift_reach_slack_mm(params, gait, amount):
     counting the landing of the step that follows it (before: where it would land with no such shift)."""
     ws = g.command_script(params, gait, amount)
     actions, robot = list(ws.script), default_robot()
-    feet, out = home_stance(params), []
+    feet, out = g.rest_stance(params), []
 
     def nearest(stance, step):
         landed = ws._end_feet(step, stance)
