@@ -153,6 +153,7 @@ _WALK_COMMENTS = {
     "turn_wave": "1: rotation-wave turn (the body turns a quarter cycle after each leg step); 0: the thesis' turn",
     "deadband_compensation": "gain on half the deadband added to each coxa command in its direction of motion (quadsim/sag.py)",
     "swing_vertical_fraction": "fraction of a step at each end in which the foot only rises or lowers, so an early touchdown is not dragged; 0 in the thesis",
+    "turn_sweep_margin_mm": "> 0: the sweep turn (the wave round the body and back), its stagger holding the centre this far inside every support triangle (mm), and the robot rests in that stagger; 0: off",
     "body_shift_to_margin": "1: a shift towards the incentre stops once the centre is body_shift_mm inside the next support triangle; 0: it moves body_shift_mm (or to the incentre)",
 }
 

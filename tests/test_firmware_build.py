@@ -6,7 +6,9 @@ import subprocess
 
 from quadsim.robot import REPO_ROOT
 
-FLASH_BUDGET_BYTES = 16 * 1024
+# Our own ceiling against bloat, not the part's (the STM32L476 has 1 MiB of flash): 16 KiB until the
+# sweep turn took the image to 16.9 KB.
+FLASH_BUDGET_BYTES = 20 * 1024
 RAM_BUDGET_BYTES = 2 * 1024
 
 

@@ -215,6 +215,25 @@ def test_shift_to_margin_tick_by_tick(command):
     assert worst < TOL_RAD
 
 
+# The sweep at the thesis' speed (the plan is what is compared; 2 steps/s keeps the test short).
+SWEEP = dict(turn_sweep_margin_mm=20.0, body_shift_mm=15.0, max_turn_at_once_rad=math.radians(20.0), belly_y_mm=48.0,
+             leg_lift_mm=19.0, sag_compensation=1.17, swing_vertical_fraction=0.15)
+
+
+@pytest.mark.parametrize("commands", [
+    [("add_turn", -math.pi / 2), ("add_turn", 0.3), ("add_turn", -0.1)],
+    [("add_walk_straight", 0.5), ("add_turn", -0.2), ("add_turn", math.pi / 4)],
+])
+def test_sweep_turn_tick_by_tick(commands):
+    """The sweep turn: the firmware boots into the same stagger, finds the same pattern at the start of
+    each turn (left after right, or after a walk's square, which it steps out of first) and plans it
+    half a cycle at a time, as the Python plan does tick by tick."""
+    params = _params(**SWEEP)
+    np.testing.assert_allclose(FirmwareWalkScript(params).feet_mm, WalkScript(params).feet_mm, atol=1e-4)
+    ticks, worst = _compare(params, commands, max_ticks=40000)
+    assert worst < TOL_RAD
+
+
 def test_commands_queued_back_to_back_tick_by_tick():
     """Four pending commands of mixed kinds, longer together than the FIFO, run as Python plans them."""
     _compare(load_gait_params(), [("add_walk_straight", 2.0), ("add_turn", 2 * math.pi),

@@ -52,4 +52,7 @@
 /* fraction of a step at each end in which the foot only rises or lowers, so an early touchdown is not dragged; 0 in the thesis */
 #define WALK_SWING_VERTICAL_FRACTION 0.0f
 
+/* > 0: the sweep turn (the wave round the body and back), its stagger holding the centre this far inside every support triangle (mm), and the robot rests in that stagger; 0: off */
+#define WALK_TURN_SWEEP_MARGIN_MM 0.0f
+
 #endif /* QUADSIM_WALK_PARAMS_H */

@@ -12,7 +12,8 @@
 #define WS_FIFO_CAPACITY 40
 /* Most actions one expansion adds: repositioning (4 steps, each after a body shift when body_shift_mm > 0)
  * and a creep cycle (4 steps after shifts, 2 body moves) or a wave turn cycle (4 steps, 4 body moves,
- * up to 4 shifts when its stagger is small). */
+ * up to 4 shifts when its stagger is small) or half a sweep turn cycle (a body move undoing the
+ * repositioning's shifts, 4 steps after shifts, 1 body move). */
 #define WS_CYCLE_MAX_ACTIONS 20
 /* Walks and turns waiting for expansion; a fifth add is refused until the first has been expanded. */
 #define WS_PENDING_CAPACITY 4
@@ -47,6 +48,7 @@ typedef struct {
     float deadband_compensation; /* not used by the WalkScript: fw_command's coxa deadband gain */
     uint8_t body_shift_to_margin; /* 1: a shift stops once the centre is body_shift_mm inside */
     float swing_vertical_fraction; /* fraction of a step at each end in which the foot only rises or lowers */
+    float turn_sweep_margin_mm; /* > 0: the sweep turn (gait.py WalkScript._add_sweep_turn) and its rest stance */
 } ws_params_t;
 
 /* One action. A leg step keeps its foot target and its arc centre; a body move keeps only the mean
@@ -63,7 +65,7 @@ typedef struct {
 typedef struct {
     uint8_t turn;        /* 1: turn in place, 0: creep walk */
     uint8_t started;     /* its repositioning has been expanded */
-    uint16_t cycles_left;
+    uint16_t cycles_left; /* a sweep turn counts half cycles */
     float per_cycle;     /* turn: angle per cycle (rad); walk: signed unit (mm), a foot steps 2 units */
 } ws_command_t;
 
@@ -87,6 +89,10 @@ typedef struct {
     float plan_feet_mm[4][3];
     float plan_nominal_mm[4][3];
     float plan_shift_xz_mm[2];
+    float sweep_q_rad;      /* the sweep's stagger angle (gait.py sweep_stagger_rad) */
+    uint8_t sweep_known;    /* the planned feet stand in a sweep stagger (gait.py WalkScript._sweep) */
+    uint8_t sweep_a_left;   /* ... in A of a left turn (else B) */
+    float sweep_c_left_rad; /* ... turned by this from it (rad, left positive) */
 } walkscript_t;
 
 void ws_params_default(ws_params_t *params);

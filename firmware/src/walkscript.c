@@ -3,7 +3,8 @@
  * its translation uses); step counts use a 1e-5 rather than 1e-9 slack below an integer; a reposition
  * is skipped when the foot is within 1e-3 mm (not 1e-6) of its stance; a walk or turn waits as a
  * pending command and is planned one gait cycle at a time as the FIFO drains (gait.py plans it whole;
- * the actions are the same, planned from the same state in the same order). */
+ * the actions are the same, planned from the same state in the same order; a sweep turn half a cycle at
+ * a time). */
 #include "walkscript.h"
 
 #include <math.h>
@@ -42,6 +43,7 @@ void ws_params_default(ws_params_t *params)
     params->deadband_compensation = WALK_DEADBAND_COMPENSATION;
     params->body_shift_to_margin = WALK_BODY_SHIFT_TO_MARGIN;
     params->swing_vertical_fraction = WALK_SWING_VERTICAL_FRACTION;
+    params->turn_sweep_margin_mm = WALK_TURN_SWEEP_MARGIN_MM;
 }
 
 static void copy_feet(float dst[4][3], const float src[4][3])
@@ -67,12 +69,46 @@ static void home_stance(const ws_params_t *p, float home[4][3])
     copy_feet(home, h);
 }
 
+static float len_xz(float x, float z);
+
+/* The sweep's stagger A (gait.py SWEEP_A) in units of its stagger angle, legs o0..o3; B is A + 4. */
+static const float SWEEP_A[4] = {-3.0f, -3.0f, -1.0f, -1.0f};
+
+/* The sweep's stagger angle q: R sin(q) = turn_sweep_margin_mm (gait.py sweep_stagger_rad); atan2f,
+ * which the kinematics link anyway, rather than asinf. */
+static float sweep_stagger_rad(const ws_params_t *p, const float home[4][3])
+{
+    float r_mm = INFINITY;
+    for (int i = 0; i < 4; i++) {
+        r_mm = fminf(r_mm, len_xz(home[i][0], home[i][2]));
+    }
+    const float m = fminf(p->turn_sweep_margin_mm, r_mm);
+    return atan2f(m, sqrtf(r_mm * r_mm - m * m));
+}
+
+/* Where the robot stands before its first command (gait.py rest_stance): the square, or the sweep's
+ * stagger A of a left turn. */
+static void rest_stance(const walkscript_t *ws, float out[4][3])
+{
+    copy_feet(out, ws->home_mm);
+    if (ws->params.turn_sweep_margin_mm <= 0.0f) {
+        return;
+    }
+    for (int k = 0; k < 4; k++) {
+        const int leg = ws->params.turn_leg_order[k];
+        rotate_ground(ws->home_mm[leg], SWEEP_A[k] * ws->sweep_q_rad, out[leg]);
+    }
+}
+
 void ws_init(walkscript_t *ws, const ws_params_t *params)
 {
     memset(ws, 0, sizeof *ws);
     ws->params = *params;
     home_stance(params, ws->home_mm);
-    copy_feet(ws->feet_mm, ws->home_mm);
+    ws->sweep_q_rad = sweep_stagger_rad(params, ws->home_mm);
+    rest_stance(ws, ws->feet_mm);
+    ws->sweep_known = params->turn_sweep_margin_mm > 0.0f;
+    ws->sweep_a_left = 1;
     copy_feet(ws->start_feet_mm, ws->feet_mm);
     copy_feet(ws->plan_feet_mm, ws->feet_mm);
     copy_feet(ws->plan_nominal_mm, ws->feet_mm);
@@ -131,6 +167,7 @@ void ws_clear(walkscript_t *ws)
     copy_feet(ws->plan_feet_mm, end);
     copy_feet(ws->plan_nominal_mm, end);
     ws->plan_shift_xz_mm[0] = ws->plan_shift_xz_mm[1] = 0.0f;
+    ws->sweep_known = 0;
 }
 
 /* Expansion only runs with WS_CYCLE_MAX_ACTIONS free (refill), so the FULL branch is a guard. */
@@ -435,6 +472,10 @@ ws_status_t ws_add_turn(walkscript_t *ws, float angle_rad)
         return WS_OK;
     }
     const int n = cycle_count(fabsf(angle_rad) / ws->params.max_turn_at_once_rad);
+    if (ws->params.turn_sweep_margin_mm > 0.0f) {
+        /* A sweep turn is planned half a cycle at a time. */
+        return push_command(ws, 1, 2 * n <= WS_MAX_CYCLES ? 2 * n : 0, n > 0 ? angle_rad / (float)n : 0.0f);
+    }
     return push_command(ws, 1, n, n > 0 ? angle_rad / (float)n : 0.0f);
 }
 
@@ -454,6 +495,7 @@ static ws_status_t expand_walk(walkscript_t *ws, float signed_unit, int first)
         order[0] = order[2], order[1] = order[3], order[2] = a, order[3] = b;
     }
     if (first) {
+        ws->sweep_known = 0; /* the walk's square is no sweep stagger */
         /* Creep start (thesis fig. 15): the first side's feet one unit behind, the others at home. */
         float start[4][3];
         copy_feet(start, ws->home_mm);
@@ -484,18 +526,32 @@ static ws_status_t expand_walk(walkscript_t *ws, float signed_unit, int first)
     return WS_OK;
 }
 
+/* Round the body in the sense of the turn: the order for a left turn, reversed for a right one. */
+static void wave_order(const ws_params_t *p, float phi, int order[4])
+{
+    for (int k = 0; k < 4; k++) {
+        order[k] = phi > 0.0f ? p->turn_leg_order[k] : p->turn_leg_order[3 - k];
+    }
+}
+
+/* A body move that turns the body by turn_rad, the planned feet turning by its opposite. */
+static ws_status_t add_body_turn(walkscript_t *ws, float turn_rad)
+{
+    float after[4][3];
+    for (int i = 0; i < 4; i++) {
+        rotate_ground(ws->plan_nominal_mm[i], -turn_rad, after[i]);
+    }
+    return add_body(ws, after, turn_rad);
+}
+
 /* One rotation-wave cycle (gait.py WalkScript._add_wave_turn): each leg steps, then the body turns by
  * phi / 4; the first cycle steps out of the square into the stagger and the last back. Their first and
  * last lift shift the body, and a lift whose stagger leaves the centre less than body_shift_mm inside
  * shifts just far enough to put it there. */
 static ws_status_t expand_wave_cycle(walkscript_t *ws, float phi, int first, int last)
 {
-    const ws_params_t *p = &ws->params;
     int order[4];
-    for (int k = 0; k < 4; k++) {
-        /* Round the body in the sense of the turn: the order for a left turn, reversed for a right one. */
-        order[k] = phi > 0.0f ? p->turn_leg_order[k] : p->turn_leg_order[3 - k];
-    }
+    wave_order(&ws->params, phi, order);
     for (int k = 0; k < 4; k++) {
         const int leg = order[k];
         const float stagger = (float)(2 * k - 3) * phi / 8.0f;
@@ -510,18 +566,58 @@ static ws_status_t expand_wave_cycle(walkscript_t *ws, float phi, int first, int
         if (add_leg_step(ws, leg, tgt, step, WS_KIND_STEP, !edge) != WS_OK) {
             return WS_ERR_FULL;
         }
-        float after[4][3];
-        if (last && k == 3) {
-            copy_feet(after, ws->home_mm);
-        } else {
-            for (int i = 0; i < 4; i++) {
-                rotate_ground(ws->plan_nominal_mm[i], -phi / 4.0f, after[i]);
-            }
-        }
-        if (add_body(ws, after, phi / 4.0f) != WS_OK) {
+        const ws_status_t st = last && k == 3 ? add_body(ws, ws->home_mm, phi / 4.0f) : add_body_turn(ws, phi / 4.0f);
+        if (st != WS_OK) {
             return WS_ERR_FULL;
         }
     }
+    return WS_OK;
+}
+
+/* Half a sweep cycle of a phi rad cycle (gait.py WalkScript._add_sweep_turn): a sweep up (A to B, o0
+ * first) or down (B to A, o3 first), landing at B + max(c, 0) or A + min(c, 0), then the body turns
+ * phi / 2. With no stagger known (after a walk) the feet first step into the rest stance. */
+static ws_status_t expand_sweep_half(walkscript_t *ws, float phi)
+{
+    const ws_params_t *p = &ws->params;
+    int order[4];
+    wave_order(p, phi, order);
+    const float sense = phi > 0.0f ? 1.0f : -1.0f;
+    const float q = ws->sweep_q_rad;
+    if (!ws->sweep_known) {
+        float rest[4][3];
+        rest_stance(ws, rest);
+        if (reposition(ws, rest) != WS_OK) {
+            return WS_ERR_FULL;
+        }
+        if (ws->plan_shift_xz_mm[0] != 0.0f || ws->plan_shift_xz_mm[1] != 0.0f) {
+            float nominal[4][3];
+            copy_feet(nominal, ws->plan_nominal_mm);
+            if (add_body(ws, nominal, 0.0f) != WS_OK) { /* take the repositioning's shifts back */
+                return WS_ERR_FULL;
+            }
+        }
+        ws->sweep_known = 1, ws->sweep_a_left = 1, ws->sweep_c_left_rad = 0.0f;
+    }
+    const int up = ws->sweep_a_left == (phi > 0.0f); /* in A, in the turn's sense */
+    const float c0 = sense * ws->sweep_c_left_rad;
+    const float c = up ? fmaxf(c0, 0.0f) : fminf(c0, 0.0f);
+    /* Each foot steps from its pattern turned by c0 to the other pattern turned by c: 4 q + c - c0 on. */
+    const float arc = sense * ((up ? 4.0f : -4.0f) * q + c - c0);
+    for (int i = 0; i < 4; i++) {
+        const int k = up ? i : 3 - i;
+        const int leg = order[k];
+        float tgt[3];
+        rotate_ground(ws->home_mm[leg], sense * ((SWEEP_A[k] + (up ? 4.0f : 0.0f)) * q + c), tgt);
+        if (add_leg_step(ws, leg, tgt, arc, WS_KIND_STEP, 1) != WS_OK) {
+            return WS_ERR_FULL;
+        }
+    }
+    if (add_body_turn(ws, phi / 2.0f) != WS_OK) {
+        return WS_ERR_FULL;
+    }
+    ws->sweep_a_left = (uint8_t)(!up == (phi > 0.0f));
+    ws->sweep_c_left_rad = sense * (c - fabsf(phi) / 2.0f);
     return WS_OK;
 }
 
@@ -529,6 +625,9 @@ static ws_status_t expand_wave_cycle(walkscript_t *ws, float phi, int first, int
 static ws_status_t expand_turn(walkscript_t *ws, float phi, int first, int last)
 {
     const ws_params_t *p = &ws->params;
+    if (p->turn_sweep_margin_mm > 0.0f) {
+        return expand_sweep_half(ws, phi);
+    }
     if (first && reposition(ws, ws->home_mm) != WS_OK) {
         return WS_ERR_FULL;
     }

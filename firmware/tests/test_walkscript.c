@@ -264,6 +264,32 @@ static void test_small_wave_turn_shifts_every_lift(void **state)
 }
 
 /* Found by the fuzzer: a distance far below a step rounded down to zero cycles and divided by zero. */
+/* Distance (mm) of the body centre from the line through two feet, in X-Z. */
+static float centre_to_line_mm(const float a[3], const float b[3])
+{
+    const float dx = b[0] - a[0], dz = b[2] - a[2];
+    return fabsf(dx * a[2] - dz * a[0]) / sqrtf(dx * dx + dz * dz);
+}
+
+static void test_sweep_turn_rests_in_its_stagger_and_never_shifts(void **state)
+{
+    (void)state;
+    ws_params_t p;
+    ws_params_default(&p);
+    p.turn_sweep_margin_mm = 20.0f;
+    p.body_shift_mm = 15.0f;
+    p.max_turn_at_once_rad = 20.0f * 3.14159265f / 180.0f;
+    ws_init(&ws, &p);
+    /* It boots off both diagonals of the four feet (RF LB and RB LF), 20 mm from each. */
+    assert_float_equal(centre_to_line_mm(ws.feet_mm[0], ws.feet_mm[3]), 20.0f, 1e-3f);
+    assert_float_equal(centre_to_line_mm(ws.feet_mm[1], ws.feet_mm[2]), 20.0f, 1e-3f);
+    /* 90 deg left then right: 5 cycles each, a half cycle is 4 steps and a body turn, no shift. */
+    assert_int_equal(ws_add_turn(&ws, 3.14159265f / 2.0f), WS_OK);
+    assert_int_equal(ws_add_turn(&ws, -3.14159265f / 2.0f), WS_OK);
+    assert_int_equal(run_counting_shifts(), 0);
+    assert_int_equal(ws.step_index + 1, 2 * 10 * 5);
+}
+
 static void test_tiny_amounts_stay_finite(void **state)
 {
     (void)state;
@@ -295,6 +321,7 @@ int main(void)
         cmocka_unit_test(test_body_shift_adds_shift_moves),
         cmocka_unit_test(test_wave_turn_cycles_and_square),
         cmocka_unit_test(test_small_wave_turn_shifts_every_lift),
+        cmocka_unit_test(test_sweep_turn_rests_in_its_stagger_and_never_shifts),
         cmocka_unit_test(test_tiny_amounts_stay_finite),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
