@@ -44,3 +44,13 @@ variants:
     params: {turn_wave: true, deadband_compensation: 0.75, body_shift_mm: 23.0, leg_x_pos_mm: 85.0,
              leg_z_retracted_mm: 60.0, belly_y_mm: 48.0, sag_compensation: 1.17, speed_steps_per_s: 0.668,
              leg_lift_mm: 19.0, swing_vertical_fraction: 0.15}
+  sweep_turn:
+    description: >-
+      the sweep turn: the rotation wave round the body and back, its stagger alone holding the centre
+      25 mm inside every support triangle with the body still (no shift), the body turning half a
+      cycle's 20 deg after each sweep, and the robot resting in that stagger (off both diagonals)
+      instead of the square; wave_lift's stance, speed, sag compensation and step ends, no coxa
+      deadband compensation (its body turns stand on four feet, so 0.75 over-turned by 9 deg)
+    params: {turn_sweep_margin_mm: 25.0, max_turn_at_once_deg: 20.0, body_shift_mm: 15.0, leg_x_pos_mm: 85.0,
+             leg_z_retracted_mm: 60.0, belly_y_mm: 48.0, sag_compensation: 1.17, speed_steps_per_s: 0.668,
+             leg_lift_mm: 19.0, swing_vertical_fraction: 0.15}

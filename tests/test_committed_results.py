@@ -41,6 +41,14 @@ def test_committed_calibrated_comparison_matches_its_inputs(cli):
     assert r.returncode == 0, r.stderr
 
 
+def test_committed_servo_error_comparison_matches_its_inputs(cli):
+    """results/compare-turn-servo-errors: wave_lift and sweep_turn under issue 5's servo errors alone."""
+    r = cli("compare", "gaits/servo_errors_study.yaml", "--gait", "turn", "--amount", 360, "--scenarios", 20,
+            "--thresholds", "gaits/turn_pass.yaml", "--scenario-ranges", "gaits/scenarios_servo_errors.yaml",
+            "--out", ROOT / "results" / "compare-turn-servo-errors", "--check")
+    assert r.returncode == 0, r.stderr
+
+
 def test_committed_robustness_study_matches_its_inputs(cli):
     """results/robustness-turn: every group's episodes and the side-by-side summary are current."""
     r = cli("robustness", "gaits/robustness.yaml", "--gait", "turn", "--amount", 360, "--scenarios", 20,
