@@ -336,6 +336,9 @@ def _failures(s: dict, th: Thresholds, goal: dict, gait: str) -> list[str]:
         what = "ended" if gait == "straight" else "drifted"
         f.append(f"the body {what} {goal['position_error_mm']:.1f} mm from its target, more than "
                  f"{th.max_position_error_mm:g} mm (max_position_error_mm)")
+    if s.get("unreachable_ticks"):
+        f.append(f"the plan put a foot out of reach for {s['unreachable_ticks']} ticks, where the controller "
+                 "held its last reachable command: this is not the gait as planned (unreachable_ticks)")
     return f
 
 
@@ -390,6 +393,10 @@ def build_report(log, thresholds: Thresholds | None = None) -> dict:
         "stance_radius_end_mm": _r(_stance_radius(a, a["n"] - 1), _MM),
     }
     summary["tipped"] = bool(summary["fell"] or summary["max_tilt_deg"] > th.max_tilt_deg)
+    unreachable = int(log.meta.get("unreachable_ticks") or 0)
+    if unreachable:
+        # Only when there are any, so every reachable episode's summary stays as it was.
+        summary["unreachable_ticks"] = unreachable
     failures = _failures(summary, th, goal, gait)
     summary["failures"] = failures
     summary["verdict"] = "fail" if failures else "pass"

@@ -394,6 +394,7 @@ def _failed_on(summary: dict) -> list[str]:
         "max_tilt_deg": f"tilt {summary['max_tilt_deg']:.0f}",
         "max_yaw_error_deg": f"yaw {summary['yaw_error_deg']:+.2f}",
         "max_position_error_mm": f"position {summary['position_error_mm']:.0f}",
+        "unreachable_ticks": f"unreachable {summary.get('unreachable_ticks', 0)}",
     }
     if "max_slip_mm_per_stance_phase" in keys:  # a step's slip is part of its stance phases'
         keys = [k for k in keys if k != "max_slip_mm_per_step"]

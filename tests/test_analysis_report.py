@@ -143,6 +143,18 @@ def test_the_thesis_like_turn_reports_its_flaws():
         assert key in fails
 
 
+def test_an_unreachable_plan_fails_and_says_so():
+    """An episode whose plan put a foot out of reach (the controller held its last reachable command)
+    fails whatever the thresholds; a reachable one's summary has no such key."""
+    log = _standing()
+    assert "unreachable_ticks" not in build_report(log)["summary"]
+    log.meta["unreachable_ticks"] = 155
+    s = build_report(log)["summary"]
+    assert s["unreachable_ticks"] == 155 and s["verdict"] == "fail"
+    assert s["failures"] == ["the plan put a foot out of reach for 155 ticks, where the controller held its last "
+                             "reachable command: this is not the gait as planned (unreachable_ticks)"]
+
+
 def test_thresholds_change_the_verdict():
     log = thesis_like_turn_log()
     lenient = Thresholds(min_stability_margin_mm=-20.0, max_slip_mm_per_step=10.0, max_friction_use=1.0,

@@ -169,6 +169,10 @@ def test_failed_on_names_each_criterion_once_with_its_figure():
     only_step = {**s, "failures": [s["failures"][1]]}
     assert _failed_on(only_step) == ["slip/step 1.50"]
     assert _failed_on({**s, "min_stability_margin_mm": None, "failures": [s["failures"][0]]}) == ["margin none"]
+    unreachable = {**s, "unreachable_ticks": 155,
+                   "failures": ["the plan put a foot out of reach for 155 ticks, where the controller held its last "
+                                "reachable command: this is not the gait as planned (unreachable_ticks)"]}
+    assert _failed_on(unreachable) == ["unreachable 155"]
 
 
 def test_tune_refuses_an_unknown_starting_variant_before_searching(cli, tmp_path):
