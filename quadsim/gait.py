@@ -117,7 +117,7 @@ OPTIONAL_PARAMS = {"turn_wave": False, "deadband_compensation": 0.0, "body_shift
 # The sweep's two stagger patterns, in units of its stagger angle, for legs o0..o3 of the wave order:
 # a sweep up steps the feet from A to B (o0 first), a sweep down from B back to A (o3 first).
 SWEEP_A = (-3.0, -3.0, -1.0, -1.0)
-SWEEP_B = (1.0, 1.0, 3.0, 3.0)
+SWEEP_B = tuple(a + 4.0 for a in SWEEP_A)  # (1, 1, 3, 3)
 
 
 def _check_value(source: str, field: str, key: str, value: Any):

@@ -472,11 +472,9 @@ ws_status_t ws_add_turn(walkscript_t *ws, float angle_rad)
         return WS_OK;
     }
     const int n = cycle_count(fabsf(angle_rad) / ws->params.max_turn_at_once_rad);
-    if (ws->params.turn_sweep_margin_mm > 0.0f) {
-        /* A sweep turn is planned half a cycle at a time. */
-        return push_command(ws, 1, 2 * n <= WS_MAX_CYCLES ? 2 * n : 0, n > 0 ? angle_rad / (float)n : 0.0f);
-    }
-    return push_command(ws, 1, n, n > 0 ? angle_rad / (float)n : 0.0f);
+    /* A sweep turn is planned half a cycle at a time. */
+    const int expansions = ws->params.turn_sweep_margin_mm > 0.0f ? 2 * n : n;
+    return push_command(ws, 1, expansions <= WS_MAX_CYCLES ? expansions : 0, n > 0 ? angle_rad / (float)n : 0.0f);
 }
 
 /* One creep cycle of a walk (signed unit mm), after the creep start when it is the walk's first. */

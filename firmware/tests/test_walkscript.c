@@ -263,7 +263,6 @@ static void test_small_wave_turn_shifts_every_lift(void **state)
     assert_feet_near((const float(*)[3])ws.feet_mm, (const float(*)[3])ws.home_mm, 1e-3f);
 }
 
-/* Found by the fuzzer: a distance far below a step rounded down to zero cycles and divided by zero. */
 /* Distance (mm) of the body centre from the line through two feet, in X-Z. */
 static float centre_to_line_mm(const float a[3], const float b[3])
 {
@@ -290,6 +289,7 @@ static void test_sweep_turn_rests_in_its_stagger_and_never_shifts(void **state)
     assert_int_equal(ws.step_index + 1, 2 * 10 * 5);
 }
 
+/* Found by the fuzzer: a distance far below a step rounded down to zero cycles and divided by zero. */
 static void test_tiny_amounts_stay_finite(void **state)
 {
     (void)state;
