@@ -760,7 +760,9 @@ def render_plots(report: dict, log=None) -> dict[str, bytes]:
         ax.plot(p[0], p[1], "o", color=c, markeredgecolor="k", markersize=5)
         ax.annotate(f"{st['index']} {st['moving']}", p, textcoords="offset points", xytext=(4, 4), fontsize=7)
     if log is not None:
-        pts = ground_xy_mm(log.foot_contact_point_m)
+        # At the report's 0.01 mm, as every other plotted figure: the raw contact points carry the
+        # last-bit noise of the processor's BLAS kernels, which would move the axes by a pixel.
+        pts = np.round(ground_xy_mm(log.foot_contact_point_m), 2)
         cont = np.asarray(log.foot_contact, dtype=bool)
         for f, leg in enumerate(LEG_LABELS):
             ax.plot(pts[cont[:, f], f, 0], pts[cont[:, f], f, 1], ".", markersize=1.5,

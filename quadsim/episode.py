@@ -237,7 +237,8 @@ def controller_commands(robot, params, gait: str, amount: float, controller: str
 def commands_digest(robot_file, params, gait: str, amount: float, controller: str = "python") -> str:
     """A hex digest of everything the episode of this command will command and plan (servo commands,
     foot targets, stance, steps, home pose), so a batch notices when a code change alters a plan.
-    A plan that raises digests to its error, which the episode will then record as its failure."""
+    Floats are digested to 1e-6 rad or mm (:data:`DIGEST_DECIMALS`), so the same plan digests the
+    same on every processor. A plan that raises digests to its error, which the episode will then record as its failure."""
     h = hashlib.sha256()
     try:
         robot = default_robot() if robot_file is None else load_robot(robot_file)
@@ -247,11 +248,24 @@ def commands_digest(robot_file, params, gait: str, amount: float, controller: st
         return h.hexdigest()[:16]
     p = cmd.plan
     for a in (cmd.q_cmd_rad, p.feet_mm, p.moving, p.step_index, p.planned_stance, cmd.q_home_rad):
-        a = np.ascontiguousarray(a)
+        a = _digest_grid(a)
         h.update(f"{a.dtype.str}{a.shape}".encode())
         h.update(a.tobytes())
-    h.update(repr((p.command_tick, cmd.unreachable_ticks, cmd.stand_z_m)).encode())
+    h.update(repr((p.command_tick, cmd.unreachable_ticks, round(float(cmd.stand_z_m), 9))).encode())
     return h.hexdigest()[:16]
+
+
+# Plans are digested on a grid of 1e-6 (rad, mm): numpy's BLAS picks its kernels by processor, and
+# they differ in the last bit (1e-16), which must not make a committed episode look stale.
+DIGEST_DECIMALS = 6
+
+
+def _digest_grid(a) -> np.ndarray:
+    """``a`` as digested: floats rounded to DIGEST_DECIMALS (and -0.0 made 0.0), other types as they are."""
+    a = np.ascontiguousarray(a)
+    if a.dtype.kind == "f":
+        a = np.ascontiguousarray(np.round(a, DIGEST_DECIMALS) + 0.0)
+    return a
 
 
 def urdf_text_for(robot_file) -> str | None:

@@ -1,4 +1,5 @@
 """quadsim compare: rows, determinism, resume after SIGKILL, failed episodes, the Dask path."""
+import dataclasses
 import json
 import os
 import signal
@@ -305,3 +306,36 @@ def test_a_change_to_a_plan_makes_only_that_variants_episodes_stale(monkeypatch)
     monkeypatch.setattr(sag, "LOAD_FLOOR_FRACTION", 0.0)
     after = {t["key"]: t["hash"] for t in batch.make_tasks(vs, scns, "turn", 45.0, 0)}
     assert sorted(k for k in before if before[k] != after[k]) == ["sag_compensated#0", "sag_compensated#1"]
+
+
+def test_plan_digest_ignores_last_bit_noise_and_sees_real_changes(monkeypatch):
+    """The plan digest is the same when every float of the plan moves by an ulp, as numpy's BLAS
+    kernels move it from one processor to the next (the committed episodes were made on one with
+    AVX-512, whose kernels round differently), and it changes when a servo command moves by 1e-5 rad."""
+    from quadsim import episode
+    from quadsim.robot import default_robot
+    from quadsim.variants import resolve_params
+
+    real = episode.controller_commands
+    params = resolve_params("sag_compensated")
+    base = real(default_robot(), params, "turn", 45.0)
+
+    def perturbed(how):
+        def commands(*a, **k):
+            c = real(*a, **k)
+            q = how(np.asarray(c.q_cmd_rad, dtype=float))
+            feet = np.nextafter(c.plan.feet_mm, -np.inf)
+            return dataclasses.replace(c, q_cmd_rad=q, plan=dataclasses.replace(c.plan, feet_mm=feet))
+        return commands
+
+    before = episode.commands_digest(None, params, "turn", 45.0)
+    monkeypatch.setattr(episode, "controller_commands", perturbed(lambda q: np.nextafter(q, np.inf)))
+    assert episode.commands_digest(None, params, "turn", 45.0) == before
+    assert not np.array_equal(np.nextafter(base.q_cmd_rad, np.inf), base.q_cmd_rad)
+
+    def nudge(q):
+        q = q.copy()
+        q[len(q) // 2, 1, 1] += 1e-5
+        return q
+    monkeypatch.setattr(episode, "controller_commands", perturbed(nudge))
+    assert episode.commands_digest(None, params, "turn", 45.0) != before
