@@ -7,7 +7,8 @@ port (firmware/src/walkscript.c) follows operation by operation; it is complete.
 
 Actions:
 - a leg step: one foot moves to a target, along a line (straight walk) or along an arc about the body
-  centre (turn), lifted by the parabola y = -belly + (1 - (2t - 1)^2) * lift;
+  centre (turn), lifted by y = -belly + (1 - |2t - 1|^n) * lift, n = swing_lift_exponent (2: the
+  thesis' parabola);
 - a body move: all four feet move by the opposite of the body's motion (a translation in the body's
   ground plane and a rotation about the body centre), feet stay down.
 Each action lasts 1 / speed seconds.
@@ -72,6 +73,10 @@ class GaitParams:
     # this far inside every support triangle (mm), and the robot rests in that stagger
     # (:func:`rest_stance`) instead of the square. 0: off.
     turn_sweep_margin_mm: float = 0.0
+    # Shape of a step's rise: the foot is lifted (1 - |2s - 1|^n) x leg_lift_mm at progress s. 2: the
+    # thesis' parabola; larger n leaves and meets the floor more steeply, so a loaded foot spends fewer
+    # ticks grazing it while its load moves onto the other legs.
+    swing_lift_exponent: float = 2.0
 
     def to_dict(self) -> dict:
         """YAML-style dict (degrees for the turn, leg names for the order). An optional parameter at its
@@ -108,12 +113,13 @@ PARAM_BOUNDS: dict[str, tuple[float, float]] = {
     "deadband_compensation": (0.0, 1.5),
     "swing_vertical_fraction": (0.0, 0.45),
     "turn_sweep_margin_mm": (0.0, 40.0),
+    "swing_lift_exponent": (1.0, 8.0),
 }
 BOOL_KEYS = ("right_balanced", "turn_wave", "body_shift_to_margin")
 PARAM_KEYS = tuple(PARAM_BOUNDS) + BOOL_KEYS + ("turn_leg_order",)
 # Parameters a complete gait file may leave out, with the value that then applies (the thesis').
 OPTIONAL_PARAMS = {"turn_wave": False, "deadband_compensation": 0.0, "body_shift_to_margin": False,
-                   "swing_vertical_fraction": 0.0, "turn_sweep_margin_mm": 0.0}
+                   "swing_vertical_fraction": 0.0, "turn_sweep_margin_mm": 0.0, "swing_lift_exponent": 2.0}
 # The sweep's two stagger patterns, in units of its stagger angle, for legs o0..o3 of the wave order:
 # a sweep up steps the feet from A to B (o0 first), a sweep down from B back to A (o3 first).
 SWEEP_A = (-3.0, -3.0, -1.0, -1.0)
@@ -593,7 +599,7 @@ class WalkScript:
         feet = start.copy()
         p0 = start[action.who]
         p1 = np.asarray(action.target, dtype=float)
-        lift = (1.0 - (2.0 * s - 1.0) ** 2) * self.params.leg_lift_mm
+        lift = (1.0 - abs(2.0 * s - 1.0) ** self.params.swing_lift_exponent) * self.params.leg_lift_mm
         a = self.params.swing_vertical_fraction
         s = min(max((s - a) / (1.0 - 2.0 * a), 0.0), 1.0)  # progress along the way, once clear of the floor
         if action.turn_rad != 0.0:

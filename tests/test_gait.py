@@ -462,6 +462,52 @@ def test_vertical_step_ends(fraction, angle_deg, straight):
     assert legs > 0
 
 
+@settings(max_examples=25, deadline=None)
+@given(exponent=st.floats(1.0, 8.0), fraction=st.sampled_from([0.0, 0.15]), angle_deg=st.floats(-60.0, 60.0).filter(lambda a: abs(a) > 1.0))
+def test_lift_exponent(exponent, fraction, angle_deg):
+    """swing_lift_exponent n: a stepping foot stands (1 - |2s - 1|^n) x leg_lift_mm above its straight
+    path at progress s, and its way along the floor is the one the thesis' parabola would take. So a
+    larger n only lifts it off and sets it down more steeply."""
+    p = GaitParams(swing_lift_exponent=exponent, swing_vertical_fraction=fraction, speed_steps_per_s=5.0)
+    ref = WalkScript(GaitParams(swing_vertical_fraction=fraction, speed_steps_per_s=5.0))
+    ws = WalkScript(p)
+    ws.add_turn(math.radians(angle_deg))
+    ref.add_turn(math.radians(angle_deg))
+    steps = 0
+    while not ws.idle:
+        ws.update(0.02)
+        ref.update(0.02)
+        a = ws.action
+        if a.who == BODY or ws._action_done:
+            np.testing.assert_allclose(ws.feet_mm, ref.feet_mm, atol=1e-9)
+            continue
+        s = ws.time_s * p.speed_steps_per_s
+        p0, p1 = ws._start_feet[a.who], np.asarray(a.target)
+        lift = (1.0 - abs(2.0 * s - 1.0) ** exponent) * p.leg_lift_mm
+        assert ws.feet_mm[a.who][1] == pytest.approx(p0[1] + (p1[1] - p0[1]) * min(max((s - fraction) / (1.0 - 2.0 * fraction), 0.0), 1.0) + lift, abs=1e-9)
+        np.testing.assert_allclose(ws.feet_mm[a.who][[0, 2]], ref.feet_mm[a.who][[0, 2]], atol=1e-9)
+        steps += 1
+    assert steps > 0
+
+
+def test_lift_exponent_is_steeper_off_the_floor():
+    """n = 4 has the foot twice as high as the parabola one tick into a step (8s against 4s, to first
+    order), and 2 is the parabola bit for bit, so every gait file without the key plans as before."""
+    def first_lift_mm(n):
+        ws = WalkScript(GaitParams(swing_lift_exponent=n, speed_steps_per_s=0.5))
+        ws.add_turn(math.radians(30.0))
+        ws.update(0.02)
+        while ws.action.who == BODY:
+            ws.update(0.02)
+        return ws.feet_mm[ws.action.who][1] + GaitParams().belly_y_mm
+    assert first_lift_mm(4.0) == pytest.approx(2.0 * first_lift_mm(2.0), rel=0.02)
+    a, b = g.plan_command(GaitParams(swing_lift_exponent=2.0), "turn", 90.0), g.plan_command(GaitParams(), "turn", 90.0)
+    assert np.array_equal(a[0], b[0])
+    assert "swing_lift_exponent" not in GaitParams().to_dict()
+    with pytest.raises(InputError, match="swing_lift_exponent"):
+        g.params_from_mapping({"swing_lift_exponent": 0.5}, "gaits/x.yaml", base=load_gait_params())
+
+
 def test_vertical_step_ends_bounds():
     """A fraction of 0.5 or more would leave no time to move along: refused, naming the key."""
     with pytest.raises(InputError, match="swing_vertical_fraction"):

@@ -55,4 +55,7 @@
 /* > 0: the sweep turn (the wave round the body and back), its stagger holding the centre this far inside every support triangle (mm), and the robot rests in that stagger; 0: off */
 #define WALK_TURN_SWEEP_MARGIN_MM 0.0f
 
+/* a step lifts its foot (1 - |2s - 1|^n) x leg_lift_mm at progress s; 2: the thesis' parabola, larger: steeper off and onto the floor */
+#define WALK_SWING_LIFT_EXPONENT 2.0f
+
 #endif /* QUADSIM_WALK_PARAMS_H */

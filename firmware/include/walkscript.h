@@ -49,6 +49,7 @@ typedef struct {
     uint8_t body_shift_to_margin; /* 1: a shift stops once the centre is body_shift_mm inside */
     float swing_vertical_fraction; /* fraction of a step at each end in which the foot only rises or lowers */
     float turn_sweep_margin_mm; /* > 0: the sweep turn (gait.py WalkScript._add_sweep_turn) and its rest stance */
+    float swing_lift_exponent; /* a step lifts its foot (1 - |2s - 1|^n) x leg_lift_mm; 2: the parabola */
 } ws_params_t;
 
 /* One action. A leg step keeps its foot target and its arc centre; a body move keeps only the mean

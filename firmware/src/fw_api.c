@@ -16,7 +16,8 @@ void fw_api_init(void *state, float speed_steps_per_s, float max_turn_at_once_ra
                  float leg_lift_mm, float leg_x_pos_mm, float leg_z_retracted_mm, float leg_stretch_half_mm,
                  int right_balanced, float body_shift_mm, const uint8_t turn_leg_order[4],
                  float sag_compensation, int turn_wave, float deadband_compensation,
-                 int body_shift_to_margin, float swing_vertical_fraction, float turn_sweep_margin_mm)
+                 int body_shift_to_margin, float swing_vertical_fraction, float turn_sweep_margin_mm,
+                 float swing_lift_exponent)
 {
     ws_params_t p;
     p.speed_steps_per_s = speed_steps_per_s;
@@ -35,6 +36,7 @@ void fw_api_init(void *state, float speed_steps_per_s, float max_turn_at_once_ra
     p.body_shift_to_margin = body_shift_to_margin ? 1u : 0u;
     p.swing_vertical_fraction = swing_vertical_fraction;
     p.turn_sweep_margin_mm = turn_sweep_margin_mm;
+    p.swing_lift_exponent = swing_lift_exponent;
     fw_init((fw_state_t *)state, &p);
 }
 

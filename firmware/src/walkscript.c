@@ -44,6 +44,7 @@ void ws_params_default(ws_params_t *params)
     params->body_shift_to_margin = WALK_BODY_SHIFT_TO_MARGIN;
     params->swing_vertical_fraction = WALK_SWING_VERTICAL_FRACTION;
     params->turn_sweep_margin_mm = WALK_TURN_SWEEP_MARGIN_MM;
+    params->swing_lift_exponent = WALK_SWING_LIFT_EXPONENT;
 }
 
 static void copy_feet(float dst[4][3], const float src[4][3])
@@ -689,7 +690,10 @@ static void pose(const walkscript_t *ws, float s, float feet[4][3])
     const float *p0 = ws->start_feet_mm[a->who];
     const float *p1 = a->target_mm;
     const float u = 2.0f * s - 1.0f;
-    const float lift = (1.0f - u * u) * ws->params.leg_lift_mm;
+    /* u * u for the thesis' parabola keeps its plans bit for bit; powf only for other shapes. */
+    const float n = ws->params.swing_lift_exponent;
+    const float rise = n == 2.0f ? u * u : powf(fabsf(u), n);
+    const float lift = (1.0f - rise) * ws->params.leg_lift_mm;
     /* Progress along the way only once clear of the floor (gait.py WalkScript._pose). */
     const float v = ws->params.swing_vertical_fraction;
     s = fminf(fmaxf((s - v) / (1.0f - 2.0f * v), 0.0f), 1.0f);
