@@ -690,9 +690,11 @@ static void pose(const walkscript_t *ws, float s, float feet[4][3])
     const float *p0 = ws->start_feet_mm[a->who];
     const float *p1 = a->target_mm;
     const float u = 2.0f * s - 1.0f;
-    /* u * u for the thesis' parabola keeps its plans bit for bit; powf only for other shapes. */
+    /* u * u for the thesis' parabola keeps its plans bit for bit; |u|^n = exp(n log |u|) otherwise
+     * (newlib's powf would add 2 KB of flash). */
     const float n = ws->params.swing_lift_exponent;
-    const float rise = n == 2.0f ? u * u : powf(fabsf(u), n);
+    const float au = fabsf(u);
+    const float rise = n == 2.0f ? u * u : (au > 0.0f ? expf(n * logf(au)) : 0.0f);
     const float lift = (1.0f - rise) * ws->params.leg_lift_mm;
     /* Progress along the way only once clear of the floor (gait.py WalkScript._pose). */
     const float v = ws->params.swing_vertical_fraction;
