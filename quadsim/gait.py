@@ -77,6 +77,9 @@ class GaitParams:
     # thesis' parabola; larger n leaves and meets the floor more steeply, so a loaded foot spends fewer
     # ticks grazing it while its load moves onto the other legs.
     swing_lift_exponent: float = 2.0
+    # A turn plans turn_scale x the commanded angle: a gait whose steps' slip turns the body further than
+    # planned (the sweep turns over-turn on the nominal robot) is calibrated with it. 1: as commanded.
+    turn_scale: float = 1.0
 
     def to_dict(self) -> dict:
         """YAML-style dict (degrees for the turn, leg names for the order). An optional parameter at its
@@ -114,12 +117,14 @@ PARAM_BOUNDS: dict[str, tuple[float, float]] = {
     "swing_vertical_fraction": (0.0, 0.45),
     "turn_sweep_margin_mm": (0.0, 40.0),
     "swing_lift_exponent": (1.0, 8.0),
+    "turn_scale": (0.8, 1.2),
 }
 BOOL_KEYS = ("right_balanced", "turn_wave", "body_shift_to_margin")
 PARAM_KEYS = tuple(PARAM_BOUNDS) + BOOL_KEYS + ("turn_leg_order",)
 # Parameters a complete gait file may leave out, with the value that then applies (the thesis').
 OPTIONAL_PARAMS = {"turn_wave": False, "deadband_compensation": 0.0, "body_shift_to_margin": False,
-                   "swing_vertical_fraction": 0.0, "turn_sweep_margin_mm": 0.0, "swing_lift_exponent": 2.0}
+                   "swing_vertical_fraction": 0.0, "turn_sweep_margin_mm": 0.0, "swing_lift_exponent": 2.0,
+                   "turn_scale": 1.0}
 # The sweep's two stagger patterns, in units of its stagger angle, for legs o0..o3 of the wave order:
 # a sweep up steps the feet from A to B (o0 first), a sweep down from B back to A (o3 first).
 SWEEP_A = (-3.0, -3.0, -1.0, -1.0)
@@ -387,6 +392,7 @@ class WalkScript:
         if abs(angle) < NOOP_TURN_RAD:
             return
         p = self.params
+        angle *= p.turn_scale
         n = math.ceil(abs(angle) / p.max_turn_at_once_rad - 1e-9)
         phi = angle / n
         if p.turn_sweep_margin_mm > 0.0:

@@ -242,6 +242,14 @@ def test_sweep_turn_tick_by_tick(commands):
     assert worst < TOL_RAD
 
 
+@pytest.mark.parametrize("params", [dict(turn_scale=0.93), dict(SWEEP, turn_scale=1.07)])
+def test_turn_scale_tick_by_tick(params):
+    """turn_scale: the firmware scales a turn before planning it, as the Python plan does (the thesis'
+    turn and the sweep, left and right)."""
+    ticks, worst = _compare(_params(**params), [("add_turn", 1.3), ("add_turn", -0.4)], max_ticks=40000)
+    assert worst < TOL_RAD
+
+
 def test_commands_queued_back_to_back_tick_by_tick():
     """Four pending commands of mixed kinds, longer together than the FIFO, run as Python plans them."""
     _compare(load_gait_params(), [("add_walk_straight", 2.0), ("add_turn", 2 * math.pi),

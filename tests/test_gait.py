@@ -508,6 +508,22 @@ def test_lift_exponent_is_steeper_off_the_floor():
         g.params_from_mapping({"swing_lift_exponent": 0.5}, "gaits/x.yaml", base=load_gait_params())
 
 
+@pytest.mark.parametrize("sweep", [False, True])
+@pytest.mark.parametrize("scale", [0.93, 1.07])
+def test_turn_scale_plans_the_scaled_turn(scale, sweep):
+    """turn_scale s: a turn by a plans exactly what a turn by s a plans without it (cycle count
+    included), for the thesis' turn and the sweep; 1 is absent from to_dict and out of bounds is refused."""
+    base = dict(turn_sweep_margin_mm=20.0, max_turn_at_once_rad=math.radians(20.0), belly_y_mm=48.0) if sweep else {}
+    for angle_deg in (90.0, -37.0):
+        scaled = g.plan_command(GaitParams(turn_scale=scale, **base), "turn", angle_deg)
+        plain = g.plan_command(GaitParams(**base), "turn", math.degrees(math.radians(angle_deg) * scale))
+        assert all(np.array_equal(a, b) for a, b in zip(scaled, plain))
+        assert not np.array_equal(scaled[0], g.plan_command(GaitParams(**base), "turn", angle_deg)[0])
+    assert "turn_scale" not in GaitParams().to_dict()
+    with pytest.raises(InputError, match="turn_scale"):
+        g.params_from_mapping({"turn_scale": 1.5}, "gaits/x.yaml", base=load_gait_params())
+
+
 def test_vertical_step_ends_bounds():
     """A fraction of 0.5 or more would leave no time to move along: refused, naming the key."""
     with pytest.raises(InputError, match="swing_vertical_fraction"):

@@ -58,4 +58,7 @@
 /* a step lifts its foot (1 - |2s - 1|^n) x leg_lift_mm at progress s; 2: the thesis' parabola, larger: steeper off and onto the floor */
 #define WALK_SWING_LIFT_EXPONENT 2.0f
 
+/* a turn plans this times the commanded angle, for a gait whose steps' slip turns the body further than planned; 1: as commanded */
+#define WALK_TURN_SCALE 1.0f
+
 #endif /* QUADSIM_WALK_PARAMS_H */

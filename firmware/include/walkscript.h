@@ -50,6 +50,7 @@ typedef struct {
     float swing_vertical_fraction; /* fraction of a step at each end in which the foot only rises or lowers */
     float turn_sweep_margin_mm; /* > 0: the sweep turn (gait.py WalkScript._add_sweep_turn) and its rest stance */
     float swing_lift_exponent; /* a step lifts its foot (1 - |2s - 1|^n) x leg_lift_mm; 2: the parabola */
+    float turn_scale; /* a turn plans turn_scale x the commanded angle; 1: as commanded */
 } ws_params_t;
 
 /* One action. A leg step keeps its foot target and its arc centre; a body move keeps only the mean

@@ -45,6 +45,7 @@ void ws_params_default(ws_params_t *params)
     params->swing_vertical_fraction = WALK_SWING_VERTICAL_FRACTION;
     params->turn_sweep_margin_mm = WALK_TURN_SWEEP_MARGIN_MM;
     params->swing_lift_exponent = WALK_SWING_LIFT_EXPONENT;
+    params->turn_scale = WALK_TURN_SCALE;
 }
 
 static void copy_feet(float dst[4][3], const float src[4][3])
@@ -472,6 +473,7 @@ ws_status_t ws_add_turn(walkscript_t *ws, float angle_rad)
     if (fabsf(angle_rad) < 1e-12f) {
         return WS_OK;
     }
+    angle_rad *= ws->params.turn_scale; /* gait.py WalkScript.add_turn */
     const int n = cycle_count(fabsf(angle_rad) / ws->params.max_turn_at_once_rad);
     /* A sweep turn is planned half a cycle at a time. */
     const int expansions = ws->params.turn_sweep_margin_mm > 0.0f ? 2 * n : n;
