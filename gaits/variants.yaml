@@ -54,3 +54,14 @@ variants:
     params: {turn_sweep_margin_mm: 25.0, max_turn_at_once_deg: 20.0, body_shift_mm: 15.0, leg_x_pos_mm: 85.0,
              leg_z_retracted_mm: 60.0, belly_y_mm: 48.0, sag_compensation: 1.17, speed_steps_per_s: 0.668,
              leg_lift_mm: 19.0, swing_vertical_fraction: 0.15}
+  sweep_steep:
+    description: >-
+      sweep_turn with steps that leave and meet the floor more steeply (swing_lift_exponent 4: the foot
+      rises (1 - |2s - 1|^4) x leg_lift_mm at progress s instead of the parabola), so a loaded foot grazes
+      the floor for fewer ticks while its load moves onto the other legs, where most of the sweep's slip
+      was (found on 60 deg turns of servo-error scenarios 1-4, 6 and 7), and turns planned 1.4 % short
+      (turn_scale 0.986), because its steps' slip over-turned the nominal robot by 5.0 deg in 360
+    params: {turn_sweep_margin_mm: 25.0, max_turn_at_once_deg: 20.0, body_shift_mm: 15.0, leg_x_pos_mm: 85.0,
+             leg_z_retracted_mm: 60.0, belly_y_mm: 48.0, sag_compensation: 1.17, speed_steps_per_s: 0.668,
+             leg_lift_mm: 19.0, swing_vertical_fraction: 0.15, swing_lift_exponent: 4.0,
+             turn_scale: 0.986}
