@@ -238,7 +238,8 @@ def commands_digest(robot_file, params, gait: str, amount: float, controller: st
     """A hex digest of everything the episode of this command will command and plan (servo commands,
     foot targets, stance, steps, home pose), so a batch notices when a code change alters a plan.
     Floats are digested to 1e-6 rad or mm (:data:`DIGEST_DECIMALS`), so the same plan digests the
-    same on every processor. A plan that raises digests to its error, which the episode will then record as its failure."""
+    same on every processor. A plan that raises digests to its error, which the episode will then
+    record as its failure."""
     h = hashlib.sha256()
     try:
         robot = default_robot() if robot_file is None else load_robot(robot_file)

@@ -202,8 +202,8 @@ def test_vertical_step_ends_tick_by_tick(command):
 
 @pytest.mark.parametrize("command", [("add_turn", -0.7), ("add_walk_straight", 0.5)])
 def test_lift_exponent_tick_by_tick(command):
-    """swing_lift_exponent: the firmware's powf rise is the Python plan's (a non-integer exponent, with
-    vertical step ends)."""
+    """swing_lift_exponent: the firmware's rise, expf(n logf |u|), is the Python plan's |u| ** n (a
+    non-integer exponent, with vertical step ends)."""
     ticks, worst = _compare(_params(swing_lift_exponent=3.7, swing_vertical_fraction=0.15), [command])
     assert worst < TOL_RAD
 

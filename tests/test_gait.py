@@ -463,7 +463,8 @@ def test_vertical_step_ends(fraction, angle_deg, straight):
 
 
 @settings(max_examples=25, deadline=None)
-@given(exponent=st.floats(1.0, 8.0), fraction=st.sampled_from([0.0, 0.15]), angle_deg=st.floats(-60.0, 60.0).filter(lambda a: abs(a) > 1.0))
+@given(exponent=st.floats(1.0, 8.0), fraction=st.sampled_from([0.0, 0.15]),
+       angle_deg=st.floats(-60.0, 60.0).filter(lambda a: abs(a) > 1.0))
 def test_lift_exponent(exponent, fraction, angle_deg):
     """swing_lift_exponent n: a stepping foot stands (1 - |2s - 1|^n) x leg_lift_mm above its straight
     path at progress s, and its way along the floor is the one the thesis' parabola would take. So a
@@ -484,7 +485,8 @@ def test_lift_exponent(exponent, fraction, angle_deg):
         s = ws.time_s * p.speed_steps_per_s
         p0, p1 = ws._start_feet[a.who], np.asarray(a.target)
         lift = (1.0 - abs(2.0 * s - 1.0) ** exponent) * p.leg_lift_mm
-        assert ws.feet_mm[a.who][1] == pytest.approx(p0[1] + (p1[1] - p0[1]) * min(max((s - fraction) / (1.0 - 2.0 * fraction), 0.0), 1.0) + lift, abs=1e-9)
+        along = min(max((s - fraction) / (1.0 - 2.0 * fraction), 0.0), 1.0)
+        assert ws.feet_mm[a.who][1] == pytest.approx(p0[1] + (p1[1] - p0[1]) * along + lift, abs=1e-9)
         np.testing.assert_allclose(ws.feet_mm[a.who][[0, 2]], ref.feet_mm[a.who][[0, 2]], atol=1e-9)
         steps += 1
     assert steps > 0
@@ -501,8 +503,14 @@ def test_lift_exponent_is_steeper_off_the_floor():
             ws.update(0.02)
         return ws.feet_mm[ws.action.who][1] + GaitParams().belly_y_mm
     assert first_lift_mm(4.0) == pytest.approx(2.0 * first_lift_mm(2.0), rel=0.02)
-    a, b = g.plan_command(GaitParams(swing_lift_exponent=2.0), "turn", 90.0), g.plan_command(GaitParams(), "turn", 90.0)
-    assert np.array_equal(a[0], b[0])
+    ws = WalkScript(GaitParams(speed_steps_per_s=5.0))
+    ws.add_turn(math.radians(45.0))
+    while not ws.idle:
+        ws.update(0.02)
+        if ws.action.who != BODY and not ws._action_done:
+            s = ws.time_s * ws.params.speed_steps_per_s
+            parabola = ws._start_feet[ws.action.who][1] + (1.0 - (2.0 * s - 1.0) ** 2) * ws.params.leg_lift_mm
+            assert ws.feet_mm[ws.action.who][1] == parabola  # exactly, not approximately
     assert "swing_lift_exponent" not in GaitParams().to_dict()
     with pytest.raises(InputError, match="swing_lift_exponent"):
         g.params_from_mapping({"swing_lift_exponent": 0.5}, "gaits/x.yaml", base=load_gait_params())
