@@ -109,6 +109,7 @@ def _f32(x):
 @settings(max_examples=300, deadline=None)
 @given(leg=st.integers(0, 3), q=st.lists(st.floats(-1.5, 1.5), min_size=3, max_size=3))
 @example(leg=0, q=[0.0, 0.0, -0.78515625])  # found by hypothesis: the knee 0.04 deg from straight
+@example(leg=0, q=[0.0, 0.75, -0.78515625])  # found by hypothesis: straight; Python 1e-6 mm out of reach, C in
 def test_c_ik_matches_python_over_the_workspace(leg, q):
     """C IK agrees with the Python reference wherever the valid flags are not on a knife edge; with the
     knee nearly straight the angles are ill-conditioned, and only the feet they reach must agree."""
@@ -125,10 +126,14 @@ def test_c_ik_matches_python_over_the_workspace(leg, q):
                 np.testing.assert_allclose(theta_c[k], theta_py[k], atol=1e-4, rtol=0)
             np.testing.assert_allclose(kin_forward(leg, theta_c[k]), target, atol=1e-3, rtol=0)
         elif valid_py[k] != valid_c[k]:
-            # Only allowed right at a servo limit, where float32 and float64 may round apart.
+            # Only allowed right at a servo limit or at full stretch (the knee straight, where the float32
+            # target is 1e-6 mm either side of the reach), where float32 and float64 may round apart.
             th = theta_py[k] if valid_py[k] else theta_c[k]
             qk = kinematics.servo_from_joint(g, th)
-            assert np.min(np.minimum(qk - g.lower_arr, g.upper_arr - qk)) < 1e-4
+            at_limit = np.min(np.minimum(qk - g.lower_arr, g.upper_arr - qk)) < 1e-4
+            assert at_limit or abs(math.sin(th[2])) < 1e-3
+            if valid_c[k]:
+                np.testing.assert_allclose(kin_forward(leg, theta_c[k]), target, atol=1e-3, rtol=0)
 
 
 def test_c_ik_never_returns_nan_for_unreachable():
