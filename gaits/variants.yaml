@@ -2,6 +2,7 @@
 # `quadsim run/report --variant NAME` picks one; `quadsim compare gaits/variants.yaml` ranks them all.
 # A variants file for `quadsim compare` has this shape and may also `include:` registered variants
 # by name and define `grids:` (see quadsim/batch.py).
+# A variant may start from one registered above it (`base: NAME`) and give only what it changes.
 variants:
   thesis:
     description: the thesis' WalkScript as written (no body shift, 45 deg per turn cycle, RB RF LF LB)
@@ -61,7 +62,5 @@ variants:
       the floor for fewer ticks while its load moves onto the other legs, where most of the sweep's slip
       was (found on 60 deg turns of servo-error scenarios 1-4, 6 and 7), and turns planned 1.4 % short
       (turn_scale 0.986), because its steps' slip over-turned the nominal robot by 5.0 deg in 360
-    params: {turn_sweep_margin_mm: 25.0, max_turn_at_once_deg: 20.0, body_shift_mm: 15.0, leg_x_pos_mm: 85.0,
-             leg_z_retracted_mm: 60.0, belly_y_mm: 48.0, sag_compensation: 1.17, speed_steps_per_s: 0.668,
-             leg_lift_mm: 19.0, swing_vertical_fraction: 0.15, swing_lift_exponent: 4.0,
-             turn_scale: 0.986}
+    base: sweep_turn
+    params: {swing_lift_exponent: 4.0, turn_scale: 0.986}

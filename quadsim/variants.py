@@ -32,7 +32,9 @@ def load_variants(path: str | Path = VARIANTS_FILE) -> dict[str, dict]:
     """Variant name -> {"description": str, "params": {overrides}} from a variants YAML file.
 
     A variant gives ``params`` (overrides over gaits/default.yaml) or ``params_from`` (a complete gait
-    file, e.g. a tuned.yaml, repo-relative), so a tuned gait is registered without copying it.
+    file, e.g. a tuned.yaml, repo-relative), so a tuned gait is registered without copying it; ``base``
+    (a variant registered above it in the file) starts its ``params`` from that variant's, so a variant
+    of a variant names only what it changes.
     """
     path = Path(path)
     data = read_yaml(path)
@@ -43,14 +45,19 @@ def load_variants(path: str | Path = VARIANTS_FILE) -> dict[str, dict]:
     for name, spec in data["variants"].items():
         if not isinstance(spec, dict):
             raise InputError(str(path), f"variants.{name}", "must be a mapping")
-        bad = set(spec) - {"description", "params", "params_from"}
+        bad = set(spec) - {"description", "base", "params", "params_from"}
         if bad:
             raise InputError(str(path), f"variants.{name}.{sorted(bad)[0]}",
-                             "unknown key; expected description, params or params_from")
+                             "unknown key; expected description, base, params or params_from")
         if "params_from" in spec:
             params = params_from_file(spec["params_from"], str(path), f"variants.{name}.params_from")
         else:
             params = spec.get("params", {}) or {}
+        if "base" in spec:
+            if spec["base"] not in out:
+                raise InputError(str(path), f"variants.{name}.base",
+                                 f"unknown variant {spec['base']!r}; registered above it: {sorted(out)}")
+            params = {**out[spec["base"]]["params"], **params}
         params_from_mapping(params, str(path), base=base, prefix=f"variants.{name}.params.")
         out[str(name)] = {"description": str(spec.get("description", "")), "params": dict(params)}
     return out

@@ -38,7 +38,20 @@ def test_params_from_a_gait_file(tmp_path):
     assert load_variants(f)["mine"]["params"] == GaitParams().to_dict()
 
 
+def test_base_starts_from_a_registered_variant(tmp_path):
+    f = _registry(tmp_path, {"a": {"params": {"leg_lift_mm": 12.0, "body_shift_mm": 5.0}},
+                             "b": {"base": "a", "params": {"body_shift_mm": 7.0}}})
+    assert load_variants(f)["b"]["params"] == {"leg_lift_mm": 12.0, "body_shift_mm": 7.0}
+
+
+def test_registered_sweep_steep_is_sweep_turn_plus_its_two_keys():
+    reg = load_variants()
+    assert reg["sweep_steep"]["params"] == {**reg["sweep_turn"]["params"], "swing_lift_exponent": 4.0,
+                                            "turn_scale": 0.986}
+
+
 @pytest.mark.parametrize("spec,field,problem", [
+    ({"base": "nope"}, "variants.x.base", "unknown variant 'nope'"),
     ({"params_from": "gaits/nope.yaml"}, "variants.x.params_from", "no such gait file"),
     ({"parms": {}}, "variants.x.parms", "unknown key"),
     ({"params": {"leg_lift_mm": -1}}, "variants.x.params.leg_lift_mm", "outside its bounds"),
