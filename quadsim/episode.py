@@ -264,9 +264,7 @@ DIGEST_DECIMALS = 6
 def _digest_grid(a) -> np.ndarray:
     """``a`` as digested: floats rounded to DIGEST_DECIMALS (and -0.0 made 0.0), other types as they are."""
     a = np.ascontiguousarray(a)
-    if a.dtype.kind == "f":
-        a = np.ascontiguousarray(np.round(a, DIGEST_DECIMALS) + 0.0)
-    return a
+    return np.round(a, DIGEST_DECIMALS) + 0.0 if a.dtype.kind == "f" else a
 
 
 def urdf_text_for(robot_file) -> str | None:
