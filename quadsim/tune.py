@@ -16,8 +16,9 @@ import yaml
 
 from . import kinematics
 from .batch import Variant, make_tasks, report_command, run_task
+from .errors import InputError
 from .fileio import repo_relative, write_atomic
-from .gait import GaitParams, check_amount, load_gait_params, params_from_mapping, plan_command
+from .gait import PARAM_BOUNDS, GaitParams, check_amount, load_gait_params, params_from_mapping, plan_command
 from .robot import REPO_ROOT, default_robot
 from .scenarios import describe, describe_ranges, draw_scenarios, load_ranges
 from .variants import resolve_params, variant_label
@@ -59,13 +60,50 @@ def tune_thresholds():
     return load_thresholds(TURN_PASS_FILE)
 
 
-def params_from_vector(x, base: GaitParams) -> GaitParams:
-    """Candidate vector (SEARCH_BOUNDS order) -> GaitParams; the stance stays square."""
+def parse_search(specs, source: str = "--search") -> dict[str, tuple[float, float]]:
+    """``KEY=LO:HI`` strings -> a search box {key: (lo, hi)}, in the order given.
+
+    KEY is a numeric gait parameter (gait.PARAM_BOUNDS, YAML units), LO < HI inside its bounds; anything
+    else is an InputError naming ``source`` and the key."""
+    box: dict[str, tuple[float, float]] = {}
+    for spec in specs:
+        key, eq, rng = str(spec).partition("=")
+        key = key.strip()
+        if not eq:
+            raise InputError(source, str(spec), "expected KEY=LO:HI, e.g. swing_lift_exponent=2:6")
+        if key not in PARAM_BOUNDS:
+            raise InputError(source, key, "not a numeric gait parameter; one of " + ", ".join(PARAM_BOUNDS))
+        if key in box:
+            raise InputError(source, key, "given twice")
+        lo_s, colon, hi_s = rng.partition(":")
+        try:
+            lo, hi = float(lo_s), float(hi_s)
+        except ValueError:
+            lo = hi = math.nan
+        if not colon or not (math.isfinite(lo) and math.isfinite(hi)):
+            raise InputError(source, key, f"expected LO:HI (two numbers), got {rng!r}")
+        blo, bhi = PARAM_BOUNDS[key]
+        if not lo < hi:
+            raise InputError(source, key, f"LO must be below HI, got {lo:g}:{hi:g}")
+        if lo < blo or hi > bhi:
+            raise InputError(source, key, f"{lo:g}:{hi:g} leaves the parameter's bounds [{blo:g}, {bhi:g}]")
+        box[key] = (lo, hi)
+    if not box:
+        raise InputError(source, "KEY=LO:HI", "give at least one parameter to search")
+    return box
+
+
+def params_from_vector(x, base: GaitParams, search: dict | None = None) -> GaitParams:
+    """Candidate vector (in the order of ``search``, default SEARCH_BOUNDS) -> GaitParams.
+
+    When the search moves leg_x_pos_mm but not leg_z_retracted_mm, the stance stays square
+    (leg_z_retracted = leg_x_pos - leg_stretch_half), as the thesis' turn has."""
+    search = SEARCH_BOUNDS if search is None else search
     d = base.to_dict()
-    for (k, _), v in zip(SEARCH_BOUNDS.items(), x):
+    for k, v in zip(search, x):
         d[k] = round(float(v), 3)
-    # A square stance (leg_x_pos = leg_z_retracted + leg_stretch_half), as the thesis' turn has.
-    d["leg_z_retracted_mm"] = round(d["leg_x_pos_mm"] - d["leg_stretch_half_mm"], 3)
+    if "leg_x_pos_mm" in search and "leg_z_retracted_mm" not in search:
+        d["leg_z_retracted_mm"] = round(d["leg_x_pos_mm"] - d["leg_stretch_half_mm"], 3)
     return params_from_mapping(d, "quadsim.tune")
 
 
@@ -111,55 +149,64 @@ def evaluate(params: GaitParams, scenarios: list[dict], gait: str, amount: float
 class _Objective:
     """Picklable objective for differential evolution's parallel map."""
 
-    def __init__(self, base, scenarios, gait, amount, seed, physics_hz):
-        self.args = (base, scenarios, gait, amount, seed, physics_hz)
+    def __init__(self, base, search, scenarios, gait, amount, seed, physics_hz):
+        self.args = (base, search, scenarios, gait, amount, seed, physics_hz)
 
     def __call__(self, x):
-        base, scenarios, gait, amount, seed, physics_hz = self.args
-        return evaluate(params_from_vector(x, base), scenarios, gait, amount, seed, physics_hz)["score"]
+        base, search, scenarios, gait, amount, seed, physics_hz = self.args
+        return evaluate(params_from_vector(x, base, search), scenarios, gait, amount, seed, physics_hz)["score"]
 
 
-def search_plan(budget: int) -> tuple[int, int, int]:
-    """How a ``--budget`` of candidates is spent: (population per searched parameter, generations
-    after the first, candidates simulated). Differential evolution needs at least 2 individuals per
-    parameter, so a budget below 2 x len(SEARCH_BOUNDS) still simulates that many; above it, whole
-    generations up to the budget."""
-    dims = len(SEARCH_BOUNDS)
-    pop = max(2, math.ceil(max(budget // 3, dims) / dims))  # individuals = pop * dims
-    maxiter = max(0, budget // (pop * dims) - 1)
-    return pop, maxiter, (maxiter + 1) * pop * dims
+def generation_size(pop: int, dims: int) -> int:
+    """Candidates per generation of scipy's differential evolution: ``pop`` per parameter, at least 5."""
+    return max(5, pop * dims)
 
 
-def budget_notice(budget: int) -> str | None:
+def search_plan(budget: int, dims: int = len(SEARCH_BOUNDS)) -> tuple[int, int, int]:
+    """How a ``--budget`` of candidates is spent over ``dims`` searched parameters: (population per
+    parameter, generations after the first, candidates simulated). Differential evolution's smallest
+    generation is 2 individuals per parameter and never fewer than 5, so a smaller budget still
+    simulates that many; above it, whole generations up to the budget."""
+    pop = max(2, math.ceil(max(budget // 3, dims) / dims))
+    gen = generation_size(pop, dims)
+    maxiter = max(0, budget // gen - 1)
+    return pop, maxiter, (maxiter + 1) * gen
+
+
+def budget_notice(budget: int, dims: int = len(SEARCH_BOUNDS)) -> str | None:
     """What a ``--budget`` will cost when it is not the budget itself (None when it is), said up front."""
-    pop, generations, candidates = search_plan(budget)
+    pop, generations, candidates = search_plan(budget, dims)
     if candidates == budget:
         return None
-    why = "differential evolution needs at least 2 per parameter" if candidates > budget else "whole generations only"
-    return (f"--budget {budget} runs {candidates} candidates ({generations + 1} generation(s) of {pop} per parameter "
-            f"x {len(SEARCH_BOUNDS)} parameters; {why})")
+    why = ("differential evolution needs at least 2 per parameter and 5 in all" if candidates > budget
+           else "whole generations only")
+    return (f"--budget {budget} runs {candidates} candidates ({generations + 1} generation(s) of "
+            f"{generation_size(pop, dims)} over {dims} parameter(s); {why})")
 
 
 def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budget: int = 60, scenarios: int = 3,
          seed: int = 0, workers: int = 2, physics_hz=None, params_file=None, progress: bool = True,
-         ranges_file=None, variant: str = "thesis") -> dict:
+         ranges_file=None, variant: str = "thesis", search: dict | None = None) -> dict:
     """Search, then write ``tuned.yaml`` and ``report.md`` to ``out_dir``; returns the tuned record.
     ``ranges_file``: scenario ranges (see :func:`quadsim.scenarios.load_ranges`), None for issue 5's.
-    The search starts from ``variant`` over ``params_file`` (default: thesis over gaits/default.yaml)."""
+    The search starts from ``variant`` over ``params_file`` (default: thesis over gaits/default.yaml)
+    and moves the parameters of ``search`` ({key: (lo, hi)}, see :func:`parse_search`; default
+    SEARCH_BOUNDS) inside their boxes."""
     from scipy.optimize import differential_evolution
 
     amount = check_amount(gait, amount)
     base = resolve_params(variant, params_file)
     ranges = load_ranges(ranges_file)
     scns = draw_scenarios(scenarios, seed, ranges)
-    keys = list(SEARCH_BOUNDS)
-    bounds = [SEARCH_BOUNDS[k] for k in keys]
-    pop, maxiter, candidates = search_plan(budget)
+    search = dict(SEARCH_BOUNDS if search is None else search)
+    keys = list(search)
+    bounds = [search[k] for k in keys]
+    pop, maxiter, candidates = search_plan(budget, len(keys))
     # The thesis fails, so a search from it starts at SEARCH_START; any other start is its own values.
     own = base.to_dict()
-    start = SEARCH_START if variant == "thesis" and params_file is None else {k: own[k] for k in keys}
+    start = {**own, **SEARCH_START} if variant == "thesis" and params_file is None else own
     x0 = [min(max(float(start[k]), lo), hi) for k, (lo, hi) in zip(keys, bounds)]
-    objective = _Objective(base, scns, gait, amount, seed, physics_hz)
+    objective = _Objective(base, search, scns, gait, amount, seed, physics_hz)
     pool = None
     if workers > 1:
         import multiprocessing as mp
@@ -189,7 +236,7 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
         if pool is not None:
             pool.close()
             pool.join()
-    tuned = params_from_vector(res.x, base)
+    tuned = params_from_vector(res.x, base, search)
     thesis = base
     after = evaluate(tuned, scns, gait, amount, seed, physics_hz)
     before = evaluate(thesis, scns, gait, amount, seed, physics_hz)
@@ -207,7 +254,7 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
         **({"start_params_file": repo_relative(params_file)} if params_file is not None else {}),
         **({"physics_hz": physics_hz} if physics_hz is not None else {}),
         "thresholds": tune_thresholds().as_dict(),
-        "bounds": {k: list(v) for k, v in SEARCH_BOUNDS.items()},
+        "bounds": {k: list(v) for k, v in search.items()},
         "score": round(float(after["score"]), 4),
         "params": tuned.to_dict(),
         "before_params": thesis.to_dict(),

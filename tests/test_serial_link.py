@@ -280,7 +280,8 @@ def fake_robot():
 def test_client_errors(fake_robot, reply, error):
     path, script = fake_robot
     script.append(reply)
-    with Client(path, timeout_s=0.2) as c, pytest.raises(error):
+    # Only silence needs the short timeout; a reply gets time to arrive on a loaded machine.
+    with Client(path, timeout_s=0.2 if error is NoReply else 2.0) as c, pytest.raises(error):
         c.get_joints()
 
 

@@ -126,24 +126,111 @@ def test_rerun_commands_carry_the_start_and_the_physics_rate_of_the_record():
     assert plain.startswith("quadsim report turn --variant thesis --scenario K --amount 90 --seed 0 ")
 
 
-def test_search_plan_spends_whole_generations_and_never_less_than_the_smallest_population():
-    dims = len(SEARCH_BOUNDS)
-    for budget in (1, 6, 2 * dims - 1, 2 * dims, 28, 60, 61, 200, 1000):
-        pop, generations, candidates = search_plan(budget)
+@pytest.mark.parametrize("dims", [1, 2, 3, len(SEARCH_BOUNDS)])
+def test_search_plan_spends_whole_generations_and_never_less_than_the_smallest_population(dims):
+    smallest = max(5, 2 * dims)  # scipy: popsize per parameter, never fewer than 5 in all
+    for budget in (1, 2, 6, 2 * dims - 1, 2 * dims, 28, 60, 61, 200, 1000):
+        pop, generations, candidates = search_plan(budget, dims)
+        gen = max(5, pop * dims)
         assert pop >= 2 and generations >= 0
-        assert candidates == (generations + 1) * pop * dims
-        assert candidates == max(candidates, 2 * dims)
-        if budget >= 2 * dims:
+        assert candidates == (generations + 1) * gen
+        assert candidates >= smallest
+        if budget >= smallest:
             assert candidates <= budget  # whole generations, never over the budget
-            assert candidates > budget - pop * dims  # and no whole generation left unspent
+            assert candidates > budget - gen  # and no whole generation left unspent
+
+
+def test_the_plan_is_what_scipy_runs():
+    from scipy.optimize import differential_evolution
+
+    for dims, budget in ((1, 2), (1, 12), (2, 7), (3, 20)):
+        pop, maxiter, candidates = search_plan(budget, dims)
+        calls = []
+        differential_evolution(lambda x: calls.append(1) or float(sum(x * x)), [(-1.0, 1.0)] * dims, seed=0,
+                               popsize=pop, maxiter=maxiter, polish=False, init="latinhypercube",
+                               updating="deferred", tol=0.0)
+        assert len(calls) == candidates, (dims, budget)
 
 
 def test_budget_notice_says_what_a_budget_costs_only_when_it_is_not_the_budget():
     dims = len(SEARCH_BOUNDS)
-    assert budget_notice(1) == (f"--budget 1 runs {2 * dims} candidates (1 generation(s) of 2 per parameter x {dims} "
-                                "parameters; differential evolution needs at least 2 per parameter)")
+    assert budget_notice(1) == (f"--budget 1 runs {2 * dims} candidates (1 generation(s) of {2 * dims} over {dims} "
+                                "parameter(s); differential evolution needs at least 2 per parameter and 5 in all)")
+    assert budget_notice(2, 1).startswith("--budget 2 runs 5 candidates (1 generation(s) of 5 over 1 parameter(s)")
     exact = search_plan(60)[2]
     assert budget_notice(exact) is None
     over = budget_notice(exact + 1)
     assert over.startswith(f"--budget {exact + 1} runs {search_plan(exact + 1)[2]} candidates")
     assert over.endswith("whole generations only)")
+
+
+def test_a_search_box_of_other_parameters_moves_only_those_and_keeps_the_variants_others(monkeypatch, tmp_path):
+    import scipy.optimize
+
+    from quadsim import tune as tune_mod
+    from quadsim.variants import resolve_params
+
+    box = tune_mod.parse_search(["swing_lift_exponent=2:6", "turn_scale=0.95:1.02"])
+    assert box == {"swing_lift_exponent": (2.0, 6.0), "turn_scale": (0.95, 1.02)}
+    seen = {}
+
+    class Result:
+        pass
+
+    def fake_search(objective, bounds, x0=None, **kw):
+        seen["bounds"], seen["x0"] = bounds, list(x0)
+        res = Result()
+        res.x = [5.5, 0.96]  # what the search "found"
+        return res
+
+    monkeypatch.setattr(scipy.optimize, "differential_evolution", fake_search)
+    rec = tune_mod.tune(tmp_path, amount=5.0, budget=1, scenarios=1, workers=1, progress=False,
+                        variant="sweep_steep", search=box)
+    start = resolve_params("sweep_steep").to_dict()
+    assert seen["bounds"] == [(2.0, 6.0), (0.95, 1.02)]
+    assert seen["x0"] == [start["swing_lift_exponent"], start["turn_scale"]]  # from the variant's own values
+    assert rec["bounds"] == {"swing_lift_exponent": [2.0, 6.0], "turn_scale": [0.95, 1.02]}
+    assert rec["params"] == {**start, "swing_lift_exponent": 5.5, "turn_scale": 0.96}  # nothing else moved
+    assert rec["evaluations"] == 0 and "over 2 parameters" in (tmp_path / "report.md").read_text()
+    assert load_gait_params(tmp_path / "tuned.yaml").to_dict() == rec["params"]
+
+
+def test_the_square_stance_follows_leg_x_pos_only_when_leg_z_retracted_is_not_searched():
+    base = GaitParams(leg_x_pos_mm=85.0, leg_z_retracted_mm=50.0, leg_stretch_half_mm=25.0)  # not square
+    p = params_from_vector([80.0], base, {"leg_x_pos_mm": (70.0, 90.0)})
+    assert (p.leg_x_pos_mm, p.leg_z_retracted_mm) == (80.0, 55.0)
+    p = params_from_vector([80.0, 40.0], base, {"leg_x_pos_mm": (70.0, 90.0), "leg_z_retracted_mm": (30.0, 60.0)})
+    assert (p.leg_x_pos_mm, p.leg_z_retracted_mm) == (80.0, 40.0)
+    p = params_from_vector([3.0], base, {"swing_lift_exponent": (1.0, 8.0)})
+    assert (p.leg_x_pos_mm, p.leg_z_retracted_mm, p.swing_lift_exponent) == (85.0, 50.0, 3.0)
+
+
+@pytest.mark.parametrize("spec, says", [
+    ("swing_lift_exponent=2:9", "swing_lift_exponent: 2:9 leaves the parameter's bounds [1, 8]"),
+    ("turn_wave=0:1", "turn_wave: not a numeric gait parameter"),
+    ("turn_scale=1.1:1.0", "turn_scale: LO must be below HI"),
+    ("turn_scale", "turn_scale: expected KEY=LO:HI"),
+    ("turn_scale=0.9", "turn_scale: expected LO:HI (two numbers)"),
+    ("turn_scale=nan:1", "turn_scale: expected LO:HI (two numbers)"),
+    ("leg_lift_mm=5:8", "leg_lift_mm: given twice"),
+])
+def test_a_bad_search_box_is_refused_in_one_line_before_anything_runs(cli, tmp_path, spec, says):
+    r = cli("tune", "turn", "--out", tmp_path / "t", "--search", spec, "--search", "leg_lift_mm=10:20")
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"quadsim: error: --search: {says}"), r.stderr
+    assert not (tmp_path / "t").exists()
+
+
+def test_a_search_box_from_the_command_line_is_searched_and_recorded(cli, tmp_path):
+    out = tmp_path / "t"
+    r = cli("tune", "turn", "--out", out, "--variant", "sweep_steep", "--search", "turn_scale=0.95:1.0",
+            "--budget", 5, "--scenarios", 1, "--amount", 15, "--workers", 1, "--no-progress")
+    assert r.returncode == 0, r.stderr
+    assert "--budget" not in r.stderr  # 5 candidates: differential evolution's smallest generation
+    rec = yaml.safe_load((out / "tuned.yaml").read_text())
+    assert rec["bounds"] == {"turn_scale": [0.95, 1.0]} and rec["evaluations"] == 5
+    assert rec["start_variant"] == "sweep_steep" and 0.95 <= rec["params"]["turn_scale"] <= 1.0
+    assert {k: v for k, v in rec["params"].items() if k != "turn_scale"} == \
+        {k: v for k, v in rec["before_params"].items() if k != "turn_scale"}
+    assert cli("tune", "turn", "--out", out, "--check").returncode == 0

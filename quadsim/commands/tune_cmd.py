@@ -19,6 +19,10 @@ def register(sub) -> None:
     p.add_argument("--variant", default="thesis",
                    help="start from this registered variant (gaits/variants.yaml) over the base, e.g. wave_turn; "
                         "the parameters searched replace its values, the others (turn_wave, ...) stay")
+    p.add_argument("--search", metavar="KEY=LO:HI", action="append", default=None,
+                   help="search this gait parameter between LO and HI (YAML units); repeat for more. Replaces the "
+                        "default box (body_shift_mm, max_turn_at_once_deg, belly_y_mm, leg_lift_mm, leg_x_pos_mm, "
+                        "speed_steps_per_s, sag_compensation); the others keep the --variant's values")
     p.add_argument("--physics-hz", type=float, default=None)
     p.add_argument("--scenario-ranges", metavar="FILE", default=None,
                    help="YAML of factor: [low, high] for the scenario draw (default: issue 5's ranges)")
@@ -31,7 +35,7 @@ def register(sub) -> None:
 def run(args) -> int:
     import sys
 
-    from ..tune import budget_notice, stale_tuned_files, tune
+    from ..tune import SEARCH_BOUNDS, budget_notice, parse_search, stale_tuned_files, tune
 
     if args.check:
         stale = stale_tuned_files(args.out)
@@ -49,13 +53,14 @@ def run(args) -> int:
 
     load_ranges(args.scenario_ranges)  # refuse a bad file before the search starts
     resolve_params(args.variant, args.params)  # and a bad starting gait
+    search = parse_search(args.search) if args.search is not None else dict(SEARCH_BOUNDS)
     amount = args.amount if args.amount is not None else (360.0 if args.gait == "turn" else 1.0)
-    notice = budget_notice(args.budget)
+    notice = budget_notice(args.budget, len(search))
     if notice:
         print(f"tune: {notice}", file=sys.stderr)
     rec = tune(args.out, gait=args.gait, amount=amount, budget=args.budget, scenarios=args.scenarios, seed=args.seed,
                workers=args.workers, physics_hz=args.physics_hz, params_file=args.params, variant=args.variant,
-               progress=not args.no_progress, ranges_file=args.scenario_ranges)
+               progress=not args.no_progress, ranges_file=args.scenario_ranges, search=search)
     b, a = rec["before"], rec["after"]
     print(f"{b['label']}: passes {b['passed']}/{rec['scenarios']} scenarios, score {b['score']:.3f}")
     print(f"tuned:  passes {a['passed']}/{rec['scenarios']} scenarios, score {a['score']:.3f}")
