@@ -1,4 +1,4 @@
 # Variants of the committed robustness study (`quadsim robustness`, results/robustness-turn/): the
-# tuned turn, the rotation-wave turn (as it was, and with vertical step ends), and the classic creep
-# fix for contrast. Registered variants, by name.
-include: [tuned, wave_turn, wave_lift, body_shift]
+# tuned turn, the rotation-wave turn (as it was, and with vertical step ends), the steep-stepping sweep
+# turn, and the classic creep fix for contrast. Registered variants, by name.
+include: [tuned, wave_turn, wave_lift, sweep_steep, body_shift]
