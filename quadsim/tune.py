@@ -230,16 +230,20 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
     try:
         res = differential_evolution(objective, bounds, seed=seed, popsize=pop, maxiter=maxiter, polish=False,
                                      init="latinhypercube", x0=x0, updating="deferred", workers=mapper, tol=0.0)
+        if bar is not None:
+            bar.close()
+            bar = None
+        tuned = params_from_vector(res.x, base, search)
+        thesis = base
+        # The tuned gait and its start, side by side on the pool: the same figures as one after the other.
+        jobs = [(g, scns, gait, amount, seed, physics_hz) for g in (tuned, thesis)]
+        after, before = pool.starmap(evaluate, jobs) if pool is not None else [evaluate(*j) for j in jobs]
     finally:
         if bar is not None:
             bar.close()
         if pool is not None:
             pool.close()
             pool.join()
-    tuned = params_from_vector(res.x, base, search)
-    thesis = base
-    after = evaluate(tuned, scns, gait, amount, seed, physics_hz)
-    before = evaluate(thesis, scns, gait, amount, seed, physics_hz)
     record = {
         "generator": GENERATOR,
         "gait": gait,
