@@ -220,11 +220,13 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
         bar = tqdm(total=candidates, unit="candidate", desc="tune", dynamic_ncols=True)
 
     def mapper(f, xs):
-        xs = list(xs)
-        out = pool.map(f, xs) if pool is not None else [f(x) for x in xs]
-        evals["n"] += len(xs)
-        if bar is not None:
-            bar.update(len(xs))
+        out = []
+        # In order, one candidate at a time, so the bar moves within a generation too.
+        for score in (pool.imap(f, list(xs)) if pool is not None else map(f, xs)):
+            out.append(score)
+            evals["n"] += 1
+            if bar is not None:
+                bar.update(1)
         return out
 
     try:
