@@ -18,7 +18,8 @@ from . import kinematics
 from .batch import Variant, make_tasks, report_command, run_task
 from .errors import InputError
 from .fileio import repo_relative, write_atomic
-from .gait import PARAM_BOUNDS, GaitParams, check_amount, load_gait_params, params_from_mapping, plan_command
+from .gait import (OPTIONAL_PARAMS, PARAM_BOUNDS, GaitParams, check_amount, load_gait_params, params_from_mapping,
+                   plan_command)
 from .robot import REPO_ROOT, default_robot
 from .scenarios import describe, describe_ranges, draw_scenarios, load_ranges
 from .variants import resolve_params, variant_label
@@ -105,6 +106,20 @@ def params_from_vector(x, base: GaitParams, search: dict | None = None) -> GaitP
     if "leg_x_pos_mm" in search and "leg_z_retracted_mm" not in search:
         d["leg_z_retracted_mm"] = round(d["leg_x_pos_mm"] - d["leg_stretch_half_mm"], 3)
     return params_from_mapping(d, "quadsim.tune")
+
+
+def inert_search_keys(base: GaitParams, search: dict, gait: str, amount: float) -> list[str]:
+    """Keys of ``search`` whose box does not change what ``base`` commands for this gait and amount
+    (its plan digest at LO equals the one at HI): a parameter of another kind of gait, searched for nothing."""
+    from .episode import commands_digest
+
+    inert = []
+    for k, (lo, hi) in search.items():
+        one = {k: (lo, hi)}
+        ends = {commands_digest(None, params_from_vector([v], base, one), gait, amount) for v in (lo, hi)}
+        if len(ends) == 1:
+            inert.append(k)
+    return inert
 
 
 def unreachable_ticks(params: GaitParams, gait: str, amount: float, robot=None) -> int:
@@ -203,7 +218,7 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
     bounds = [search[k] for k in keys]
     pop, maxiter, candidates = search_plan(budget, len(keys))
     # The thesis fails, so a search from it starts at SEARCH_START; any other start is its own values.
-    own = base.to_dict()
+    own = {**OPTIONAL_PARAMS, **base.to_dict()}  # to_dict leaves out optional parameters at their defaults
     start = {**own, **SEARCH_START} if variant == "thesis" and params_file is None else own
     x0 = [min(max(float(start[k]), lo), hi) for k, (lo, hi) in zip(keys, bounds)]
     objective = _Objective(base, search, scns, gait, amount, seed, physics_hz)

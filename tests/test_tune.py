@@ -234,3 +234,21 @@ def test_a_search_box_from_the_command_line_is_searched_and_recorded(cli, tmp_pa
     assert {k: v for k, v in rec["params"].items() if k != "turn_scale"} == \
         {k: v for k, v in rec["before_params"].items() if k != "turn_scale"}
     assert cli("tune", "turn", "--out", out, "--check").returncode == 0
+
+
+def test_a_searched_parameter_that_changes_nothing_is_named():
+    from quadsim.tune import inert_search_keys
+
+    box = {"turn_scale": (0.9, 1.1), "max_turn_at_once_deg": (20.0, 45.0), "leg_lift_mm": (10.0, 20.0)}
+    assert inert_search_keys(GaitParams(), box, "straight", 1.0) == ["turn_scale", "max_turn_at_once_deg"]
+    assert inert_search_keys(GaitParams(), box, "turn", 90.0) == []
+
+
+def test_the_command_line_warns_of_an_inert_search_and_searches_on(cli, tmp_path):
+    r = cli("tune", "straight", "--out", tmp_path / "t", "--search", "turn_scale=0.9:1.1", "--search",
+            "leg_lift_mm=19:20", "--budget", 5, "--scenarios", 1, "--amount", 0.05, "--no-progress")
+    assert r.returncode == 0, r.stderr
+    assert ("tune: --search turn_scale: 0.9 and 1.1 command the same straight for this gait "
+            "(a parameter of another kind of gait?); searched anyway") in r.stderr
+    assert "leg_lift_mm:" not in r.stderr
+    assert yaml.safe_load((tmp_path / "t" / "tuned.yaml").read_text())["evaluations"] == 5

@@ -35,7 +35,7 @@ def register(sub) -> None:
 def run(args) -> int:
     import sys
 
-    from ..tune import SEARCH_BOUNDS, budget_notice, parse_search, stale_tuned_files, tune
+    from ..tune import SEARCH_BOUNDS, budget_notice, inert_search_keys, parse_search, stale_tuned_files, tune
 
     if args.check:
         stale = stale_tuned_files(args.out)
@@ -55,6 +55,11 @@ def run(args) -> int:
     resolve_params(args.variant, args.params)  # and a bad starting gait
     search = parse_search(args.search) if args.search is not None else dict(SEARCH_BOUNDS)
     amount = args.amount if args.amount is not None else (360.0 if args.gait == "turn" else 1.0)
+    if args.search is not None:
+        for k in inert_search_keys(resolve_params(args.variant, args.params), search, args.gait, amount):
+            lo, hi = search[k]
+            print(f"tune: --search {k}: {lo:g} and {hi:g} command the same {args.gait} for this gait "
+                  "(a parameter of another kind of gait?); searched anyway", file=sys.stderr)
     notice = budget_notice(args.budget, len(search))
     if notice:
         print(f"tune: {notice}", file=sys.stderr)
