@@ -81,14 +81,15 @@ class GaitParams:
     # planned (the sweep turns over-turn on the nominal robot) is calibrated with it. 1: as commanded.
     turn_scale: float = 1.0
 
-    def to_dict(self) -> dict:
+    def to_dict(self, complete: bool = False) -> dict:
         """YAML-style dict (degrees for the turn, leg names for the order). An optional parameter at its
-        default is left out, so gait files and task hashes from before it existed stay as they were."""
+        default is left out, so gait files and task hashes from before it existed stay as they were;
+        ``complete`` keeps every parameter."""
         d = asdict(self)
         d["max_turn_at_once_deg"] = math.degrees(d.pop("max_turn_at_once_rad"))
         d["turn_leg_order"] = [LEG_NAMES[i] for i in self.turn_leg_order]
         for k, default in OPTIONAL_PARAMS.items():
-            if d[k] == default:
+            if not complete and d[k] == default:
                 del d[k]
         return d
 

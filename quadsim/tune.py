@@ -18,8 +18,7 @@ from . import kinematics
 from .batch import Variant, make_tasks, report_command, run_task
 from .errors import InputError
 from .fileio import repo_relative, write_atomic
-from .gait import (OPTIONAL_PARAMS, PARAM_BOUNDS, GaitParams, check_amount, load_gait_params, params_from_mapping,
-                   plan_command)
+from .gait import PARAM_BOUNDS, GaitParams, check_amount, load_gait_params, params_from_mapping, plan_command
 from .robot import REPO_ROOT, default_robot
 from .scenarios import describe, describe_ranges, draw_scenarios, load_ranges
 from .variants import resolve_params, variant_label
@@ -218,7 +217,7 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
     bounds = [search[k] for k in keys]
     pop, maxiter, candidates = search_plan(budget, len(keys))
     # The thesis fails, so a search from it starts at SEARCH_START; any other start is its own values.
-    own = {**OPTIONAL_PARAMS, **base.to_dict()}  # to_dict leaves out optional parameters at their defaults
+    own = base.to_dict(complete=True)
     start = {**own, **SEARCH_START} if variant == "thesis" and params_file is None else own
     x0 = [min(max(float(start[k]), lo), hi) for k, (lo, hi) in zip(keys, bounds)]
     objective = _Objective(base, search, scns, gait, amount, seed, physics_hz)
@@ -247,9 +246,6 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
     try:
         res = differential_evolution(objective, bounds, seed=seed, popsize=pop, maxiter=maxiter, polish=False,
                                      init="latinhypercube", x0=x0, updating="deferred", workers=mapper, tol=0.0)
-        if bar is not None:
-            bar.close()
-            bar = None
         tuned = params_from_vector(res.x, base, search)
         thesis = base
         # The tuned gait and its start, side by side on the pool: the same figures as one after the other.

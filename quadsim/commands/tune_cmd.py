@@ -52,11 +52,11 @@ def run(args) -> int:
     from ..variants import resolve_params
 
     load_ranges(args.scenario_ranges)  # refuse a bad file before the search starts
-    resolve_params(args.variant, args.params)  # and a bad starting gait
+    start = resolve_params(args.variant, args.params)  # and a bad starting gait
     search = parse_search(args.search) if args.search is not None else dict(SEARCH_BOUNDS)
     amount = args.amount if args.amount is not None else (360.0 if args.gait == "turn" else 1.0)
     if args.search is not None:
-        for k in inert_search_keys(resolve_params(args.variant, args.params), search, args.gait, amount):
+        for k in inert_search_keys(start, search, args.gait, amount):
             lo, hi = search[k]
             print(f"tune: --search {k}: {lo:g} and {hi:g} command the same {args.gait} for this gait "
                   "(a parameter of another kind of gait?); searched anyway", file=sys.stderr)
