@@ -6,10 +6,11 @@ JSON, the Markdown and the PNG plots, each atomically.
 
 Coordinates in the report: ground plane in mm, x forward at the start, y left (= 1000 * world xy);
 heights mm above the floor; angles deg; times s (the time of a sample, which ends its tick).
-The analysis starts when the robot has landed: the first tick with three feet supporting it (in
-contact or within the contact gap), or, if that never happens, the first tick with any foot on the
+The analysis starts when the robot has landed: the first tick with three feet on the floor and the
+body no longer falling or bouncing (|vertical speed| < LANDED_VZ_MM_S), else the first tick with three
+feet supporting it (in contact or within the contact gap), else the first tick with any foot on the
 floor. So a robot spawned a little above the floor is not reported as falling, nor, when its servo
-errors make one foot touch first, as tipping over that single foot during the landing.
+errors make some feet touch first, as tipping over them while the rest come down.
 """
 from __future__ import annotations
 
@@ -28,6 +29,9 @@ from .stability import nesm_mm, static_margin_mm
 from .support import (LEG_LABELS, ground_xy_mm, measured_support, planned_support, polygon_kind, support_feet,
                       unpad)
 from .thresholds import Thresholds
+
+# The spawn drop is over once the body falls slower than this (mm/s); once down it moves under 2 mm/s.
+LANDED_VZ_MM_S = 5.0
 
 GENERATOR = "quadsim report"
 SCHEMA_VERSION = 1
@@ -123,12 +127,14 @@ def _analyse(log, th: Thresholds) -> dict:
     com_xy = ground_xy_mm(com)
     com_z = 1000.0 * com[:, 2]
     down = support_feet(log, th.contact_gap_mm)
+    contact = np.asarray(log.foot_contact, dtype=bool)
     verts, counts = measured_support(log, th.contact_gap_mm)
     pverts, pcounts = planned_support(log)
     margin = static_margin_mm(com_xy, verts, counts)
     planned_margin = static_margin_mm(com_xy, pverts, pcounts)
-    contact = np.asarray(log.foot_contact, dtype=bool)
-    standing = np.flatnonzero(down.sum(axis=1) >= 3)
+    vz_mm_s = 1000.0 * np.asarray(log.base_lin_vel_m_s, dtype=float)[:, 2]
+    settled = np.flatnonzero((contact.sum(axis=1) >= 3) & (np.abs(vz_mm_s) < LANDED_VZ_MM_S))
+    standing = settled if len(settled) else np.flatnonzero(down.sum(axis=1) >= 3)
     landed = standing if len(standing) else np.flatnonzero(contact.any(axis=1))
     first = int(landed[0]) if len(landed) else n
     active = np.arange(n) >= first

@@ -299,28 +299,31 @@ class Sim:
 
     def contacts(self, foot_pos_m: np.ndarray | None = None) -> tuple[FootContacts, np.ndarray]:
         """Per-foot contacts and the (L,) bool contact flags of the other links with the floor
-        (order ``other_link_names``). ``foot_pos_m`` (4, 3) gives the no-contact points."""
-        pts = pb.getContactPoints(bodyA=self.body, bodyB=self.floor_id, physicsClientId=self.cid)
+        (order ``other_link_names``). ``foot_pos_m`` (4, 3) gives the no-contact points.
+
+        A link touches the floor when one of its contact points penetrates it or carries force.
+        pybullet also reports points up to a fraction of a millimetre *above* the floor (positive
+        contactDistance, zero normal force: the manifold keeps near points); those are not contact.
+        """
+        pts = [cp for cp in pb.getContactPoints(bodyA=self.body, bodyB=self.floor_id, physicsClientId=self.cid)
+               if cp[8] <= 0.0 or cp[9] > 0.0]
         fn = np.zeros(4)
         fp = np.zeros((4, 3))
         ff = np.zeros((4, 3))
         other = np.zeros(len(self.other_links), dtype=bool)
         slot_of = self._foot_slot
+        touched = np.zeros(4, dtype=bool)
         for cp in pts:
             li = cp[3]
             k = slot_of.get(li)
             if k is None:
                 other[self._other_slot[li]] = True
                 continue
+            touched[k] = True
             n = cp[9]
             fn[k] += n
             fp[k] += n * np.asarray(cp[6])
             ff[k] += cp[10] * np.asarray(cp[11]) + cp[12] * np.asarray(cp[13])
-        touched = np.zeros(4, dtype=bool)
-        for cp in pts:
-            k = slot_of.get(cp[3])
-            if k is not None:
-                touched[k] = True
         point = np.zeros((4, 3))
         if foot_pos_m is not None:
             point[:, :2] = np.asarray(foot_pos_m)[:, :2]

@@ -48,6 +48,18 @@ def test_analysis_starts_when_three_feet_support_the_robot():
     assert build_report(log)["summary"]["min_stability_margin_mm"] < 0.0
 
 
+def test_analysis_starts_once_the_spawn_drop_is_over():
+    """Three feet down while the body still falls onto the fourth is the landing, not a lean."""
+    log = _standing(30)
+    c, v = log.arrays["foot_contact"], log.arrays["base_lin_vel_m_s"]
+    c[:3, 3] = False  # the fourth foot comes down at tick 3: the CoM is on the others' diagonal
+    z = log.arrays["foot_pos_m"]
+    z[:3, 3, 2] += 0.004
+    assert build_report(log)["summary"]["min_stability_margin_mm"] == 0.0  # standing still on three: counted
+    v[:3, 2] = -0.02  # falling at 20 mm/s until the fourth foot lands
+    assert build_report(log)["summary"]["min_stability_margin_mm"] == 60.0
+
+
 def test_lift_from_the_square_stance_has_zero_margin_at_lift():
     ep = SyntheticEpisode()
     ep.stand(2).leg_step("RF", 6, to_xy_mm=(70.0, -50.0))

@@ -131,3 +131,22 @@ def test_only_the_adapter_imports_pybullet():
             if path.name != "sim.py" and pat.search(path.read_text()):
                 offenders.append(str(path.relative_to(ROOT)))
     assert offenders == []
+
+
+@pytest.mark.parametrize("gap_mm, touching", [(-0.02, True), (0.01, False), (0.05, False), (0.1, False), (1.0, False)])
+def test_a_foot_just_above_the_floor_is_not_in_contact(gap_mm, touching):
+    # pybullet reports contact points up to a fraction of a mm above the floor, with no force; the
+    # adapter must not read those as contact (a lifting foot's motion would count as slip).
+    robot = default_robot()
+    q = np.zeros((4, 3))
+    z_mm = -kinematics.feet_from_servos(robot, q)[:, 1].mean() + robot.foot_radius_mm + gap_mm
+    sim = Sim(robot, fixed_base=True, base_pos_m=(0.0, 0.0, z_mm / 1000.0))
+    try:
+        sim.reset_state([0.0, 0.0, z_mm / 1000.0], 0.0, q)
+        sim.step(1)
+        fc, other = sim.contacts()
+    finally:
+        sim.close()
+    assert fc.contact.tolist() == [touching] * 4
+    assert (fc.normal_force_n > 0).tolist() == [touching] * 4
+    assert not other.any()
