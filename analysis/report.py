@@ -30,7 +30,7 @@ from .support import (LEG_LABELS, ground_xy_mm, measured_support, planned_suppor
                       unpad)
 from .thresholds import Thresholds
 
-# The spawn drop is over once the body falls slower than this (mm/s); once down it moves under 2 mm/s.
+# The spawn drop is over once the body moves up or down slower than this (mm/s); standing, under 2.
 LANDED_VZ_MM_S = 5.0
 
 GENERATOR = "quadsim report"

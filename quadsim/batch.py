@@ -34,7 +34,7 @@ EPISODES_FILE = "episodes.jsonl"
 # cannot tell; a change to the controller's plans needs no bump: the hash covers each plan's digest).
 # 2: the analysis starts when three feet support the robot.
 # 3: a contact point above the floor with no force is not contact; the analysis starts once the
-#    spawn drop is over (three feet down, |vz| < 5 mm/s).
+#    spawn drop is over (three feet in contact, |vz| < 5 mm/s).
 RESULTS_VERSION = 3
 GENERATOR = "quadsim compare"
 

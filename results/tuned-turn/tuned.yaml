@@ -44,7 +44,7 @@ bounds:
   sag_compensation:
   - 0.6
   - 1.2
-score: 0.4604
+score: 0.4602
 params:
   speed_steps_per_s: 0.668
   belly_y_mm: 51.018
@@ -86,9 +86,9 @@ before:
   - scenario: 0
     verdict: fail
     min_stability_margin_mm: -7.08
-    max_slip_mm_per_step: 5.86
+    max_slip_mm_per_step: 4.94
     max_slip_mm_per_stance_phase: 63.63
-    total_slip_mm: 972.33
+    total_slip_mm: 825.29
     belly_contact: false
     tipped: false
     achieved_deg: 317.71
@@ -97,8 +97,8 @@ before:
     verdict: fail
     min_stability_margin_mm: -32.15
     max_slip_mm_per_step: 13.21
-    max_slip_mm_per_stance_phase: 25.3
-    total_slip_mm: 292.35
+    max_slip_mm_per_stance_phase: 18.43
+    total_slip_mm: 256.23
     belly_contact: false
     tipped: false
     achieved_deg: 295.7
@@ -108,14 +108,14 @@ before:
     min_stability_margin_mm: -8.37
     max_slip_mm_per_step: 12.39
     max_slip_mm_per_stance_phase: 72.43
-    total_slip_mm: 1405.14
+    total_slip_mm: 1393.23
     belly_contact: false
     tipped: false
     achieved_deg: 305.83
     yaw_error_deg: -54.17
 after:
   label: tuned
-  score: 0.4604
+  score: 0.4602
   passed: 1
   unreachable_ticks: 0
   episodes:
@@ -133,19 +133,19 @@ after:
     verdict: fail
     min_stability_margin_mm: -2.4
     max_slip_mm_per_step: 3.67
-    max_slip_mm_per_stance_phase: 4.06
-    total_slip_mm: 111.59
+    max_slip_mm_per_stance_phase: 3.84
+    total_slip_mm: 99.77
     belly_contact: false
     tipped: false
     achieved_deg: 351.78
     yaw_error_deg: -8.22
   - scenario: 2
     verdict: fail
-    min_stability_margin_mm: -0.49
-    max_slip_mm_per_step: 3.5
-    max_slip_mm_per_stance_phase: 14.71
-    total_slip_mm: 397.49
+    min_stability_margin_mm: 0.68
+    max_slip_mm_per_step: 3.49
+    max_slip_mm_per_stance_phase: 14.85
+    total_slip_mm: 393.07
     belly_contact: false
     tipped: false
-    achieved_deg: 347.02
-    yaw_error_deg: -12.98
+    achieved_deg: 347.06
+    yaw_error_deg: -12.94
