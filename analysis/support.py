@@ -98,22 +98,28 @@ def support_series(points_xy_mm, mask) -> tuple[np.ndarray, np.ndarray]:
 
 def support_feet(log, contact_gap_mm: float = 0.0) -> np.ndarray:
     """Which feet support the body, (N, 4) bool: those the physics says touch the floor, and, when
-    ``contact_gap_mm`` > 0, those whose centre is within that height of where the same foot's centre
-    sits when it does touch (its median contact height over the episode, so no foot radius is needed).
+    ``contact_gap_mm`` > 0, those the physics reports that close above the floor (``foot_floor_gap_m``,
+    when the log has it: right on a bumpy floor) or whose centre is within that height of where the
+    same foot's centre sits when it does touch (its median contact height over the episode, so no foot
+    radius is needed; this part assumes a flat floor).
 
     Why: a statically indeterminate four-foot stance rocks onto one diagonal and the other two feet
     hover micrometres above the floor; they carry the body as soon as it rotates by a fraction of a
-    degree, so for balance they count as support. Flat floor assumed.
+    degree, so for balance they count as support.
     """
     contact = np.asarray(log.foot_contact, dtype=bool)
     if contact_gap_mm <= 0:
         return contact.copy()
     z_mm = 1000.0 * np.asarray(log.foot_pos_m, dtype=float)[..., 2]
     near = np.zeros_like(contact)
+    if "foot_floor_gap_m" in log.arrays:
+        # The physics' own gap to the floor under the foot: right on bumpy floors too.
+        with np.errstate(invalid="ignore"):
+            near |= 1000.0 * np.asarray(log.foot_floor_gap_m, dtype=float) <= contact_gap_mm
     for f in range(contact.shape[1]):
         if contact[:, f].any():
             touch_z = float(np.median(z_mm[contact[:, f], f]))
-            near[:, f] = z_mm[:, f] - touch_z <= contact_gap_mm
+            near[:, f] |= z_mm[:, f] - touch_z <= contact_gap_mm
     return contact | near
 
 

@@ -35,7 +35,8 @@ EPISODES_FILE = "episodes.jsonl"
 # 2: the analysis starts when three feet support the robot.
 # 3: a contact point above the floor with no force is not contact; the analysis starts once the
 #    spawn drop is over (three feet in contact, |vz| < 5 mm/s).
-RESULTS_VERSION = 3
+# 4: a foot pybullet reports within the contact gap above the floor supports, on bumpy floors too.
+RESULTS_VERSION = 4
 GENERATOR = "quadsim compare"
 
 

@@ -391,6 +391,7 @@ def _sample(sim: Sim, rec: dict, tick: int, q_cmd, plan: "ControllerPlan") -> No
     rec["foot_contact"].append(fc.contact)
     rec["foot_contact_point_m"].append(fc.point_m)
     rec["foot_normal_force_n"].append(fc.normal_force_n)
+    rec["foot_floor_gap_m"].append(fc.floor_gap_m)
     rec["foot_friction_n"].append(fc.friction_n)
     rec["body_contact"].append(bool(other.any()))
     rec["body_contact_links"].append(other)

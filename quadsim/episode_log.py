@@ -28,6 +28,8 @@ Arrays (N = number of control ticks; sample k is taken at the end of tick k, tim
     foot_contact_point_m   (N,4,3)    normal-force weighted mean of its contact points on the floor
                                       (world); the foot position projected on z=0 when no contact
     foot_normal_force_n    (N,4)      sum of contact normal forces (>= 0)
+    foot_floor_gap_m       (N,4)      least contactDistance pybullet reports for the foot (m; < 0 in the floor,
+                                      > 0 a hover of up to ~0.1 mm that is no contact); 1e-3 when none
     foot_friction_n        (N,4,3)    sum of both lateral friction force vectors, world
     body_contact           (N,)       bool, any non-foot link touches the floor
     body_contact_links     (N,L)      bool, per link in ``meta['link_names']`` (non-foot links)
@@ -55,7 +57,7 @@ from .fileio import write_atomic
 ARRAY_FIELDS = (
     "t_s", "q_cmd_rad", "q_meas_rad", "joint_torque_nm", "base_pos_m", "base_quat_xyzw", "base_rpy_rad",
     "base_lin_vel_m_s", "base_ang_vel_rad_s", "com_m", "foot_pos_m", "foot_vel_m_s", "foot_quat_xyzw", "foot_contact",
-    "foot_contact_point_m", "foot_normal_force_n", "foot_friction_n", "body_contact", "body_contact_links",
+    "foot_contact_point_m", "foot_normal_force_n", "foot_floor_gap_m", "foot_friction_n", "body_contact", "body_contact_links",
     "moving", "step_index", "planned_stance", "foot_target_mm",
 )
 

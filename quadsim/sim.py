@@ -62,6 +62,10 @@ class FloorSpec:
     bump_seed: int = 0
 
 
+# A foot's floor gap (m) when pybullet reports no point for it: it reports them only up to ~0.1 mm away.
+NO_FLOOR_GAP_M = 1e-3
+
+
 @dataclass(frozen=True)
 class FootContacts:
     """Per-foot contact state at one instant, leg order RF RB LF LB."""
@@ -70,6 +74,7 @@ class FootContacts:
     point_m: np.ndarray        # (4, 3) normal-force weighted mean contact point on the floor; foot xy, z=0 if none
     normal_force_n: np.ndarray  # (4,) sum of normal forces
     friction_n: np.ndarray     # (4, 3) sum of both lateral friction force vectors (force on the foot)
+    floor_gap_m: np.ndarray    # (4,) least contactDistance of its reported points (< 0: in it); NO_FLOOR_GAP_M: none
 
 
 def heightfield_heights(bump_height_mm: float, seed: int, n: int) -> np.ndarray:
@@ -305,8 +310,13 @@ class Sim:
         pybullet also reports points up to a fraction of a millimetre *above* the floor (positive
         contactDistance, zero normal force: the manifold keeps near points); those are not contact.
         """
-        pts = [cp for cp in pb.getContactPoints(bodyA=self.body, bodyB=self.floor_id, physicsClientId=self.cid)
-               if cp[8] <= 0.0 or cp[9] > 0.0]
+        reported = pb.getContactPoints(bodyA=self.body, bodyB=self.floor_id, physicsClientId=self.cid)
+        gap = np.full(4, NO_FLOOR_GAP_M)
+        for cp in reported:
+            k = self._foot_slot.get(cp[3])
+            if k is not None:
+                gap[k] = min(gap[k], cp[8])
+        pts = [cp for cp in reported if cp[8] <= 0.0 or cp[9] > 0.0]
         fn = np.zeros(4)
         fp = np.zeros((4, 3))
         ff = np.zeros((4, 3))
@@ -333,7 +343,7 @@ class Sim:
                     point[k] = fp[k] / fn[k]
                 else:
                     point[k] = next(np.asarray(cp[6]) for cp in pts if cp[3] == self.foot_links[k])
-        return FootContacts(touched, point, fn, ff), other
+        return FootContacts(touched, point, fn, ff, gap), other
 
     def render_rgb(self, width: int = 320, height: int = 240, target_m=None) -> np.ndarray:
         """(H, W, 3) uint8 frame from pybullet's TinyRenderer, camera looking at ``target_m``."""
@@ -377,4 +387,4 @@ def shift_base_com(urdf_text: str, offset_mm) -> str:
 
 
 __all__ = ["Sim", "FloorSpec", "FootContacts", "DEFAULT_PHYSICS_HZ", "SUPPORTED_PHYSICS_HZ", "quat_to_rpy",
-           "shift_base_com", "heightfield_heights"]
+           "shift_base_com", "heightfield_heights", "NO_FLOOR_GAP_M"]

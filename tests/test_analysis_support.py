@@ -103,3 +103,23 @@ def test_a_foot_hovering_within_the_contact_gap_still_supports():
     assert support_feet(log, 0.2)[:, 3].tolist() == [True, True, True, False]
     _, c = measured_support(log, 0.2)
     assert list(c) == [4, 4, 4, 3]
+
+
+def test_a_foot_the_physics_reports_just_above_a_bump_still_supports():
+    """On a bumpy floor the foot's height says nothing; pybullet's reported gap under it does."""
+    import numpy as np
+
+    from analysis.support import support_feet
+
+    ep = SyntheticEpisode()
+    ep.stand(4)
+    log = ep.build()
+    log.arrays["foot_contact"][2:, 3] = False
+    log.arrays["foot_pos_m"][2:, 3, 2] += 2.0e-3        # LB stands 2 mm higher, over a bump ...
+    gap = np.full((4, 4), -1e-5)
+    gap[2:, 3] = [0.08e-3, 1e-3]                       # ... 0.08 mm above it, then out of pybullet's range
+    log.arrays["foot_floor_gap_m"] = gap
+    assert support_feet(log, 0.2)[:, 3].tolist() == [True, True, True, False]
+    assert support_feet(log, 0.05)[:, 3].tolist() == [True, True, False, False]
+    del log.arrays["foot_floor_gap_m"]                 # older logs: the flat-floor rule alone
+    assert support_feet(log, 0.2)[:, 3].tolist() == [True, True, False, False]

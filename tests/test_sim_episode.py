@@ -48,7 +48,7 @@ def test_log_fills_every_array_of_the_contract(episodes):
               "base_pos_m": (n, 3), "base_quat_xyzw": (n, 4), "base_rpy_rad": (n, 3), "base_lin_vel_m_s": (n, 3),
               "base_ang_vel_rad_s": (n, 3), "com_m": (n, 3), "foot_pos_m": (n, 4, 3), "foot_vel_m_s": (n, 4, 3), "foot_quat_xyzw": (n, 4, 4),
               "foot_contact": (n, 4), "foot_contact_point_m": (n, 4, 3), "foot_normal_force_n": (n, 4),
-              "foot_friction_n": (n, 4, 3), "body_contact": (n,), "body_contact_links": (n, L), "moving": (n,),
+              "foot_floor_gap_m": (n, 4), "foot_friction_n": (n, 4, 3), "body_contact": (n,), "body_contact_links": (n, L), "moving": (n,),
               "step_index": (n,), "planned_stance": (n, 4), "foot_target_mm": (n, 4, 3)}
     assert set(log.arrays) == set(ARRAY_FIELDS) == set(shapes)
     for k, shape in shapes.items():

@@ -10,7 +10,7 @@ from quadsim.episode import steps_in_tick
 from quadsim.gait import home_stance
 from quadsim.robot import default_robot
 from quadsim.servo import ServoBank
-from quadsim.sim import DEFAULT_PHYSICS_HZ, FloorSpec, Sim, heightfield_heights
+from quadsim.sim import DEFAULT_PHYSICS_HZ, NO_FLOOR_GAP_M, FloorSpec, Sim, heightfield_heights
 from quadsim.variants import load_variants, resolve_params
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -150,3 +150,8 @@ def test_a_foot_just_above_the_floor_is_not_in_contact(gap_mm, touching):
     assert fc.contact.tolist() == [touching] * 4
     assert (fc.normal_force_n > 0).tolist() == [touching] * 4
     assert not other.any()
+    # The gap pybullet reports is kept for the support polygon (a hover within the contact gap supports).
+    if gap_mm < 0.5:
+        np.testing.assert_allclose(fc.floor_gap_m * 1000.0, gap_mm, atol=0.005)
+    else:
+        assert (fc.floor_gap_m == NO_FLOOR_GAP_M).all()
