@@ -310,25 +310,26 @@ class Sim:
         pybullet also reports points up to a fraction of a millimetre *above* the floor (positive
         contactDistance, zero normal force: the manifold keeps near points); those are not contact.
         """
-        reported = pb.getContactPoints(bodyA=self.body, bodyB=self.floor_id, physicsClientId=self.cid)
         gap = np.full(4, NO_FLOOR_GAP_M)
-        for cp in reported:
-            k = self._foot_slot.get(cp[3])
-            if k is not None:
-                gap[k] = min(gap[k], cp[8])
-        pts = [cp for cp in reported if cp[8] <= 0.0 or cp[9] > 0.0]
         fn = np.zeros(4)
         fp = np.zeros((4, 3))
         ff = np.zeros((4, 3))
+        first = np.zeros((4, 3))  # a touching foot's first point: its contact point when it carries no force
+        touched = np.zeros(4, dtype=bool)
         other = np.zeros(len(self.other_links), dtype=bool)
         slot_of = self._foot_slot
-        touched = np.zeros(4, dtype=bool)
-        for cp in pts:
+        for cp in pb.getContactPoints(bodyA=self.body, bodyB=self.floor_id, physicsClientId=self.cid):
             li = cp[3]
             k = slot_of.get(li)
+            if k is not None:
+                gap[k] = min(gap[k], cp[8])
+            if cp[8] > 0.0 and cp[9] <= 0.0:
+                continue  # a near point above the floor: no contact
             if k is None:
                 other[self._other_slot[li]] = True
                 continue
+            if not touched[k]:
+                first[k] = cp[6]
             touched[k] = True
             n = cp[9]
             fn[k] += n
@@ -339,10 +340,7 @@ class Sim:
             point[:, :2] = np.asarray(foot_pos_m)[:, :2]
         for k in range(4):
             if touched[k]:
-                if fn[k] > 0.0:
-                    point[k] = fp[k] / fn[k]
-                else:
-                    point[k] = next(np.asarray(cp[6]) for cp in pts if cp[3] == self.foot_links[k])
+                point[k] = fp[k] / fn[k] if fn[k] > 0.0 else first[k]
         return FootContacts(touched, point, fn, ff, gap), other
 
     def render_rgb(self, width: int = 320, height: int = 240, target_m=None) -> np.ndarray:
