@@ -44,7 +44,7 @@ bounds:
   sag_compensation:
   - 0.6
   - 1.2
-score: 0.4602
+score: 0.4584
 params:
   speed_steps_per_s: 0.668
   belly_y_mm: 51.018
@@ -115,7 +115,7 @@ before:
     yaw_error_deg: -54.17
 after:
   label: tuned
-  score: 0.4602
+  score: 0.4584
   passed: 1
   unreachable_ticks: 0
   episodes:
@@ -141,7 +141,7 @@ after:
     yaw_error_deg: -8.22
   - scenario: 2
     verdict: fail
-    min_stability_margin_mm: 0.68
+    min_stability_margin_mm: 22.56
     max_slip_mm_per_step: 3.49
     max_slip_mm_per_stance_phase: 14.85
     total_slip_mm: 393.07
