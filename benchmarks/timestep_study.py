@@ -8,7 +8,8 @@ Peak torque is judged by its 99.5th percentile over all joint samples: the singl
 a touchdown impulse resolved within one physics step, so it grows as the step shrinks (at 2000 Hz a
 foot strike briefly saturates a femur servo at its stall torque) and never converges. The table
 shows both.
-Writes results/timestep_study.md. Last line: ``chosen_physics_hz: HZ``.
+Writes results/timestep_study.md, which names the rate the rule picks beside the default in use.
+Last line: ``lowest_physics_hz_within_5pct: HZ``.
 
     .venv/bin/python benchmarks/timestep_study.py
 """
@@ -25,6 +26,7 @@ sys.path.insert(0, str(ROOT))
 
 from quadsim.episode import EpisodeDiverged, run_episode, summarize_episode  # noqa: E402
 from quadsim.fileio import write_atomic  # noqa: E402
+from quadsim.sim import DEFAULT_PHYSICS_HZ  # noqa: E402
 
 TOLERANCE = 0.05
 # 500 Hz is in the study to show why it is not supported: the explicit servo law needs <= 1 ms steps.
@@ -86,10 +88,12 @@ def main() -> int:
         lines.append(f"| {r['hz']:.0f} | {r['yaw_deg']:.2f} | {r['slip_mm']:.1f} | {r['peak_torque_nm']:.4f} | "
                      f"{r['p995_torque_nm']:.4f} | "
                      f"{'yes' if r['within'] else 'no'} |")
-    lines += ["", f"Chosen default: **{chosen:.0f} Hz** (`quadsim.sim.DEFAULT_PHYSICS_HZ`).", ""]
+    same = "the same" if chosen == DEFAULT_PHYSICS_HZ else "not the same: see README.md, \"The physics\""
+    lines += ["", f"The rule picks **{chosen:.0f} Hz**; the default in use, `quadsim.sim.DEFAULT_PHYSICS_HZ`, "
+              f"is {DEFAULT_PHYSICS_HZ:.0f} Hz ({same}).", ""]
     write_atomic(OUT, "\n".join(lines))
     print(f"wrote {OUT.relative_to(ROOT)}")
-    print(f"chosen_physics_hz: {chosen:.0f}")
+    print(f"lowest_physics_hz_within_5pct: {chosen:.0f}")
     return 0
 
 

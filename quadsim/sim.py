@@ -41,8 +41,8 @@ from .robot import JOINT_NAMES, LEG_NAMES, Robot
 from .servo import ServoParams, proportional_band_rad
 from .urdfgen import URDF_FILE
 
-# Default physics rate, Hz: the lowest rate whose turn figures are within 5 % of the finest rate
-# (benchmarks/timestep_study.py, results/timestep_study.md).
+# Default physics rate, Hz: chosen as the lowest rate whose turn figures were within 5 % of the finest
+# rate's (benchmarks/timestep_study.py); since RESULTS_VERSION 3 the study's slip is not (README).
 DEFAULT_PHYSICS_HZ = 1000.0
 SUPPORTED_PHYSICS_HZ = (1000.0, 2000.0, 4000.0)  # the explicit servo law needs <= 1 ms steps
 SOLVER_ITERATIONS = 100
