@@ -114,8 +114,7 @@ def support_feet(log, contact_gap_mm: float = 0.0) -> np.ndarray:
     near = np.zeros_like(contact)
     if "foot_floor_gap_m" in log.arrays:
         # The physics' own gap to the floor under the foot: right on bumpy floors too.
-        with np.errstate(invalid="ignore"):
-            near |= 1000.0 * np.asarray(log.foot_floor_gap_m, dtype=float) <= contact_gap_mm
+        near |= 1000.0 * np.asarray(log.foot_floor_gap_m, dtype=float) <= contact_gap_mm
     for f in range(contact.shape[1]):
         if contact[:, f].any():
             touch_z = float(np.median(z_mm[contact[:, f], f]))
