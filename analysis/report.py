@@ -418,6 +418,7 @@ def build_report(log, thresholds: Thresholds | None = None) -> dict:
         "controller": meta.get("controller"),
         "seed": _jsonable(meta.get("seed")),
         "physics_hz": _jsonable(meta.get("physics_hz")),
+        "contact_sampling": meta.get("contact_sampling", "instant"),
         "control_hz": _jsonable(meta.get("control_hz")),
         "scenario": _jsonable(meta.get("scenario")),
         "robot": {"file": str(meta.get("robot_file")), "total_mass_kg": _r(meta.get("total_mass_kg"), _KG)},

@@ -159,9 +159,15 @@ class SlipAnalysis:
 
 def analyse_slip(log, mu: float, noise_floor_mm: float = DEFAULT_NOISE_FLOOR_MM,
                  min_normal_force_n: float = DEFAULT_MIN_NORMAL_FORCE_N) -> SlipAnalysis:
-    """Slip and friction use of an :class:`~quadsim.episode_log.EpisodeLog` with floor friction ``mu``."""
-    xy = ground_xy_mm(log.foot_contact_point_m)
-    contact = np.asarray(log.foot_contact, dtype=bool)
+    """Slip and friction use of an :class:`~quadsim.episode_log.EpisodeLog` with floor friction ``mu``.
+
+    A foot slides while it touches the floor: ``foot_touched`` and ``foot_touch_point_m`` when the log
+    has them (with "interval" contact sampling they include the feet that touched during the tick but
+    not at its end), else ``foot_contact`` and ``foot_contact_point_m``.
+    """
+    touch = "foot_touched" in log.arrays and "foot_touch_point_m" in log.arrays
+    xy = ground_xy_mm(log.foot_touch_point_m if touch else log.foot_contact_point_m)
+    contact = np.asarray(log.foot_touched if touch else log.foot_contact, dtype=bool)
     radius = float(log.meta.get("foot_radius_mm", 0.0) or 0.0)
     if radius > 0.0 and "foot_quat_xyzw" in log.arrays:
         xy = rolling_corrected_xy_mm(xy, log.foot_quat_xyzw, contact, radius)

@@ -1,8 +1,11 @@
 """Physics-rate study: the default turn at several physics rates; picks the default rate.
 
-For each rate: achieved yaw (deg), total foot slip (mm: over every foot, the motion of its contact
-point between consecutive control ticks in which it stays in contact) and peak joint torque (N m).
-The default is the lowest rate whose three figures are all within 5 % of the finest rate's.
+For each rate and each contact sampling (a tick's contacts at its last physics step, the default, or
+over its whole control interval, `quadsim.sim.Sim` ``contact_sampling``): achieved yaw (deg), total
+foot slip (mm: over every foot, the motion of its contact point between consecutive control ticks in
+which it stays in contact), the report's total slip and worst stance phase (mm), and peak joint torque
+(N m). For each sampling, the rule picks the lowest rate whose yaw, foot slip and p99.5 torque are all
+within 5 % of the finest rate's. The sampling does not change the physics, only what is counted.
 
 Peak torque is judged by its 99.5th percentile over all joint samples: the single largest sample is
 a touchdown impulse resolved within one physics step, so it grows as the step shrinks (at 2000 Hz a
@@ -26,7 +29,8 @@ sys.path.insert(0, str(ROOT))
 
 from quadsim.episode import EpisodeDiverged, run_episode, summarize_episode  # noqa: E402
 from quadsim.fileio import write_atomic  # noqa: E402
-from quadsim.sim import DEFAULT_PHYSICS_HZ  # noqa: E402
+from analysis.report import build_report  # noqa: E402
+from quadsim.sim import CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING, DEFAULT_PHYSICS_HZ  # noqa: E402
 
 TOLERANCE = 0.05
 # 500 Hz is in the study to show why it is not supported: the explicit servo law needs <= 1 ms steps.
@@ -35,65 +39,85 @@ OUT = ROOT / "results" / "timestep_study.md"
 
 
 def foot_slip_mm(log) -> float:
-    """Sum over feet of |contact point motion| (ground plane) between ticks both in contact."""
-    p = log.foot_contact_point_m[:, :, :2] * 1000.0
-    c = log.foot_contact
+    """Sum over feet of |contact point motion| (ground plane) between ticks both in contact (as slip
+    counts it: ``foot_touched``)."""
+    p = log.foot_touch_point_m[:, :, :2] * 1000.0
+    c = log.foot_touched
     both = c[1:] & c[:-1]
     step = np.linalg.norm(np.diff(p, axis=0), axis=-1)
     return float(step[both].sum())
 
 
-def main() -> int:
-    rows = []
-    for hz in STUDY_HZ:
-        t0 = time.perf_counter()
-        try:
-            log = run_episode(gait="turn", amount=90.0, variant="thesis", physics_hz=hz)
-        except EpisodeDiverged as exc:
-            print(f"{hz:6.0f} Hz: diverged ({exc})", flush=True)
-            rows.append({"hz": hz, "diverged": str(exc)})
-            continue
-        wall = time.perf_counter() - t0
-        k0 = log.meta["command_tick"]
-        s = summarize_episode(log)
-        rows.append({"hz": hz, "yaw_deg": s["achieved"], "slip_mm": foot_slip_mm(log),
-                     "peak_torque_nm": float(np.abs(log.joint_torque_nm[k0:]).max()),
-                     "p995_torque_nm": float(np.percentile(np.abs(log.joint_torque_nm[k0:]), 99.5)), "wall_s": wall})
-        print(f"{hz:6.0f} Hz: yaw {rows[-1]['yaw_deg']:.2f} deg, slip {rows[-1]['slip_mm']:.1f} mm, "
-              f"peak torque {rows[-1]['peak_torque_nm']:.4f} N m (p99.5 {rows[-1]['p995_torque_nm']:.4f}) "
-              f"({wall:.1f} s wall)", flush=True)
+def measure(hz: float, sampling: str) -> dict:
+    """One thesis 90 deg turn at ``hz`` with ``sampling``: the study's figures, or its divergence."""
+    t0 = time.perf_counter()
+    try:
+        log = run_episode(gait="turn", amount=90.0, variant="thesis", physics_hz=hz, contact_sampling=sampling)
+    except EpisodeDiverged as exc:
+        print(f"{hz:6.0f} Hz, {sampling}: diverged ({exc})", flush=True)
+        return {"hz": hz, "sampling": sampling, "diverged": str(exc)}
+    wall = time.perf_counter() - t0
+    k0 = log.meta["command_tick"]
+    rep = build_report(log)["summary"]
+    tau = np.abs(log.joint_torque_nm[k0:])
+    r = {"hz": hz, "sampling": sampling, "yaw_deg": summarize_episode(log)["achieved"], "slip_mm": foot_slip_mm(log),
+         "total_slip_mm": rep["total_slip_mm"], "phase_slip_mm": rep["max_slip_mm_per_stance_phase"],
+         "contact_ticks": int(log.foot_touched[k0:].sum()),
+         "peak_torque_nm": float(tau.max()), "p995_torque_nm": float(np.percentile(tau, 99.5)), "wall_s": wall}
+    print(f"{hz:6.0f} Hz, {sampling}: yaw {r['yaw_deg']:.2f} deg, slip {r['slip_mm']:.1f} mm (report: total "
+          f"{r['total_slip_mm']:.1f}, worst stance phase {r['phase_slip_mm']:.2f}), peak torque "
+          f"{r['peak_torque_nm']:.4f} N m (p99.5 {r['p995_torque_nm']:.4f}) ({wall:.1f} s wall)", flush=True)
+    return r
+
+
+def pick(rows: list[dict]) -> float:
+    """Mark each row ``within`` 5 % of the finest rate's figures; the lowest such rate."""
     ref = rows[-1]
     keys = ("yaw_deg", "slip_mm", "p995_torque_nm")
     for r in rows:
         r["within"] = "diverged" not in r and all(abs(r[k] - ref[k]) <= TOLERANCE * abs(ref[k]) for k in keys)
-    chosen = next(r["hz"] for r in rows if r["within"])
+    return next(r["hz"] for r in rows if r["within"])
+
+
+def main() -> int:
+    rows = {s: [measure(hz, s) for hz in STUDY_HZ] for s in CONTACT_SAMPLING}
+    chosen = {s: pick(rows[s]) for s in CONTACT_SAMPLING}
     lines = [
         "<!-- DO NOT EDIT: generated by benchmarks/timestep_study.py. Regenerate with "
         "`.venv/bin/python benchmarks/timestep_study.py`. -->",
         "# Physics timestep study",
         "",
-        "Default turn (variant `thesis`, 90 deg, default friction), control at 50 Hz. Slip: sum over feet of",
-        "the contact point's motion between ticks in contact. Torques: |joint torque| after the command,",
-        "largest sample and 99.5th percentile. A rate is acceptable when yaw, slip and the p99.5 torque are",
-        f"all within {TOLERANCE:.0%} of the finest rate's (the largest sample is a touchdown impulse that grows",
-        "as the physics step shrinks, so it does not converge).",
-        "",
-        "| physics Hz | yaw (deg) | foot slip (mm) | peak torque (N m) | p99.5 torque (N m) | within 5 % |",
-        "|---:|---:|---:|---:|---:|:---:|",
+        "Default turn (variant `thesis`, 90 deg, default friction), control at 50 Hz. Foot slip: sum over feet",
+        "of the contact point's motion between ticks in contact; the report's total slip and worst stance",
+        "phase (mm) take the rolling out and use the 0.05 mm odometer. Contact ticks: foot-ticks in contact",
+        "after the command. Torques: |joint torque| after the command, largest sample and 99.5th percentile.",
+        f"A rate is acceptable when yaw, foot slip and the p99.5 torque are all within {TOLERANCE:.0%} of the",
+        "finest rate's (the largest sample is a touchdown impulse that grows as the physics step shrinks, so",
+        "it does not converge). Contacts are sampled at each control tick's last physics step (`instant`, the",
+        "default) or over its whole interval (`interval`: a foot that touched the floor at any physics step",
+        "of the tick is in contact); the physics is the same, only what is counted differs.",
     ]
-    for r in rows:
-        if "diverged" in r:
-            lines.append(f"| {r['hz']:.0f} | diverged | | | | no |")
-            continue
-        lines.append(f"| {r['hz']:.0f} | {r['yaw_deg']:.2f} | {r['slip_mm']:.1f} | {r['peak_torque_nm']:.4f} | "
-                     f"{r['p995_torque_nm']:.4f} | "
-                     f"{'yes' if r['within'] else 'no'} |")
-    same = "the same" if chosen == DEFAULT_PHYSICS_HZ else "not the same: see README.md, \"The physics\""
-    lines += ["", f"The rule picks **{chosen:.0f} Hz**; the default in use, `quadsim.sim.DEFAULT_PHYSICS_HZ`, "
-              f"is {DEFAULT_PHYSICS_HZ:.0f} Hz ({same}).", ""]
+    for s in CONTACT_SAMPLING:
+        lines += ["", f"## Contacts `{s}`" + (" (the default)" if s == DEFAULT_CONTACT_SAMPLING else ""), "",
+                  "| physics Hz | yaw (deg) | foot slip (mm) | report total slip (mm) | worst stance phase (mm) | "
+                  "contact ticks | peak torque (N m) | p99.5 torque (N m) | within 5 % |",
+                  "|---:|---:|---:|---:|---:|---:|---:|---:|:---:|"]
+        for r in rows[s]:
+            if "diverged" in r:
+                lines.append(f"| {r['hz']:.0f} | diverged | | | | | | | no |")
+                continue
+            lines.append(f"| {r['hz']:.0f} | {r['yaw_deg']:.2f} | {r['slip_mm']:.1f} | {r['total_slip_mm']:.1f} | "
+                         f"{r['phase_slip_mm']:.2f} | {r['contact_ticks']} | {r['peak_torque_nm']:.4f} | "
+                         f"{r['p995_torque_nm']:.4f} | {'yes' if r['within'] else 'no'} |")
+        lines += ["", f"With `{s}` contacts the rule picks **{chosen[s]:.0f} Hz**."]
+    c = chosen[DEFAULT_CONTACT_SAMPLING]
+    same = "the same" if c == DEFAULT_PHYSICS_HZ else "not the same: see README.md, \"The physics\""
+    lines += ["", f"The default in use, `quadsim.sim.DEFAULT_PHYSICS_HZ`, is {DEFAULT_PHYSICS_HZ:.0f} Hz with "
+              f"`{DEFAULT_CONTACT_SAMPLING}` contacts ({same}).", ""]
     write_atomic(OUT, "\n".join(lines))
     print(f"wrote {OUT.relative_to(ROOT)}")
-    print(f"lowest_physics_hz_within_5pct: {chosen:.0f}")
+    print(f"lowest_physics_hz_within_5pct_interval_contacts: {chosen['interval']:.0f}")
+    print(f"lowest_physics_hz_within_5pct: {c:.0f}")
     return 0
 
 

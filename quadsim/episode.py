@@ -38,7 +38,7 @@ from .fileio import repo_relative, write_atomic
 from .gait import WalkScript, check_amount
 from .robot import DEFAULT_ROBOT_FILE, default_robot, load_robot
 from .servo import ServoBank, ServoParams
-from .sim import DEFAULT_PHYSICS_HZ, FloorSpec, Sim, quat_to_rpy
+from .sim import CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING, DEFAULT_PHYSICS_HZ, FloorSpec, Sim, quat_to_rpy
 from .variants import resolve_params, variant_label
 
 CONTROL_HZ = 50.0
@@ -287,13 +287,14 @@ def home_stance(robot, feet_mm) -> tuple[np.ndarray, float]:
 
 def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", params_file=None, friction=None,
                 seed=0, physics_hz=None, controller="python", scenario=None, gui=False, record=None,
-                params=None) -> EpisodeLog:
+                params=None, contact_sampling=None) -> EpisodeLog:
     """Simulate one command and return its :class:`EpisodeLog` (see :mod:`quadsim.episode_log`).
 
     ``gait``: "turn" (``amount`` degrees, positive = left, default 90) or "straight" (``amount``
     decimetres, default 1). ``friction``: floor lateral friction (default: the robot file's).
     ``record``: path of a GIF to write. ``params``: a :class:`~quadsim.gait.GaitParams` to run instead of
-    resolving ``variant`` over ``params_file`` (``variant`` then only names it). Raises
+    resolving ``variant`` over ``params_file`` (``variant`` then only names it). ``contact_sampling``:
+    "instant" (default) or "interval", see :meth:`quadsim.sim.Sim.contacts`. Raises
     :class:`EpisodeDiverged` if the physics explodes and :class:`InputError` on bad arguments.
     """
     if gait not in DEFAULT_AMOUNT:
@@ -309,6 +310,10 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
     physics_hz = float(DEFAULT_PHYSICS_HZ if physics_hz is None else physics_hz)
     if not (math.isfinite(physics_hz) and CONTROL_HZ <= physics_hz <= 20000.0):
         raise InputError("run_episode", "physics_hz", f"must be in [{CONTROL_HZ:g}, 20000], got {physics_hz}")
+    contact_sampling = DEFAULT_CONTACT_SAMPLING if contact_sampling is None else contact_sampling
+    if contact_sampling not in CONTACT_SAMPLING:
+        raise InputError("run_episode", "contact_sampling", f"must be one of {', '.join(CONTACT_SAMPLING)}, "
+                                                            f"got {contact_sampling!r}")
     mu = friction if friction is not None else _scenario_value(scn, "friction", robot.floor_friction, positive=True)
     mu = float(mu)
     if not (math.isfinite(mu) and mu > 0):
@@ -328,10 +333,11 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
 
     sim = Sim(robot, urdf_text=urdf_text, physics_hz=physics_hz, floor=floor, gui=gui, servo=servo,
               mass_scale=_scenario_value(scn, "mass_scale", 1.0, positive=True),
-              com_offset_mm=_scenario_value(scn, "com_offset_mm", np.zeros(3), shape=(3,)))
+              com_offset_mm=_scenario_value(scn, "com_offset_mm", np.zeros(3), shape=(3,)),
+              contact_sampling=contact_sampling)
     meta = {
         "robot_file": repo_relative(robot_file or DEFAULT_ROBOT_FILE), "total_mass_kg": sim.total_mass_kg, "friction": mu,
-        "physics_hz": physics_hz, "control_hz": CONTROL_HZ, "seed": int(seed), "gait": gait, "amount": amount,
+        "physics_hz": physics_hz, "contact_sampling": contact_sampling, "control_hz": CONTROL_HZ, "seed": int(seed), "gait": gait, "amount": amount,
         "variant": label, "params": params.to_dict(), "link_names": list(sim.other_link_names),
         "commanded": amount if gait == "turn" else amount * 100.0, "scenario": _jsonable(scenario) if scenario else None,
         "controller": controller, "settle_before_s": SETTLE_BEFORE_S, "settle_after_s": SETTLE_AFTER_S,
@@ -390,6 +396,8 @@ def _sample(sim: Sim, rec: dict, tick: int, q_cmd, plan: "ControllerPlan") -> No
     rec["foot_quat_xyzw"].append(feet_quat)
     rec["foot_contact"].append(fc.contact)
     rec["foot_contact_point_m"].append(fc.point_m)
+    rec["foot_touched"].append(fc.touched)
+    rec["foot_touch_point_m"].append(fc.touch_point_m)
     rec["foot_normal_force_n"].append(fc.normal_force_n)
     rec["foot_floor_gap_m"].append(fc.floor_gap_m)
     rec["foot_friction_n"].append(fc.friction_n)
@@ -416,7 +424,7 @@ def _diverged(rec: dict) -> str:
     return ""
 
 
-_DTYPES = {"foot_contact": bool, "body_contact": bool, "body_contact_links": bool, "planned_stance": bool,
+_DTYPES = {"foot_contact": bool, "foot_touched": bool, "body_contact": bool, "body_contact_links": bool, "planned_stance": bool,
            "moving": np.int64, "step_index": np.int64}
 
 

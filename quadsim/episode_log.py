@@ -27,6 +27,10 @@ Arrays (N = number of control ticks; sample k is taken at the end of tick k, tim
     foot_contact           (N,4)      bool, the foot touches the floor
     foot_contact_point_m   (N,4,3)    normal-force weighted mean of its contact points on the floor
                                       (world); the foot position projected on z=0 when no contact
+    foot_touched           (N,4)      bool, ``foot_contact``, or (meta ``contact_sampling`` "interval") the foot
+                                      touched the floor at any physics step of the tick: what slip counts
+    foot_touch_point_m     (N,4,3)    ``foot_contact_point_m``, or the point of its last touching physics step
+                                      when only ``foot_touched``
     foot_normal_force_n    (N,4)      sum of contact normal forces (>= 0)
     foot_floor_gap_m       (N,4)      least contactDistance pybullet reports for the foot (m; < 0 in the floor,
                                       > 0 a hover of up to ~0.1 mm that is no contact); 1e-3 when none
@@ -39,8 +43,8 @@ Arrays (N = number of control ticks; sample k is taken at the end of tick k, tim
     foot_target_mm         (N,4,3)    controller's foot targets, thesis frame, body-relative
 
 ``meta`` (JSON-serialisable dict): ``robot_file``, ``total_mass_kg``, ``friction``, ``physics_hz``,
-``control_hz``, ``seed``, ``gait`` ("turn"/"straight"), ``amount`` (deg or dm), ``variant``,
-``params`` (gait parameters dict), ``link_names`` (the L non-foot links), ``commanded`` (deg for
+``contact_sampling`` ("instant" or "interval"), ``control_hz``, ``seed``, ``gait`` ("turn"/"straight"),
+``amount`` (deg or dm), ``variant``, ``params`` (gait parameters dict), ``link_names`` (the L non-foot links), ``commanded`` (deg for
 turn, mm for straight), ``scenario`` (dict or None), ``controller`` ("python" or "firmware"),
 ``foot_radius_mm`` (the round tip's radius, for telling rolling from slip).
 """
@@ -57,7 +61,7 @@ from .fileio import write_atomic
 ARRAY_FIELDS = (
     "t_s", "q_cmd_rad", "q_meas_rad", "joint_torque_nm", "base_pos_m", "base_quat_xyzw", "base_rpy_rad",
     "base_lin_vel_m_s", "base_ang_vel_rad_s", "com_m", "foot_pos_m", "foot_vel_m_s", "foot_quat_xyzw", "foot_contact",
-    "foot_contact_point_m", "foot_normal_force_n", "foot_floor_gap_m", "foot_friction_n", "body_contact", "body_contact_links",
+    "foot_contact_point_m", "foot_touched", "foot_touch_point_m", "foot_normal_force_n", "foot_floor_gap_m", "foot_friction_n", "body_contact", "body_contact_links",
     "moving", "step_index", "planned_stance", "foot_target_mm",
 )
 

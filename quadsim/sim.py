@@ -46,6 +46,10 @@ from .urdfgen import URDF_FILE
 DEFAULT_PHYSICS_HZ = 1000.0
 SUPPORTED_PHYSICS_HZ = (1000.0, 2000.0, 4000.0)  # the explicit servo law needs <= 1 ms steps
 SOLVER_ITERATIONS = 100
+# What slip and belly contact see of a control tick (Sim ``contact_sampling``): its last physics step,
+# or every physics step of its interval (what touched at any of them); support always sees the last.
+CONTACT_SAMPLING = ("instant", "interval")
+DEFAULT_CONTACT_SAMPLING = "instant"
 # Heightfield floor: grid cell size and extent (m); the bumps are smooth random hills.
 HEIGHTFIELD_CELL_M = 0.01
 HEIGHTFIELD_SIZE_M = 2.0
@@ -66,6 +70,12 @@ class FloorSpec:
 NO_FLOOR_GAP_M = 1e-3
 
 
+def _touches(cp) -> bool:
+    """A pybullet contact point is contact when it penetrates the floor or carries force; the near
+    points the manifold keeps up to ~0.1 mm above it (positive contactDistance, no force) are not."""
+    return cp[8] <= 0.0 or cp[9] > 0.0
+
+
 @dataclass(frozen=True)
 class FootContacts:
     """Per-foot contact state at one instant, leg order RF RB LF LB."""
@@ -75,6 +85,8 @@ class FootContacts:
     normal_force_n: np.ndarray  # (4,) sum of normal forces
     friction_n: np.ndarray     # (4, 3) sum of both lateral friction force vectors (force on the foot)
     floor_gap_m: np.ndarray    # (4,) least contactDistance of its reported points (< 0: in it); NO_FLOOR_GAP_M: none
+    touched: np.ndarray        # (4,) bool: ``contact``, or ("interval" sampling) touched at any physics step of the tick
+    touch_point_m: np.ndarray  # (4, 3) ``point_m``, or the point of its last touching step if only ``touched``
 
 
 def heightfield_heights(bump_height_mm: float, seed: int, n: int) -> np.ndarray:
@@ -104,8 +116,12 @@ class Sim:
     def __init__(self, robot: Robot, *, urdf_text: str | None = None, physics_hz: float = DEFAULT_PHYSICS_HZ,
                  floor: FloorSpec | None = None, gui: bool = False, fixed_base: bool = False,
                  mass_scale: float = 1.0, com_offset_mm=(0.0, 0.0, 0.0), servo: ServoParams | None = None,
-                 base_pos_m=(0.0, 0.0, 0.5), solver_iterations: int = SOLVER_ITERATIONS):
+                 base_pos_m=(0.0, 0.0, 0.5), solver_iterations: int = SOLVER_ITERATIONS,
+                 contact_sampling: str = DEFAULT_CONTACT_SAMPLING):
+        if contact_sampling not in CONTACT_SAMPLING:
+            raise ValueError(f"contact_sampling must be one of {CONTACT_SAMPLING}, got {contact_sampling!r}")
         self.robot = robot
+        self.contact_sampling = contact_sampling
         self.physics_hz = float(physics_hz)
         self.dt = 1.0 / self.physics_hz
         self.floor = floor or FloorSpec(robot.floor_friction, robot.floor_spinning_friction,
@@ -132,6 +148,10 @@ class Sim:
         self._tau_max = None
         self._last_torque = np.zeros(12)
         self._set_dynamics(mass_scale)
+        # contact_sampling "interval": what the physics steps of the last step() call touched.
+        self._seen_feet = [False] * 4
+        self._seen_point = [None] * 4  # force-weighted point (3,) at the foot's last touching physics step
+        self._seen_other = set()
 
     # ---- construction --------------------------------------------------------------------------
     def _make_floor(self) -> tuple[int, float]:
@@ -252,9 +272,16 @@ class Sim:
         b, c, J = self.body, self.cid, self.joint_indices
         if n <= 0:
             return
+        probe = self._probe_contacts if self.contact_sampling == "interval" else None
+        if probe is not None:
+            self._seen_feet = [False] * 4
+            self._seen_point = [None] * 4
+            self._seen_other = set()
         if self._target is None:
             for _ in range(n):
                 pb.stepSimulation(physicsClientId=c)
+                if probe is not None:
+                    probe()
             return
         # servo_torque_nm, inlined in plain Python (twelve floats: cheaper than numpy's call overhead)
         # because it runs at every physics step; tests check that both agree.
@@ -269,7 +296,30 @@ class Sim:
                 tau.append(m * ((d if e >= 0.0 else -d) - w * iw))
             pb.setJointMotorControlArray(b, J, pb.TORQUE_CONTROL, forces=tau, physicsClientId=c)
             pb.stepSimulation(physicsClientId=c)
+            if probe is not None:
+                probe()
         self._last_torque = np.array(tau)
+
+    def _probe_contacts(self) -> None:
+        """Note which links touch the floor at this physics step (contact rule of :meth:`contacts`),
+        and each touching foot's force-weighted point; plain Python, since it runs at every step."""
+        slot_of, fn, wsum, first = self._foot_slot, [0.0] * 4, [[0.0, 0.0, 0.0] for _ in range(4)], [None] * 4
+        for cp in pb.getContactPoints(bodyA=self.body, bodyB=self.floor_id, physicsClientId=self.cid):
+            if not _touches(cp):
+                continue
+            k = slot_of.get(cp[3])
+            if k is None:
+                self._seen_other.add(cp[3])
+                continue
+            n, x = cp[9], cp[6]
+            if first[k] is None:
+                first[k] = list(x)
+            fn[k] += n
+            wsum[k] = [a + n * v for a, v in zip(wsum[k], x)]
+        for k in range(4):
+            if first[k] is not None:
+                self._seen_feet[k] = True
+                self._seen_point[k] = [v / fn[k] for v in wsum[k]] if fn[k] > 0.0 else first[k]
 
     # ---- named quantities ----------------------------------------------------------------------
     def base_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -309,6 +359,13 @@ class Sim:
         A link touches the floor when one of its contact points penetrates it or carries force.
         pybullet also reports points up to a fraction of a millimetre *above* the floor (positive
         contactDistance, zero normal force: the manifold keeps near points); those are not contact.
+
+        ``contact``, ``point_m``, the forces and the floor gaps are those of the last physics step. With
+        ``contact_sampling`` "interval", ``touched`` also holds the feet that touched at any physics step
+        of the last :meth:`step` call (``touch_point_m``: the point of a foot's last touching step), and
+        a non-foot link that did is in contact: what slid or hit the floor during the tick, whatever the
+        state at its end. With "instant", ``touched`` and ``touch_point_m`` equal ``contact`` and
+        ``point_m``.
         """
         gap = np.full(4, NO_FLOOR_GAP_M)
         fn = np.zeros(4)
@@ -323,8 +380,8 @@ class Sim:
             k = slot_of.get(li)
             if k is not None:
                 gap[k] = min(gap[k], cp[8])
-            if cp[8] > 0.0 and cp[9] <= 0.0:
-                continue  # a near point above the floor: no contact
+            if not _touches(cp):
+                continue
             if k is None:
                 other[self._other_slot[li]] = True
                 continue
@@ -341,7 +398,15 @@ class Sim:
         for k in range(4):
             if touched[k]:
                 point[k] = fp[k] / fn[k] if fn[k] > 0.0 else first[k]
-        return FootContacts(touched, point, fn, ff, gap), other
+        seen, seen_point = touched.copy(), point.copy()
+        if self.contact_sampling == "interval":
+            for k in range(4):
+                if self._seen_feet[k] and not touched[k]:
+                    seen[k] = True
+                    seen_point[k] = self._seen_point[k]
+            for li in self._seen_other:
+                other[self._other_slot[li]] = True
+        return FootContacts(touched, point, fn, ff, gap, seen, seen_point), other
 
     def render_rgb(self, width: int = 320, height: int = 240, target_m=None) -> np.ndarray:
         """(H, W, 3) uint8 frame from pybullet's TinyRenderer, camera looking at ``target_m``."""

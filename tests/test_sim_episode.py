@@ -47,7 +47,8 @@ def test_log_fills_every_array_of_the_contract(episodes):
     shapes = {"t_s": (n,), "q_cmd_rad": (n, 4, 3), "q_meas_rad": (n, 4, 3), "joint_torque_nm": (n, 4, 3),
               "base_pos_m": (n, 3), "base_quat_xyzw": (n, 4), "base_rpy_rad": (n, 3), "base_lin_vel_m_s": (n, 3),
               "base_ang_vel_rad_s": (n, 3), "com_m": (n, 3), "foot_pos_m": (n, 4, 3), "foot_vel_m_s": (n, 4, 3), "foot_quat_xyzw": (n, 4, 4),
-              "foot_contact": (n, 4), "foot_contact_point_m": (n, 4, 3), "foot_normal_force_n": (n, 4),
+              "foot_contact": (n, 4), "foot_contact_point_m": (n, 4, 3), "foot_touched": (n, 4),
+              "foot_touch_point_m": (n, 4, 3), "foot_normal_force_n": (n, 4),
               "foot_floor_gap_m": (n, 4), "foot_friction_n": (n, 4, 3), "body_contact": (n,), "body_contact_links": (n, L), "moving": (n,),
               "step_index": (n,), "planned_stance": (n, 4), "foot_target_mm": (n, 4, 3)}
     assert set(log.arrays) == set(ARRAY_FIELDS) == set(shapes)
@@ -55,7 +56,7 @@ def test_log_fills_every_array_of_the_contract(episodes):
         assert log.arrays[k].shape == shape, k
         assert np.all(np.isfinite(log.arrays[k].astype(float))), k
     np.testing.assert_allclose(np.diff(log.t_s), 1.0 / CONTROL_HZ)
-    assert log.foot_contact.dtype == bool and log.body_contact_links.dtype == bool
+    assert log.foot_contact.dtype == bool and log.foot_touched.dtype == bool and log.body_contact_links.dtype == bool
     assert "base_link" in log.meta["link_names"] and not any(n.endswith("_foot") for n in log.meta["link_names"])
     # A stepping foot is in the air at mid-step; a standing robot has four contacts.
     k0 = log.meta["command_tick"]
@@ -66,7 +67,7 @@ def test_log_fills_every_array_of_the_contract(episodes):
     # Yaw is unwrapped and the weight is carried by the feet when standing.
     assert log.base_rpy_rad[-1, 2] > 1.0
     assert log.foot_normal_force_n[k0 - 1].sum() == pytest.approx(log.meta["total_mass_kg"] * 9.81, rel=0.03)
-    for key in ("robot_file", "total_mass_kg", "friction", "physics_hz", "control_hz", "seed", "gait", "amount",
+    for key in ("robot_file", "total_mass_kg", "friction", "physics_hz", "contact_sampling", "control_hz", "seed", "gait", "amount",
                 "variant", "params", "link_names", "commanded", "scenario", "controller"):
         assert key in log.meta, key
     assert log.meta["commanded"] == 90.0 and log.meta["friction"] == default_robot().floor_friction

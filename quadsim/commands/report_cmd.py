@@ -21,6 +21,8 @@ def register(sub) -> None:
     p.add_argument("--robot", metavar="FILE", default=None, help="robot description YAML (default: urdf/robot.yaml)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--physics-hz", type=float, default=None, dest="physics_hz")
+    p.add_argument("--contact-sampling", choices=("instant", "interval"), default=None, dest="contact_sampling",
+                   help="contacts at each control tick's last physics step (default) or over its whole interval")
     p.add_argument("--controller", choices=("python", "firmware"), default="python")
     p.add_argument("--out", metavar="DIR", required=True, help="output folder")
     p.add_argument("--thresholds", metavar="FILE", default=None, help="YAML of pass thresholds (name: value)")
@@ -64,7 +66,8 @@ def _episode(args):
     from ..episode import run_episode  # imports pybullet; only when simulating
 
     return run_episode(robot_file=args.robot, gait=args.gait, amount=args.amount, friction=args.friction,
-                       seed=args.seed, physics_hz=args.physics_hz, controller=args.controller, **source)
+                       seed=args.seed, physics_hz=args.physics_hz, controller=args.controller,
+                       contact_sampling=args.contact_sampling, **source)
 
 
 def run(args) -> int:

@@ -16,6 +16,8 @@ def register(sub) -> None:
     p.add_argument("--friction", type=float, default=None, metavar="MU",
                    help="floor lateral friction (default: the robot file's floor.friction)")
     p.add_argument("--physics-hz", type=float, default=None, metavar="HZ", help="physics rate (default: see quadsim.sim)")
+    p.add_argument("--contact-sampling", choices=("instant", "interval"), default=None, dest="contact_sampling",
+                   help="contacts at each control tick's last physics step (default) or over its whole interval")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--controller", choices=("python", "firmware"), default="python")
     p.add_argument("--gui", action="store_true", help="open the pybullet GUI")
@@ -35,7 +37,7 @@ def run(args) -> int:
     try:
         log = run_episode(robot_file=args.robot, gait=args.gait, amount=args.amount, friction=args.friction,
                           seed=args.seed, physics_hz=args.physics_hz, controller=args.controller, gui=args.gui,
-                          record=args.record, **source)
+                          record=args.record, contact_sampling=args.contact_sampling, **source)
     except EpisodeDiverged as exc:
         print(f"quadsim: episode diverged: {exc}")
         if args.log and exc.log is not None:
@@ -46,7 +48,8 @@ def run(args) -> int:
     s = summarize_episode(log)
     m = log.meta
     print(f"{s['gait']} {m['amount']:g} {'deg' if s['gait'] == 'turn' else 'dm'}, variant {m['variant']}, "
-          f"controller {m['controller']}, friction {s['friction']:g}, physics {s['physics_hz']:g} Hz, "
+          f"controller {m['controller']}, friction {s['friction']:g}, physics {s['physics_hz']:g} Hz"
+          f"{', contacts over each control interval' if m.get('contact_sampling') == 'interval' else ''}, "
           f"mass {s['total_mass_kg'] * 1000:.1f} g")
     if m.get("scenario") and "index" in m["scenario"]:
         from ..scenarios import describe
