@@ -95,3 +95,27 @@ def test_analyse_slip_on_a_synthetic_episode():
     assert sl.cumulative_mm[-1] == pytest.approx([0.0, 0.0, 0.0, 5.0], abs=0.1)
     assert sl.friction_use[:, 3].max() == pytest.approx(0.9)
     assert sl.friction_use[:, :3].max() == 0.0
+
+
+def test_slip_counts_the_feet_that_touched_during_the_tick():
+    # LB slides 5 mm while RF steps, but at the end of 3 of those ticks it hovers: read at the tick's
+    # end (foot_contact), its stance phase is cut and the motion across the cuts lost; read over the
+    # tick (foot_touched, "interval" sampling), it is one stance phase of 5 mm.
+    ep = SyntheticEpisode(mu=0.5)
+    ep.stand(5)
+    ep.leg_step("RF", 10, to_xy_mm=(70, -70), slide_mm={"LB": (-3.0, 4.0)})
+    ep.stand(5)
+    log = ep.build()
+    whole = analyse_slip(log, mu=0.5)
+    cut = log.foot_contact.copy()
+    cut[[7, 10, 13], 3] = False
+    log.arrays["foot_touched"] = log.foot_contact.copy()
+    log.arrays["foot_touch_point_m"] = log.foot_contact_point_m.copy()
+    log.arrays["foot_contact"] = cut
+    touched = analyse_slip(log, mu=0.5)
+    assert touched.cumulative_mm[-1, 3] == pytest.approx(whole.cumulative_mm[-1, 3])
+    assert len([p for p in touched.phases if p.foot == 3]) == len([p for p in whole.phases if p.foot == 3])
+    log.arrays["foot_touched"] = cut
+    instant = analyse_slip(log, mu=0.5)
+    assert instant.cumulative_mm[-1, 3] < whole.cumulative_mm[-1, 3] - 1.0
+    assert len([p for p in instant.phases if p.foot == 3]) == len([p for p in whole.phases if p.foot == 3]) + 3
