@@ -39,7 +39,7 @@ void fw_api_init(void *state, float speed_steps_per_s, float max_turn_at_once_ra
                  int right_balanced, float body_shift_mm, const uint8_t turn_leg_order[4],
                  float sag_compensation, int turn_wave, float deadband_compensation,
                  int body_shift_to_margin, float swing_vertical_fraction, float turn_sweep_margin_mm,
-                 float swing_lift_exponent, float turn_scale);
+                 float swing_lift_exponent, float turn_scale, int turn_sweep_merge_ends);
 void fw_api_init_default(void *state);
 int fw_api_add_walk_straight(void *state, float distance_dm);
 int fw_api_add_turn(void *state, float angle_rad);
@@ -115,7 +115,7 @@ class FirmwareWalkScript:
                                   params.sag_compensation, int(params.turn_wave), params.deadband_compensation,
                                   int(params.body_shift_to_margin), params.swing_vertical_fraction,
                                   params.turn_sweep_margin_mm, params.swing_lift_exponent,
-                                  params.turn_scale)
+                                  params.turn_scale, int(params.turn_sweep_merge_ends))
         self.last_tick_status = 0
 
     @property

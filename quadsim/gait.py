@@ -80,6 +80,10 @@ class GaitParams:
     # A turn plans turn_scale x the commanded angle: a gait whose steps' slip turns the body further than
     # planned (the sweep turns over-turn on the nominal robot) is calibrated with it. 1: as commanded.
     turn_scale: float = 1.0
+    # The sweep turn's body turns happen while the leg that ends one sweep and starts the next is in the
+    # air, in one step from its landing before the turn to its landing after (no four-foot turn, and
+    # two steps fewer a cycle). False: the body turns on four feet between the sweeps.
+    turn_sweep_merge_ends: bool = False
 
     def to_dict(self, complete: bool = False) -> dict:
         """YAML-style dict (degrees for the turn, leg names for the order). An optional parameter at its
@@ -120,12 +124,12 @@ PARAM_BOUNDS: dict[str, tuple[float, float]] = {
     "swing_lift_exponent": (1.0, 8.0),
     "turn_scale": (0.8, 1.2),
 }
-BOOL_KEYS = ("right_balanced", "turn_wave", "body_shift_to_margin")
+BOOL_KEYS = ("right_balanced", "turn_wave", "body_shift_to_margin", "turn_sweep_merge_ends")
 PARAM_KEYS = tuple(PARAM_BOUNDS) + BOOL_KEYS + ("turn_leg_order",)
 # Parameters a complete gait file may leave out, with the value that then applies (the thesis').
 OPTIONAL_PARAMS = {"turn_wave": False, "deadband_compensation": 0.0, "body_shift_to_margin": False,
                    "swing_vertical_fraction": 0.0, "turn_sweep_margin_mm": 0.0, "swing_lift_exponent": 2.0,
-                   "turn_scale": 1.0}
+                   "turn_scale": 1.0, "turn_sweep_merge_ends": False}
 # The sweep's two stagger patterns, in units of its stagger angle, for legs o0..o3 of the wave order:
 # a sweep up steps the feet from A to B (o0 first), a sweep down from B back to A (o3 first).
 SWEEP_A = (-3.0, -3.0, -1.0, -1.0)
@@ -243,6 +247,7 @@ class QuadAction:
     turn_rad: float = 0.0
     kind: str = "step"
     centre_xz: tuple = (0.0, 0.0)  # centre of a leg's arc, body frame (moves with a body shift)
+    body_turn_rad: float = 0.0  # leg step: the body turns this much meanwhile, on the other three feet
 
 
 def _incentre_xz(tri: np.ndarray) -> np.ndarray:
@@ -462,6 +467,7 @@ class WalkScript:
             if np.any(self._plan_shift_xz != 0.0):
                 self._add_body(self._plan_nominal.copy(), 0.0)  # take the repositioning's shifts back
             self._sweep = (True, 0.0)
+        halves = []
         for _ in range(2 * n):
             in_a_left, c_left = self._sweep
             up = in_a_left == (sense > 0)  # in A, in the turn's sense
@@ -469,12 +475,45 @@ class WalkScript:
             c = max(c0, 0.0) if up else min(c0, 0.0)
             units = SWEEP_B if up else SWEEP_A
             arc = sense * ((4.0 if up else -4.0) * q + c - c0)  # from one pattern turned by c0 to the other by c
-            for k in ((0, 1, 2, 3) if up else (3, 2, 1, 0)):
+            halves.append(((0, 1, 2, 3) if up else (3, 2, 1, 0), units, c, arc))
+            self._sweep = ((not up) == (sense > 0), sense * (c - abs(phi) / 2.0))
+            if self.params.turn_sweep_merge_ends:
+                continue
+            for k in halves[-1][0]:
                 leg = order[k]
                 target = rotate_ground(self.home_mm[leg], sense * (units[k] * q + c))
                 self._add_leg_step(leg, target, arc, to_margin=True)
             self._add_body(rotate_ground(self._plan_nominal, -phi / 2.0), phi / 2.0)
-            self._sweep = ((not up) == (sense > 0), sense * (c - abs(phi) / 2.0))
+        if self.params.turn_sweep_merge_ends:
+            self._add_merged_sweeps(order, sense, q, phi, halves)
+
+    def _add_merged_sweeps(self, order, sense: float, q: float, phi: float, halves) -> None:
+        """The sweeps of :meth:`_add_sweep_turn` (``halves``: legs, pattern, turn c and arc of each) with
+        each body turn made while the leg that ends one sweep, and starts the next, is in the air: it
+        steps once, from its place before the turn to its landing in the next sweep (after the last
+        sweep, to its place in the final stagger), on the arc of both steps."""
+        for i, (ks, units, c, arc) in enumerate(halves):
+            for k in ks[(1 if i > 0 else 0):-1]:
+                leg = order[k]
+                self._add_leg_step(leg, rotate_ground(self.home_mm[leg], sense * (units[k] * q + c)), arc,
+                                   to_margin=True)
+            leg = order[ks[-1]]
+            if i + 1 < len(halves):
+                ks2, units2, c2, arc2 = halves[i + 1]
+                target, way = rotate_ground(self.home_mm[leg], sense * (units2[ks2[0]] * q + c2)), arc + arc2
+            else:
+                target, way = rotate_ground(self.home_mm[leg], sense * (units[ks[-1]] * q + c) - phi / 2.0), arc
+            self._add_turning_step(leg, target, way, phi / 2.0)
+
+    def _add_turning_step(self, leg: int, target: np.ndarray, arc_rad: float, body_turn_rad: float) -> None:
+        """A step of ``leg`` to ``target`` (mm, body frame after the turn) on an arc of ``arc_rad`` over
+        the floor, while the body turns by ``body_turn_rad`` on the other three feet (no body shift)."""
+        nominal = rotate_ground(self._plan_nominal, -body_turn_rad)
+        nominal[leg] = target
+        self._plan_shift_xz = np.zeros(2)
+        self._plan_nominal = nominal
+        self._append(QuadAction(who=leg, target=tuple(float(v) for v in target), turn_rad=arc_rad, kind="step",
+                                body_turn_rad=body_turn_rad))
 
     def _wave_order(self, phi: float) -> tuple:
         """turn_leg_order for a left turn, reversed for a right one: the wave runs round the body in the
@@ -594,7 +633,7 @@ class WalkScript:
     def _end_feet(self, action: QuadAction, start: np.ndarray) -> np.ndarray:
         if action.who == BODY:
             return _body_pose(action, start, _body_translation(action, start), 1.0)
-        out = start.copy()
+        out = rotate_ground(start, -action.body_turn_rad) if action.body_turn_rad else start.copy()
         out[action.who] = np.asarray(action.target, dtype=float)
         return out
 
@@ -606,6 +645,11 @@ class WalkScript:
         feet = start.copy()
         p0 = start[action.who]
         p1 = np.asarray(action.target, dtype=float)
+        bt = action.body_turn_rad
+        if bt:
+            # The way is planned over the floor (the starting body frame); the body turns meanwhile.
+            p1 = rotate_ground(p1, bt)
+        s_turn = s
         lift = (1.0 - abs(2.0 * s - 1.0) ** self.params.swing_lift_exponent) * self.params.leg_lift_mm
         a = self.params.swing_vertical_fraction
         s = min(max((s - a) / (1.0 - 2.0 * a), 0.0), 1.0)  # progress along the way, once clear of the floor
@@ -622,6 +666,9 @@ class WalkScript:
         else:
             foot = p0 + (p1 - p0) * s
         foot[1] = p0[1] + (p1[1] - p0[1]) * s + lift
+        if bt:
+            feet = rotate_ground(start, -bt * s_turn)
+            foot = rotate_ground(foot, -bt * s_turn)
         feet[action.who] = foot
         return feet
 

@@ -242,6 +242,17 @@ def test_sweep_turn_tick_by_tick(commands):
     assert worst < TOL_RAD
 
 
+@pytest.mark.parametrize("commands", [
+    [("add_turn", -math.pi / 2), ("add_turn", 0.3), ("add_turn", -0.1)],
+    [("add_walk_straight", 0.5), ("add_turn", 2 * math.pi), ("add_turn", -math.pi / 4)],
+])
+def test_sweep_with_merged_ends_tick_by_tick(commands):
+    """turn_sweep_merge_ends: each body turn made while a sweep's end leg is in the air, merged across
+    the half cycles the firmware plans one at a time, left and right, and after a walk."""
+    ticks, worst = _compare(_params(**SWEEP, turn_sweep_merge_ends=True), commands, max_ticks=40000)
+    assert worst < TOL_RAD
+
+
 @pytest.mark.parametrize("params", [dict(turn_scale=0.93), dict(SWEEP, turn_scale=1.07)])
 def test_turn_scale_tick_by_tick(params):
     """turn_scale: the firmware scales a turn before planning it, as the Python plan does (the thesis'

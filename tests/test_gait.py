@@ -348,6 +348,57 @@ def test_sweep_margin_law(margin_mm, phi_deg, x_mm, turns, walk_first):
         assert [a.kind for a in script].count("shift") == 0
 
 
+def _floor_feet_during(ws, feet, action, s_values):
+    """Feet (len(s), 4, 3) over the floor (the body frame at the action's start) at progresses s of a
+    turning step, by running the planner's own pose."""
+    ws._start_feet = feet.copy()
+    out = []
+    for s in s_values:
+        body = ws._pose(action, s)
+        out.append(g.rotate_ground(body, action.body_turn_rad * s))
+    return np.array(out)
+
+
+@settings(max_examples=30, deadline=None)
+@given(margin_mm=st.floats(15.0, 25.0), phi_deg=st.floats(8.0, 25.0),
+       turns=st.lists(st.floats(-200.0, 200.0).filter(lambda a: abs(a) > 0.5), min_size=1, max_size=3),
+       walk_first=st.booleans())
+@example(margin_mm=20.0, phi_deg=20.0, turns=[360.0, -45.0], walk_first=False)
+def test_merged_sweep_ends_law(margin_mm, phi_deg, turns, walk_first):
+    """turn_sweep_merge_ends: the same turns end in the same stagger as the plain sweep, two leg steps
+    and both body turns fewer a cycle; every lift keeps the centre turn_sweep_margin_mm inside the
+    other three feet; and while the end leg swings and the body turns, the other three feet stand
+    still on the floor and the centre stays inside them."""
+    base = dict(turn_sweep_margin_mm=margin_mm, body_shift_mm=margin_mm - 2.0, leg_x_pos_mm=85.0,
+                leg_z_retracted_mm=60.0, max_turn_at_once_rad=math.radians(phi_deg))
+    plain, merged = WalkScript(GaitParams(**base)), WalkScript(GaitParams(**base, turn_sweep_merge_ends=True))
+    for ws in (plain, merged):
+        _queue(ws, [("w", 0.5)] if walk_first else [])
+    walk_actions = len(merged.script)
+    for ws in (plain, merged):
+        _queue(ws, turns)
+    np.testing.assert_allclose(merged._plan_feet, plain._plan_feet, atol=1e-9)
+    halves = sum(2 * math.ceil(abs(a) / phi_deg - 1e-9) for a in turns)
+    # A body turn and a step fewer each half cycle, but for the first step of each turn.
+    assert len(plain.script) - len(merged.script) == 2 * halves - len(turns)
+    feet = g.rest_stance(merged.params)
+    turned = 0.0
+    for i, a in enumerate(list(merged.script)):
+        if i >= walk_actions and a.who != BODY and a.kind == "step":
+            assert g._centre_margin_xz(np.delete(feet, a.who, axis=0)) >= margin_mm - 1e-6
+        if a.body_turn_rad:
+            turned += a.body_turn_rad
+            path = _floor_feet_during(merged, feet, a, np.linspace(0.0, 0.999, 9))
+            stance = [i for i in range(4) if i != a.who]
+            np.testing.assert_allclose(path[:, stance], np.broadcast_to(path[0, stance], path[:, stance].shape),
+                                       atol=1e-9)
+            assert g._centre_margin_xz(feet[stance]) >= margin_mm - 1e-6
+        elif a.who == BODY:
+            turned += a.turn_rad
+        feet = merged._end_feet(a, feet)
+    assert turned == pytest.approx(math.radians(sum(turns)), abs=1e-9)
+
+
 def _shifts(params, gait, amount):
     """(length mm, centre's margin mm in the next lift's triangle after it) of every shift of a plan."""
     ws = g.command_script(params, gait, amount)

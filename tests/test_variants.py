@@ -61,3 +61,14 @@ def test_bad_registry_entries(tmp_path, spec, field, problem):
     with pytest.raises(InputError) as exc:
         load_variants(f)
     assert str(exc.value).startswith(f"{f}: {field}: ") and problem in str(exc.value)
+
+
+def test_every_variants_file_in_gaits_loads():
+    """The study files beside the registry (compare inputs) name only known variants and keys."""
+    from quadsim.batch import load_variants_file
+
+    for f in sorted((ROOT / "gaits").glob("*.yaml")):
+        if "variants" in yaml.safe_load(f.read_text()) or "include" in yaml.safe_load(f.read_text()):
+            assert load_variants_file(f), f
+    merged = {v.name: v for v in load_variants_file(ROOT / "gaits" / "sweep_merged.yaml")}["sweep_merged"]
+    assert merged.params.turn_sweep_merge_ends and merged.params.swing_lift_exponent == 4.0

@@ -13,7 +13,7 @@ void fw_api_init(void *state, float speed_steps_per_s, float max_turn_at_once_ra
                  int right_balanced, float body_shift_mm, const uint8_t turn_leg_order[4],
                  float sag_compensation, int turn_wave, float deadband_compensation,
                  int body_shift_to_margin, float swing_vertical_fraction, float turn_sweep_margin_mm,
-                 float swing_lift_exponent, float turn_scale);
+                 float swing_lift_exponent, float turn_scale, int turn_sweep_merge_ends);
 /* Same, with the compiled-in walk_params.h. */
 void fw_api_init_default(void *state);
 int fw_api_add_walk_straight(void *state, float distance_dm);

@@ -61,4 +61,7 @@
 /* a turn plans this times the commanded angle, for a gait whose steps' slip turns the body further than planned; 1: as commanded */
 #define WALK_TURN_SCALE 1.0f
 
+/* 1: the sweep turn's body turns happen while the leg that ends one sweep and starts the next is in the air, in one step; 0: on four feet between the sweeps */
+#define WALK_TURN_SWEEP_MERGE_ENDS 0
+
 #endif /* QUADSIM_WALK_PARAMS_H */

@@ -29,7 +29,10 @@ typedef enum {
     WS_ERR_FULL = 2       /* WS_PENDING_CAPACITY commands wait already, or more than WS_MAX_CYCLES cycles */
 } ws_status_t;
 
-typedef enum { WS_KIND_STEP = 0, WS_KIND_REPOSITION = 1, WS_KIND_SHIFT = 2, WS_KIND_BODY = 3 } ws_kind_t;
+/* WS_KIND_TURNING_STEP: a leg step while the body turns on the other three feet (merged sweep ends). */
+typedef enum {
+    WS_KIND_STEP = 0, WS_KIND_REPOSITION = 1, WS_KIND_SHIFT = 2, WS_KIND_BODY = 3, WS_KIND_TURNING_STEP = 4
+} ws_kind_t;
 
 /* Gait parameters (gait.py GaitParams); WS_PARAMS_DEFAULT fills them from walk_params.h. */
 typedef struct {
@@ -51,6 +54,7 @@ typedef struct {
     float turn_sweep_margin_mm; /* > 0: the sweep turn (gait.py WalkScript._add_sweep_turn) and its rest stance */
     float swing_lift_exponent; /* a step lifts its foot (1 - |2s - 1|^n) x leg_lift_mm; 2: the parabola */
     float turn_scale; /* a turn plans turn_scale x the commanded angle; 1: as commanded */
+    uint8_t turn_sweep_merge_ends; /* 1: the sweep's body turns happen while its end leg is in the air */
 } ws_params_t;
 
 /* One action. A leg step keeps its foot target and its arc centre; a body move keeps only the mean
@@ -60,7 +64,9 @@ typedef struct {
     uint8_t kind; /* ws_kind_t */
     float turn_rad;
     float target_mm[3];   /* leg: foot target; body: mean of the feet targets (x, unused, z) */
-    float centre_xz_mm[2]; /* leg: centre of the arc */
+    /* leg: centre of the arc. A turning step's arc is about the body centre, so its [0] holds the body's
+     * turn instead (ws_action_t stays 28 B: the 40-action FIFO keeps static RAM under 2 KiB). */
+    float centre_xz_mm[2];
 } ws_action_t;
 
 /* A walk or turn not yet fully expanded into actions. */

@@ -17,7 +17,7 @@ void fw_api_init(void *state, float speed_steps_per_s, float max_turn_at_once_ra
                  int right_balanced, float body_shift_mm, const uint8_t turn_leg_order[4],
                  float sag_compensation, int turn_wave, float deadband_compensation,
                  int body_shift_to_margin, float swing_vertical_fraction, float turn_sweep_margin_mm,
-                 float swing_lift_exponent, float turn_scale)
+                 float swing_lift_exponent, float turn_scale, int turn_sweep_merge_ends)
 {
     ws_params_t p;
     p.speed_steps_per_s = speed_steps_per_s;
@@ -38,6 +38,7 @@ void fw_api_init(void *state, float speed_steps_per_s, float max_turn_at_once_ra
     p.turn_sweep_margin_mm = turn_sweep_margin_mm;
     p.swing_lift_exponent = swing_lift_exponent;
     p.turn_scale = turn_scale;
+    p.turn_sweep_merge_ends = turn_sweep_merge_ends ? 1u : 0u;
     fw_init((fw_state_t *)state, &p);
 }
 

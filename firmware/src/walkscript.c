@@ -46,6 +46,7 @@ void ws_params_default(ws_params_t *params)
     params->turn_sweep_margin_mm = WALK_TURN_SWEEP_MARGIN_MM;
     params->swing_lift_exponent = WALK_SWING_LIFT_EXPONENT;
     params->turn_scale = WALK_TURN_SCALE;
+    params->turn_sweep_merge_ends = WALK_TURN_SWEEP_MERGE_ENDS;
 }
 
 static void copy_feet(float dst[4][3], const float src[4][3])
@@ -140,6 +141,12 @@ static void body_pose(const ws_action_t *a, const float start[4][3], const float
     }
 }
 
+/* The body's turn during a leg action (rad): only a turning step has one. */
+static float body_turn_of(const ws_action_t *a)
+{
+    return a->kind == WS_KIND_TURNING_STEP ? a->centre_xz_mm[0] : 0.0f;
+}
+
 static void end_feet(const ws_action_t *a, const float start[4][3], float out[4][3])
 {
     if (a->who == WS_BODY) {
@@ -148,7 +155,14 @@ static void end_feet(const ws_action_t *a, const float start[4][3], float out[4]
         body_pose(a, start, t, 1.0f, out);
         return;
     }
-    copy_feet(out, start);
+    const float bt = body_turn_of(a);
+    if (bt != 0.0f) {
+        for (int i = 0; i < 4; i++) {
+            rotate_ground(start[i], -bt, out[i]);
+        }
+    } else {
+        copy_feet(out, start);
+    }
     for (int j = 0; j < 3; j++) {
         out[a->who][j] = a->target_mm[j];
     }
@@ -575,10 +589,39 @@ static ws_status_t expand_wave_cycle(walkscript_t *ws, float phi, int first, int
     return WS_OK;
 }
 
+/* A step of `leg` to `target` (body frame after the turn) on an arc of arc_rad over the floor while the
+ * body turns by body_turn_rad on the other three feet (gait.py WalkScript._add_turning_step). */
+static ws_status_t add_turning_step(walkscript_t *ws, int leg, const float target[3], float arc_rad,
+                                    float body_turn_rad)
+{
+    ws_action_t a;
+    a.who = (int8_t)leg;
+    a.kind = (uint8_t)WS_KIND_TURNING_STEP;
+    a.turn_rad = arc_rad;
+    for (int j = 0; j < 3; j++) {
+        a.target_mm[j] = target[j];
+    }
+    a.centre_xz_mm[0] = body_turn_rad; /* the arc is about the body centre (body_turn_of) */
+    a.centre_xz_mm[1] = 0.0f;
+    if (append(ws, &a) != WS_OK) {
+        return WS_ERR_FULL;
+    }
+    float nominal[4][3];
+    for (int i = 0; i < 4; i++) {
+        rotate_ground(ws->plan_nominal_mm[i], -body_turn_rad, nominal[i]);
+    }
+    for (int j = 0; j < 3; j++) {
+        nominal[leg][j] = target[j];
+    }
+    copy_feet(ws->plan_nominal_mm, nominal);
+    ws->plan_shift_xz_mm[0] = ws->plan_shift_xz_mm[1] = 0.0f;
+    return WS_OK;
+}
+
 /* Half a sweep cycle of a phi rad cycle (gait.py WalkScript._add_sweep_turn): a sweep up (A to B, o0
  * first) or down (B to A, o3 first), landing at B + max(c, 0) or A + min(c, 0), then the body turns
  * phi / 2. With no stagger known (after a walk) the feet first step into the rest stance. */
-static ws_status_t expand_sweep_half(walkscript_t *ws, float phi)
+static ws_status_t expand_sweep_half(walkscript_t *ws, float phi, int first, int last)
 {
     const ws_params_t *p = &ws->params;
     int order[4];
@@ -605,7 +648,10 @@ static ws_status_t expand_sweep_half(walkscript_t *ws, float phi)
     const float c = up ? fmaxf(c0, 0.0f) : fminf(c0, 0.0f);
     /* Each foot steps from its pattern turned by c0 to the other pattern turned by c: 4 q + c - c0 on. */
     const float arc = sense * ((up ? 4.0f : -4.0f) * q + c - c0);
-    for (int i = 0; i < 4; i++) {
+    const int merge = p->turn_sweep_merge_ends;
+    /* Merged ends (gait.py WalkScript._add_merged_sweeps): the first leg of a sweep after the first
+     * stepped with the body turn before it, and the last steps with the body turn after it. */
+    for (int i = merge && !first ? 1 : 0; i < (merge ? 3 : 4); i++) {
         const int k = up ? i : 3 - i;
         const int leg = order[k];
         float tgt[3];
@@ -614,12 +660,25 @@ static ws_status_t expand_sweep_half(walkscript_t *ws, float phi)
             return WS_ERR_FULL;
         }
     }
-    if (add_body_turn(ws, phi / 2.0f) != WS_OK) {
-        return WS_ERR_FULL;
-    }
     ws->sweep_a_left = (uint8_t)(!up == (phi > 0.0f));
     ws->sweep_c_left_rad = sense * (c - fabsf(phi) / 2.0f);
-    return WS_OK;
+    if (!merge) {
+        return add_body_turn(ws, phi / 2.0f);
+    }
+    const int k = up ? 3 : 0;
+    const int leg = order[k];
+    float tgt[3];
+    float way = arc;
+    if (last) {
+        rotate_ground(ws->home_mm[leg], sense * ((SWEEP_A[k] + (up ? 4.0f : 0.0f)) * q + c) - phi / 2.0f, tgt);
+    } else {
+        /* The next sweep's first step of this leg, from the stagger the turn leaves. */
+        const float c0n = sense * ws->sweep_c_left_rad;
+        const float cn = up ? fminf(c0n, 0.0f) : fmaxf(c0n, 0.0f); /* the next sweep goes the other way */
+        rotate_ground(ws->home_mm[leg], sense * ((SWEEP_A[k] + (up ? 0.0f : 4.0f)) * q + cn), tgt);
+        way += sense * ((up ? -4.0f : 4.0f) * q + cn - c0n);
+    }
+    return add_turning_step(ws, leg, tgt, way, phi / 2.0f);
 }
 
 /* One turn cycle of phi rad, after the move to the home square when it is the turn's first. */
@@ -627,7 +686,7 @@ static ws_status_t expand_turn(walkscript_t *ws, float phi, int first, int last)
 {
     const ws_params_t *p = &ws->params;
     if (p->turn_sweep_margin_mm > 0.0f) {
-        return expand_sweep_half(ws, phi);
+        return expand_sweep_half(ws, phi, first, last);
     }
     if (first && reposition(ws, ws->home_mm) != WS_OK) {
         return WS_ERR_FULL;
@@ -690,7 +749,12 @@ static void pose(const walkscript_t *ws, float s, float feet[4][3])
     }
     copy_feet(feet, ws->start_feet_mm);
     const float *p0 = ws->start_feet_mm[a->who];
-    const float *p1 = a->target_mm;
+    const float bt = body_turn_of(a);
+    const float s_turn = s;
+    float p1_floor[3];
+    /* A turning step's way is planned over the floor (the starting body frame); the body turns meanwhile. */
+    rotate_ground(a->target_mm, bt, p1_floor);
+    const float *p1 = bt != 0.0f ? p1_floor : a->target_mm;
     const float u = 2.0f * s - 1.0f;
     /* u * u for the thesis' parabola keeps its plans bit for bit; |u|^n = exp(n log |u|) otherwise
      * (newlib's powf would add 2 KB of flash). */
@@ -704,7 +768,7 @@ static void pose(const walkscript_t *ws, float s, float feet[4][3])
     float foot[3];
     if (a->turn_rad != 0.0f) {
         /* On the circle about the turn centre (a straight line would pass close to the leg's root). */
-        const float cx = a->centre_xz_mm[0], cz = a->centre_xz_mm[1];
+        const float cx = bt != 0.0f ? 0.0f : a->centre_xz_mm[0], cz = a->centre_xz_mm[1];
         const float rel0[3] = {p0[0] - cx, p0[1], p0[2] - cz};
         rotate_ground(rel0, a->turn_rad * s, foot);
         const float r0 = len_xz(rel0[0], rel0[2]);
@@ -718,6 +782,13 @@ static void pose(const walkscript_t *ws, float s, float feet[4][3])
         }
     }
     foot[1] = p0[1] + (p1[1] - p0[1]) * s + lift;
+    if (bt != 0.0f) {
+        for (int i = 0; i < 4; i++) {
+            rotate_ground(ws->start_feet_mm[i], -bt * s_turn, feet[i]);
+        }
+        const float f0[3] = {foot[0], foot[1], foot[2]};
+        rotate_ground(f0, -bt * s_turn, foot);
+    }
     for (int j = 0; j < 3; j++) {
         feet[a->who][j] = foot[j];
     }
