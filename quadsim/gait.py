@@ -178,7 +178,13 @@ def params_from_mapping(data: Mapping, source: str, base: GaitParams | None = No
         else:
             kw[k] = v
     base = base or GaitParams()
-    return GaitParams(**{**asdict(base), **kw, "turn_leg_order": kw.get("turn_leg_order", base.turn_leg_order)})
+    p = GaitParams(**{**asdict(base), **kw, "turn_leg_order": kw.get("turn_leg_order", base.turn_leg_order)})
+    if p.turn_sweep_merge_ends and 0.0 < p.turn_sweep_margin_mm <= p.body_shift_mm:
+        # A turning step makes and undoes no body shift, so the stagger alone must hold every lift.
+        raise InputError(source, f"{prefix}turn_sweep_merge_ends",
+                         f"needs body_shift_mm ({p.body_shift_mm:g}) below turn_sweep_margin_mm "
+                         f"({p.turn_sweep_margin_mm:g}), so that no lift of the sweep shifts the body")
+    return p
 
 
 def load_gait_params(path: str | Path = DEFAULT_GAIT_FILE) -> GaitParams:

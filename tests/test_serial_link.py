@@ -259,9 +259,12 @@ def fake_robot():
     master, slave = os.openpty()
     tty.setraw(slave)
     script = []
+    stop = threading.Event()
 
     def answer():
-        while True:
+        while not stop.is_set():
+            if not select.select([master], [], [], 0.05)[0]:
+                continue
             try:
                 os.read(master, 64)  # one request (the client sends each in one write)
             except OSError:
@@ -269,8 +272,13 @@ def fake_robot():
             if script:
                 os.write(master, script.pop(0))
 
-    threading.Thread(target=answer, daemon=True).start()
+    thread = threading.Thread(target=answer, daemon=True)
+    thread.start()
     yield os.ttyname(slave), script
+    # Stop the reader before closing: the next test's pty may reuse these fd numbers, and a reader
+    # left blocked on them would swallow that test's request (a NoReply seen on a loaded machine).
+    stop.set()
+    thread.join(timeout=5.0)
     os.close(slave)
     os.close(master)
 

@@ -55,6 +55,8 @@ def test_registered_sweep_steep_is_sweep_turn_plus_its_two_keys():
     ({"params_from": "gaits/nope.yaml"}, "variants.x.params_from", "no such gait file"),
     ({"parms": {}}, "variants.x.parms", "unknown key"),
     ({"params": {"leg_lift_mm": -1}}, "variants.x.params.leg_lift_mm", "outside its bounds"),
+    ({"params": {"turn_sweep_margin_mm": 20.0, "body_shift_mm": 20.0, "turn_sweep_merge_ends": True}},
+     "variants.x.params.turn_sweep_merge_ends", "below turn_sweep_margin_mm"),
 ])
 def test_bad_registry_entries(tmp_path, spec, field, problem):
     f = _registry(tmp_path, {"x": spec})
