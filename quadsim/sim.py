@@ -149,8 +149,7 @@ class Sim:
         self._last_torque = np.zeros(12)
         self._set_dynamics(mass_scale)
         # contact_sampling "interval": what the physics steps of the last step() call touched.
-        self._seen_feet = [False] * 4
-        self._seen_point = [None] * 4  # force-weighted point (3,) at the foot's last touching physics step
+        self._seen_point = [None] * 4  # force-weighted point (3,) at the foot's last touching step; None: none
         self._seen_other = set()
 
     # ---- construction --------------------------------------------------------------------------
@@ -274,7 +273,6 @@ class Sim:
             return
         probe = self._probe_contacts if self.contact_sampling == "interval" else None
         if probe is not None:
-            self._seen_feet = [False] * 4
             self._seen_point = [None] * 4
             self._seen_other = set()
         if self._target is None:
@@ -318,7 +316,6 @@ class Sim:
             wsum[k] = [a + n * v for a, v in zip(wsum[k], x)]
         for k in range(4):
             if first[k] is not None:
-                self._seen_feet[k] = True
                 self._seen_point[k] = [v / fn[k] for v in wsum[k]] if fn[k] > 0.0 else first[k]
 
     # ---- named quantities ----------------------------------------------------------------------
@@ -401,7 +398,7 @@ class Sim:
         seen, seen_point = touched.copy(), point.copy()
         if self.contact_sampling == "interval":
             for k in range(4):
-                if self._seen_feet[k] and not touched[k]:
+                if self._seen_point[k] is not None and not touched[k]:
                     seen[k] = True
                     seen_point[k] = self._seen_point[k]
             for li in self._seen_other:

@@ -752,9 +752,12 @@ static void pose(const walkscript_t *ws, float s, float feet[4][3])
     const float bt = body_turn_of(a);
     const float s_turn = s;
     float p1_floor[3];
-    /* A turning step's way is planned over the floor (the starting body frame); the body turns meanwhile. */
-    rotate_ground(a->target_mm, bt, p1_floor);
-    const float *p1 = bt != 0.0f ? p1_floor : a->target_mm;
+    const float *p1 = a->target_mm;
+    if (bt != 0.0f) {
+        /* A turning step's way is planned over the floor (the starting body frame); the body turns meanwhile. */
+        rotate_ground(a->target_mm, bt, p1_floor);
+        p1 = p1_floor;
+    }
     const float u = 2.0f * s - 1.0f;
     /* u * u for the thesis' parabola keeps its plans bit for bit; |u|^n = exp(n log |u|) otherwise
      * (newlib's powf would add 2 KB of flash). */
