@@ -140,12 +140,14 @@ def find_variant(variants_file: str | Path, name: str) -> Variant:
 
 def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, amount: float, seed: int,
                physics_hz: float | None = None, robot_file: str | None = None,
-               thresholds: dict | None = None) -> list[dict]:
+               thresholds: dict | None = None, contact_sampling: str | None = None) -> list[dict]:
     """One task per (variant, scenario), each with a key and a hash of everything that shapes it
     (``thresholds``: Thresholds fields as a dict, None for the report's defaults), the controller's
-    whole plan included, so a code change that alters a plan makes its episodes stale."""
+    whole plan included, so a code change that alters a plan makes its episodes stale.
+    ``contact_sampling``: see :func:`quadsim.episode.run_episode`; None is the default."""
     from .episode import commands_digest
 
+    contact_sampling = normal_contact_sampling(contact_sampling)
     tasks = []
     for v in variants:
         commands = commands_digest(robot_file, v.params, gait, amount)
@@ -153,10 +155,22 @@ def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, am
             t = {"variant": v.name, "params": v.params.to_dict(), "scenario": s, "gait": gait,
                  "amount": amount, "seed": seed, "physics_hz": physics_hz, "robot_file": robot_file,
                  "thresholds": thresholds, "commands": commands, "results_version": RESULTS_VERSION}
+            if contact_sampling is not None:  # only when not the default, so the default's hashes stay
+                t["contact_sampling"] = contact_sampling
             t["key"] = f"{v.name}#{s['index']}"
             t["hash"] = hashlib.sha256(json.dumps(t, sort_keys=True).encode()).hexdigest()[:16]
             tasks.append(t)
     return tasks
+
+
+def normal_contact_sampling(contact_sampling: str | None) -> str | None:
+    """None for the default rule (given or not), else the rule; an unknown one is an InputError."""
+    from .sim import CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING
+
+    if contact_sampling is not None and contact_sampling not in CONTACT_SAMPLING:
+        raise InputError("--contact-sampling", "contact_sampling",
+                         f"must be one of {', '.join(CONTACT_SAMPLING)}, got {contact_sampling!r}")
+    return None if contact_sampling == DEFAULT_CONTACT_SAMPLING else contact_sampling
 
 
 def run_task(task: dict, thresholds=None) -> dict:
@@ -182,7 +196,8 @@ def run_task(task: dict, thresholds=None) -> dict:
             gait_file.write_text(yaml.safe_dump(params.to_dict(), sort_keys=True))
             log = run_episode(robot_file=task["robot_file"], gait=task["gait"], amount=task["amount"],
                               variant="thesis", params_file=gait_file, seed=task["seed"],
-                              physics_hz=task["physics_hz"], scenario=scenario)
+                              physics_hz=task["physics_hz"], scenario=scenario,
+                              contact_sampling=task.get("contact_sampling"))
         log.meta["variant"] = task["variant"]
         report = build_report(log, thresholds or Thresholds())
         return {**head, "status": "ok", "summary": report["summary"]}
@@ -367,7 +382,7 @@ def summary_csv(rows: list[dict]) -> str:
 
 
 def report_command(gait: str, amount: float, seed: int, gait_args: str, thresholds_file=None, ranges: str | None = None,
-                   physics_hz=None) -> str:
+                   physics_hz=None, contact_sampling=None) -> str:
     """The ``quadsim report`` command that reruns one episode (scenario K) of a comparison or a tune with
     its full report: the same task, so the same summary, bit for bit. ``gait_args`` picks the gait
     (``--variants F --variant VARIANT``, ``--params F``); ``ranges`` is what follows --scenario-ranges."""
@@ -378,6 +393,8 @@ def report_command(gait: str, amount: float, seed: int, gait_args: str, threshol
         parts.append(f"--scenario-ranges {ranges}")
     if physics_hz is not None:
         parts.append(f"--physics-hz {physics_hz:g}")
+    if contact_sampling is not None:
+        parts.append(f"--contact-sampling {contact_sampling}")
     return " ".join(parts + ["--out DIR"])
 
 
@@ -465,7 +482,8 @@ def summary_md(rows: list[dict], variants: list[Variant], scenarios: list[dict],
     return "\n".join(lines) + "\n"
 
 
-def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, thresholds_file, ranges_file=None):
+def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, thresholds_file, ranges_file=None,
+             contact_sampling=None):
     variants = load_variants_file(variants_file)
     th = None
     if thresholds_file is not None:
@@ -474,14 +492,16 @@ def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, threshold
         th = load_thresholds(thresholds_file).as_dict()
     amount = check_amount(gait, (90.0 if gait == "turn" else 1.0) if amount is None else amount)
     scns = draw_scenarios(scenarios, seed, load_ranges(ranges_file))
-    tasks = make_tasks(variants, scns, gait, float(amount), seed, physics_hz, thresholds=th)
+    tasks = make_tasks(variants, scns, gait, float(amount), seed, physics_hz, thresholds=th,
+                       contact_sampling=contact_sampling)
     return variants, float(amount), scns, tasks
 
 
 def _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file,
-                   ranges_file=None, seed=0, physics_hz=None) -> dict:
+                   ranges_file=None, seed=0, physics_hz=None, contact_sampling=None) -> dict:
     again = report_command(gait, amount, seed, f"--variants {repo_relative(variants_file)} --variant VARIANT",
-                           thresholds_file, None if ranges_file is None else repo_relative(ranges_file), physics_hz)
+                           thresholds_file, None if ranges_file is None else repo_relative(ranges_file), physics_hz,
+                           normal_contact_sampling(contact_sampling))
     return {"summary.csv": summary_csv(rows),
             "summary.md": summary_md(rows, variants, scns, gait, amount, results, Path(variants_file).name,
                                      thresholds_file, ranges_file, again)}
@@ -490,36 +510,40 @@ def _summary_files(rows, variants, scns, gait, amount, results, variants_file, t
 def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount: float | None = None,
             scenarios: int = 1, seed: int = 0, workers: int = 2, scheduler: str | None = None,
             physics_hz: float | None = None, progress: bool = True, runner=run_task,
-            thresholds_file: str | Path | None = None, ranges_file: str | Path | None = None) -> list[dict]:
+            thresholds_file: str | Path | None = None, ranges_file: str | Path | None = None,
+            contact_sampling: str | None = None) -> list[dict]:
     """The whole ``quadsim compare`` job; returns the ranked summary rows. ``ranges_file``: scenario
-    ranges (see :func:`quadsim.scenarios.load_ranges`), None for issue 5's."""
+    ranges (see :func:`quadsim.scenarios.load_ranges`), None for issue 5's. ``contact_sampling``: see
+    :func:`quadsim.episode.run_episode`."""
     variants, amount, scns, tasks = _prepare(variants_file, gait, amount, scenarios, seed, physics_hz,
-                                             thresholds_file, ranges_file)
+                                             thresholds_file, ranges_file, contact_sampling)
     results = run_batch(tasks, out_dir, workers=workers, scheduler=scheduler, progress=progress, runner=runner)
     rows = summarise(results, variants)
     out = Path(out_dir)
     for name, text in _summary_files(rows, variants, scns, gait, amount, results, variants_file,
-                                     thresholds_file, ranges_file, seed, physics_hz).items():
+                                     thresholds_file, ranges_file, seed, physics_hz, contact_sampling).items():
         write_atomic(out / name, text)
     return rows
 
 
 def stale_compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount: float | None = None,
                   scenarios: int = 1, seed: int = 0, physics_hz: float | None = None,
-                  thresholds_file: str | Path | None = None, ranges_file: str | Path | None = None) -> list[str]:
+                  thresholds_file: str | Path | None = None, ranges_file: str | Path | None = None,
+                  contact_sampling: str | None = None) -> list[str]:
     """Why a committed comparison is stale, without running anything: episodes missing or made from
     other inputs (a variant, scenario, threshold or the code's task hash changed), or summaries that
     differ from the episodes'. Empty when current."""
     return check_compare(variants_file, gait, out_dir, amount=amount, scenarios=scenarios, seed=seed,
-                         physics_hz=physics_hz, thresholds_file=thresholds_file, ranges_file=ranges_file)[0]
+                         physics_hz=physics_hz, thresholds_file=thresholds_file, ranges_file=ranges_file,
+                         contact_sampling=contact_sampling)[0]
 
 
 def check_compare(variants_file, gait, out_dir, *, amount=None, scenarios=1, seed=0, physics_hz=None,
-                  thresholds_file=None, ranges_file=None) -> tuple[list[str], list[dict] | None]:
+                  thresholds_file=None, ranges_file=None, contact_sampling=None) -> tuple[list[str], list[dict] | None]:
     """:func:`stale_compare`'s reasons, and the ranked summary rows of the committed episodes (None
     when some are missing or stale)."""
     variants, amount, scns, tasks = _prepare(variants_file, gait, amount, scenarios, seed, physics_hz,
-                                             thresholds_file, ranges_file)
+                                             thresholds_file, ranges_file, contact_sampling)
     out = Path(out_dir)
     done = read_results(out / EPISODES_FILE) if (out / EPISODES_FILE).exists() else {}
     why = [f"{out / EPISODES_FILE}: episode {t['key']} missing or made from other inputs"
@@ -529,5 +553,5 @@ def check_compare(variants_file, gait, out_dir, *, amount=None, scenarios=1, see
     results = [done[t["key"]] for t in tasks]
     rows = summarise(results, variants)
     files = _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file, ranges_file,
-                           seed, physics_hz)
+                           seed, physics_hz, contact_sampling)
     return [f"{out / n}: differs from its episodes" for n, text in files.items() if is_stale(out / n, text)], rows

@@ -64,7 +64,7 @@ def _jobs(out_dir, ranges_file):
 
 def robustness(variants_file, gait: str, out_dir, *, amount=None, scenarios: int = 20, seed: int = 0,
                workers: int = 2, scheduler=None, physics_hz=None, progress: bool = True, thresholds_file=None,
-               ranges_file=None) -> dict:
+               ranges_file=None, contact_sampling=None) -> dict:
     """Run every group's comparison (resumable, like ``quadsim compare``) and write the side-by-side
     summary. Returns {group: ranked summary rows}."""
     by_group = {}
@@ -72,14 +72,15 @@ def robustness(variants_file, gait: str, out_dir, *, amount=None, scenarios: int
         write_atomic(sub / "ranges.yaml", text)
         by_group[group] = compare(variants_file, gait, sub, amount=amount, scenarios=scenarios, seed=seed,
                                   workers=workers, scheduler=scheduler, physics_hz=physics_hz, progress=progress,
-                                  thresholds_file=thresholds_file, ranges_file=sub / "ranges.yaml")
+                                  thresholds_file=thresholds_file, ranges_file=sub / "ranges.yaml",
+                                  contact_sampling=contact_sampling)
     for name, text in summary_files(by_group, gait, scenarios, variants_file, thresholds_file, ranges_file).items():
         write_atomic(Path(out_dir) / name, text)
     return by_group
 
 
 def stale_robustness(variants_file, gait: str, out_dir, *, amount=None, scenarios: int = 20, seed: int = 0,
-                     physics_hz=None, thresholds_file=None, ranges_file=None) -> list[str]:
+                     physics_hz=None, thresholds_file=None, ranges_file=None, contact_sampling=None) -> list[str]:
     """Why a committed robustness study is stale, without running anything (empty when current)."""
     from .batch import check_compare
 
@@ -91,7 +92,7 @@ def stale_robustness(variants_file, gait: str, out_dir, *, amount=None, scenario
             continue
         stale, rows = check_compare(variants_file, gait, sub, amount=amount, scenarios=scenarios, seed=seed,
                                     physics_hz=physics_hz, thresholds_file=thresholds_file,
-                                    ranges_file=sub / "ranges.yaml")
+                                    ranges_file=sub / "ranges.yaml", contact_sampling=contact_sampling)
         why += stale
         by_group[group] = rows
     if why:

@@ -145,7 +145,7 @@ def episode_cost(summary: dict) -> float:
 
 
 def evaluate(params: GaitParams, scenarios: list[dict], gait: str, amount: float, seed: int,
-             physics_hz=None) -> dict:
+             physics_hz=None, contact_sampling=None) -> dict:
     """Run ``params`` on every scenario; returns score, per-scenario summaries and pass count."""
     unreachable = unreachable_ticks(params, gait, amount)
     if unreachable:
@@ -153,7 +153,8 @@ def evaluate(params: GaitParams, scenarios: list[dict], gait: str, amount: float
                 "results": [], "passed": 0}
     th = tune_thresholds()
     candidate = Variant("candidate", "", params, {})
-    results = [run_task(t, th) for t in make_tasks([candidate], scenarios, gait, amount, seed, physics_hz)]
+    results = [run_task(t, th) for t in make_tasks([candidate], scenarios, gait, amount, seed, physics_hz,
+                                                   contact_sampling=contact_sampling)]
     costs = [episode_cost(r["summary"]) if r["status"] == "ok" else 10.0 for r in results]
     passed = sum(1 for r in results if r["status"] == "ok" and r["summary"]["verdict"] == "pass")
     score = lexicographic_score(costs, results[0]["status"] == "ok" and results[0]["summary"]["verdict"] == "pass")
@@ -163,12 +164,13 @@ def evaluate(params: GaitParams, scenarios: list[dict], gait: str, amount: float
 class _Objective:
     """Picklable objective for differential evolution's parallel map."""
 
-    def __init__(self, base, search, scenarios, gait, amount, seed, physics_hz):
-        self.args = (base, search, scenarios, gait, amount, seed, physics_hz)
+    def __init__(self, base, search, scenarios, gait, amount, seed, physics_hz, contact_sampling=None):
+        self.args = (base, search, scenarios, gait, amount, seed, physics_hz, contact_sampling)
 
     def __call__(self, x):
-        base, search, scenarios, gait, amount, seed, physics_hz = self.args
-        return evaluate(params_from_vector(x, base, search), scenarios, gait, amount, seed, physics_hz)["score"]
+        base, search, scenarios, gait, amount, seed, physics_hz, contact_sampling = self.args
+        return evaluate(params_from_vector(x, base, search), scenarios, gait, amount, seed, physics_hz,
+                        contact_sampling)["score"]
 
 
 def generation_size(pop: int, dims: int) -> int:
@@ -200,15 +202,18 @@ def budget_notice(budget: int, dims: int = len(SEARCH_BOUNDS)) -> str | None:
 
 def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budget: int = 60, scenarios: int = 3,
          seed: int = 0, workers: int = 2, physics_hz=None, params_file=None, progress: bool = True,
-         ranges_file=None, variant: str = "thesis", search: dict | None = None) -> dict:
+         ranges_file=None, variant: str = "thesis", search: dict | None = None, contact_sampling=None) -> dict:
     """Search, then write ``tuned.yaml`` and ``report.md`` to ``out_dir``; returns the tuned record.
     ``ranges_file``: scenario ranges (see :func:`quadsim.scenarios.load_ranges`), None for issue 5's.
     The search starts from ``variant`` over ``params_file`` (default: thesis over gaits/default.yaml)
     and moves the parameters of ``search`` ({key: (lo, hi)}, see :func:`parse_search`; default
-    SEARCH_BOUNDS) inside their boxes."""
+    SEARCH_BOUNDS) inside their boxes. ``contact_sampling``: see :func:`quadsim.episode.run_episode`."""
     from scipy.optimize import differential_evolution
 
+    from .batch import normal_contact_sampling
+
     amount = check_amount(gait, amount)
+    contact_sampling = normal_contact_sampling(contact_sampling)
     base = resolve_params(variant, params_file)
     ranges = load_ranges(ranges_file)
     scns = draw_scenarios(scenarios, seed, ranges)
@@ -220,7 +225,7 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
     own = base.to_dict(complete=True)
     start = {**own, **SEARCH_START} if variant == "thesis" and params_file is None else own
     x0 = [min(max(float(start[k]), lo), hi) for k, (lo, hi) in zip(keys, bounds)]
-    objective = _Objective(base, search, scns, gait, amount, seed, physics_hz)
+    objective = _Objective(base, search, scns, gait, amount, seed, physics_hz, contact_sampling)
     pool = None
     if workers > 1:
         import multiprocessing as mp
@@ -249,7 +254,7 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
         tuned = params_from_vector(res.x, base, search)
         thesis = base
         # The tuned gait and its start, side by side on the pool: the same figures as one after the other.
-        jobs = [(g, scns, gait, amount, seed, physics_hz) for g in (tuned, thesis)]
+        jobs = [(g, scns, gait, amount, seed, physics_hz, contact_sampling) for g in (tuned, thesis)]
         after, before = pool.starmap(evaluate, jobs) if pool is not None else [evaluate(*j) for j in jobs]
     finally:
         if bar is not None:
@@ -266,10 +271,11 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
         "evaluations": evals["n"],
         "scenarios": scenarios,
         **({"scenario_ranges": {k: list(v) for k, v in ranges.items()}} if ranges_file is not None else {}),
-        # Where the search started and the physics rate, for the rerun commands (omitted when default).
+        # Where the search started, the physics rate and the contact rule, for the rerun commands (omitted when default).
         **({"start_variant": variant} if variant != "thesis" else {}),
         **({"start_params_file": repo_relative(params_file)} if params_file is not None else {}),
         **({"physics_hz": physics_hz} if physics_hz is not None else {}),
+        **({"contact_sampling": contact_sampling} if contact_sampling is not None else {}),
         "thresholds": tune_thresholds().as_dict(),
         "bounds": {k: list(v) for k, v in search.items()},
         "score": round(float(after["score"]), 4),
@@ -351,7 +357,7 @@ def rerun_commands(record: dict, tuned_file) -> list[str]:
         start += f" --params {record['start_params_file']}"
     ranges = "RANGES" if record.get("scenario_ranges") else None
     return [report_command(record["gait"], record["amount"], record["seed"], gait_args, TURN_PASS_FILE, ranges,
-                           record.get("physics_hz"))
+                           record.get("physics_hz"), record.get("contact_sampling"))
             for gait_args in (f"--params {repo_relative(tuned_file)}", start)]
 
 

@@ -339,3 +339,20 @@ def test_plan_digest_ignores_last_bit_noise_and_sees_real_changes(monkeypatch):
         return q
     monkeypatch.setattr(episode, "controller_commands", perturbed(nudge))
     assert episode.commands_digest(None, params, "turn", 45.0) != before
+
+
+def test_the_contact_rule_is_in_a_task_hash_only_when_it_is_not_the_default():
+    """Naming the default rule gives the default's tasks (so committed episodes stay current); the
+    other rule is other tasks; an unknown rule is refused."""
+    from quadsim.sim import CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING
+
+    scns = draw_scenarios(1, seed=0)
+    vs = load_variants_file(batch.VARIANTS_FILE)[:1]
+    plain = batch.make_tasks(vs, scns, "turn", 15.0, 0)[0]
+    named = batch.make_tasks(vs, scns, "turn", 15.0, 0, contact_sampling=DEFAULT_CONTACT_SAMPLING)[0]
+    other = next(r for r in CONTACT_SAMPLING if r != DEFAULT_CONTACT_SAMPLING)
+    changed = batch.make_tasks(vs, scns, "turn", 15.0, 0, contact_sampling=other)[0]
+    assert named == plain and "contact_sampling" not in plain
+    assert changed["contact_sampling"] == other and changed["hash"] != plain["hash"]
+    with pytest.raises(InputError, match="contact_sampling: must be one of"):
+        batch.make_tasks(vs, scns, "turn", 15.0, 0, contact_sampling="sometimes")

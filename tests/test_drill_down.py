@@ -179,3 +179,25 @@ def test_tune_refuses_an_unknown_starting_variant_before_searching(cli, tmp_path
     r = cli("tune", "turn", "--out", tmp_path / "t", "--variant", "nosuch", "--budget", 1, "--no-progress")
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
     assert "variants.yaml: variant: unknown variant 'nosuch'" in r.stderr and not (tmp_path / "t").exists()
+
+
+def test_a_comparison_under_the_other_contact_rule_runs_and_reruns_under_it(cli, tmp_path):
+    """compare --contact-sampling reaches every episode, and the printed command carries it: the rerun
+    reports that rule and the same summary, bit for bit."""
+    from quadsim.sim import CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING
+
+    other = next(r for r in CONTACT_SAMPLING if r != DEFAULT_CONTACT_SAMPLING)
+    f, out = tmp_path / "v.yaml", tmp_path / "out"
+    f.write_text(yaml.safe_dump({"include": ["wave_turn"]}))
+    r = cli("compare", f, "--gait", "turn", "--amount", AMOUNT, "--scenarios", 2, "--seed", 3,
+            "--contact-sampling", other, "--out", out, "--no-progress")
+    assert r.returncode == 0, r.stderr
+    command = re.search(r"full report \(steps, events, explanations, plots\): `([^`]+)`",
+                        (out / "summary.md").read_text()).group(1)
+    assert f"--contact-sampling {other}" in command
+    args = [{"VARIANT": "wave_turn", "K": "1", "DIR": str(tmp_path / "rep")}.get(a, a) for a in shlex.split(command)[2:]]
+    r = cli("report", *args)
+    assert r.returncode == 0, r.stderr
+    rep = json.loads((tmp_path / "rep" / "report.json").read_text())
+    assert rep["contact_sampling"] == other
+    assert rep["summary"] == read_results(out / EPISODES_FILE)["wave_turn#1"]["summary"]

@@ -122,6 +122,8 @@ def test_rerun_commands_carry_the_start_and_the_physics_rate_of_the_record():
     assert tuned.endswith(tail) and start.endswith(tail)
     assert "--params results/x/tuned.yaml " in tuned
     assert start.startswith("quadsim report turn --variant wave_turn --params gaits/default.yaml --scenario K")
+    ruled = rerun_commands({**rec, "contact_sampling": "instant"}, "results/x/tuned.yaml")[0]
+    assert ruled.endswith("--physics-hz 480 --contact-sampling instant --out DIR")
     plain = rerun_commands({"gait": "turn", "amount": 90.0, "seed": 0}, "t.yaml")[1]
     assert plain.startswith("quadsim report turn --variant thesis --scenario K --amount 90 --seed 0 ")
 

@@ -9,6 +9,12 @@ def add_robot_arg(p) -> None:
                    help="robot description YAML (default: urdf/robot.yaml)")
 
 
+def add_contact_sampling_arg(p) -> None:
+    p.add_argument("--contact-sampling", choices=("instant", "interval"), default=None, dest="contact_sampling",
+                   help="what slip and belly contact see of a control tick: the contacts of its last physics step "
+                        "(instant) or of any step in it (interval); default: see quadsim.sim")
+
+
 def add_batch_args(p, out_help: str, scenarios_default: int, scenarios_help: str) -> None:
     """The arguments of a batch of (variant, scenario) episodes: compare and robustness."""
     p.add_argument("variants_file", metavar="VARIANTS.yaml", help="variants by list or grid (see gaits/variants.yaml)")
@@ -19,6 +25,7 @@ def add_batch_args(p, out_help: str, scenarios_default: int, scenarios_help: str
     p.add_argument("--scenarios", type=int, default=scenarios_default, help=scenarios_help)
     p.add_argument("--seed", type=int, default=0, help="seed of the scenario draw and the episodes")
     p.add_argument("--physics-hz", type=float, default=None)
+    add_contact_sampling_arg(p)
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
                    help="send the episodes to a Dask distributed scheduler (extra quadsim[cluster])")
     p.add_argument("--thresholds", metavar="FILE", default=None,

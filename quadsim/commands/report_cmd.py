@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
-from .common import add_episode_source_args, episode_source
+from .common import add_contact_sampling_arg, add_episode_source_args, episode_source
 
 
 def register(sub) -> None:
@@ -21,8 +21,7 @@ def register(sub) -> None:
     p.add_argument("--robot", metavar="FILE", default=None, help="robot description YAML (default: urdf/robot.yaml)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--physics-hz", type=float, default=None, dest="physics_hz")
-    p.add_argument("--contact-sampling", choices=("instant", "interval"), default=None, dest="contact_sampling",
-                   help="contacts at each control tick's last physics step (default) or over its whole interval")
+    add_contact_sampling_arg(p)
     p.add_argument("--controller", choices=("python", "firmware"), default="python")
     p.add_argument("--out", metavar="DIR", required=True, help="output folder")
     p.add_argument("--thresholds", metavar="FILE", default=None, help="YAML of pass thresholds (name: value)")

@@ -1,7 +1,7 @@
 """``quadsim run``: simulate one walk or turn and print a one-screen summary."""
 from __future__ import annotations
 
-from .common import add_episode_source_args, add_robot_arg, episode_source
+from .common import add_contact_sampling_arg, add_episode_source_args, add_robot_arg, episode_source
 
 
 def register(sub) -> None:
@@ -16,8 +16,7 @@ def register(sub) -> None:
     p.add_argument("--friction", type=float, default=None, metavar="MU",
                    help="floor lateral friction (default: the robot file's floor.friction)")
     p.add_argument("--physics-hz", type=float, default=None, metavar="HZ", help="physics rate (default: see quadsim.sim)")
-    p.add_argument("--contact-sampling", choices=("instant", "interval"), default=None, dest="contact_sampling",
-                   help="contacts at each control tick's last physics step (default) or over its whole interval")
+    add_contact_sampling_arg(p)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--controller", choices=("python", "firmware"), default="python")
     p.add_argument("--gui", action="store_true", help="open the pybullet GUI")

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from ..errors import InputError
+from .common import add_contact_sampling_arg
 
 
 def register(sub) -> None:
@@ -24,6 +25,7 @@ def register(sub) -> None:
                         "default box (body_shift_mm, max_turn_at_once_deg, belly_y_mm, leg_lift_mm, leg_x_pos_mm, "
                         "speed_steps_per_s, sag_compensation); the others keep the --variant's values")
     p.add_argument("--physics-hz", type=float, default=None)
+    add_contact_sampling_arg(p)
     p.add_argument("--scenario-ranges", metavar="FILE", default=None,
                    help="YAML of factor: [low, high] for the scenario draw (default: issue 5's ranges)")
     p.add_argument("--no-progress", action="store_true")
@@ -65,7 +67,8 @@ def run(args) -> int:
         print(f"tune: {notice}", file=sys.stderr)
     rec = tune(args.out, gait=args.gait, amount=amount, budget=args.budget, scenarios=args.scenarios, seed=args.seed,
                workers=args.workers, physics_hz=args.physics_hz, params_file=args.params, variant=args.variant,
-               progress=not args.no_progress, ranges_file=args.scenario_ranges, search=search)
+               progress=not args.no_progress, ranges_file=args.scenario_ranges, search=search,
+               contact_sampling=args.contact_sampling)
     b, a = rec["before"], rec["after"]
     print(f"{b['label']}: passes {b['passed']}/{rec['scenarios']} scenarios, score {b['score']:.3f}")
     print(f"tuned:  passes {a['passed']}/{rec['scenarios']} scenarios, score {a['score']:.3f}")
