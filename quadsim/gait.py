@@ -483,26 +483,24 @@ class WalkScript:
             arc = sense * ((4.0 if up else -4.0) * q + c - c0)  # from one pattern turned by c0 to the other by c
             halves.append(((0, 1, 2, 3) if up else (3, 2, 1, 0), units, c, arc))
             self._sweep = ((not up) == (sense > 0), sense * (c - abs(phi) / 2.0))
-            if self.params.turn_sweep_merge_ends:
-                continue
-            for k in halves[-1][0]:
-                leg = order[k]
-                target = rotate_ground(self.home_mm[leg], sense * (units[k] * q + c))
-                self._add_leg_step(leg, target, arc, to_margin=True)
-            self._add_body(rotate_ground(self._plan_nominal, -phi / 2.0), phi / 2.0)
-        if self.params.turn_sweep_merge_ends:
-            self._add_merged_sweeps(order, sense, q, phi, halves)
+        self._add_sweeps(order, sense, q, phi, halves)
 
-    def _add_merged_sweeps(self, order, sense: float, q: float, phi: float, halves) -> None:
-        """The sweeps of :meth:`_add_sweep_turn` (``halves``: legs, pattern, turn c and arc of each) with
-        each body turn made while the leg that ends one sweep, and starts the next, is in the air: it
-        steps once, from its place before the turn to its landing in the next sweep (after the last
-        sweep, to its place in the final stagger), on the arc of both steps."""
+    def _add_sweeps(self, order, sense: float, q: float, phi: float, halves) -> None:
+        """The sweeps of :meth:`_add_sweep_turn` (``halves``: legs, pattern, turn c and arc of each),
+        each followed by a body turn of phi / 2 on four feet; or, with ``turn_sweep_merge_ends``, each
+        body turn made while the leg that ends one sweep, and starts the next, is in the air: it steps
+        once, from its place before the turn to its landing in the next sweep (after the last sweep, to
+        its place in the final stagger), on the arc of both steps."""
+        merged = self.params.turn_sweep_merge_ends
         for i, (ks, units, c, arc) in enumerate(halves):
-            for k in ks[(1 if i > 0 else 0):-1]:
+            # Merged, a sweep's first leg stepped in the turn before it, and its last steps in the next one.
+            for k in (ks[(1 if i > 0 else 0):-1] if merged else ks):
                 leg = order[k]
                 self._add_leg_step(leg, rotate_ground(self.home_mm[leg], sense * (units[k] * q + c)), arc,
                                    to_margin=True)
+            if not merged:
+                self._add_body(rotate_ground(self._plan_nominal, -phi / 2.0), phi / 2.0)
+                continue
             leg = order[ks[-1]]
             if i + 1 < len(halves):
                 ks2, units2, c2, arc2 = halves[i + 1]
