@@ -37,6 +37,9 @@ EPISODES_FILE = "episodes.jsonl"
 #    spawn drop is over (three feet in contact, |vz| < 5 mm/s).
 # 4: a foot pybullet reports within the contact gap above the floor supports, on bumpy floors too.
 RESULTS_VERSION = 4
+# The contact rule of every episode made before there was a choice: a task with it carries no rule, so
+# those episodes keep their hashes; a task under any other rule names it (and so hashes apart).
+UNNAMED_CONTACT_SAMPLING = "instant"
 GENERATOR = "quadsim compare"
 
 
@@ -144,10 +147,13 @@ def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, am
     """One task per (variant, scenario), each with a key and a hash of everything that shapes it
     (``thresholds``: Thresholds fields as a dict, None for the report's defaults), the controller's
     whole plan included, so a code change that alters a plan makes its episodes stale.
-    ``contact_sampling``: see :func:`quadsim.episode.run_episode`; None is the default."""
+    ``contact_sampling``: see :func:`quadsim.episode.run_episode`; None is the default. A task names
+    its rule unless it is :data:`UNNAMED_CONTACT_SAMPLING`, so changing the default changes the hashes
+    of the tasks that follow it, and no others."""
     from .episode import commands_digest
+    from .sim import DEFAULT_CONTACT_SAMPLING
 
-    contact_sampling = normal_contact_sampling(contact_sampling)
+    rule = normal_contact_sampling(contact_sampling) or DEFAULT_CONTACT_SAMPLING
     tasks = []
     for v in variants:
         commands = commands_digest(robot_file, v.params, gait, amount)
@@ -155,8 +161,8 @@ def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, am
             t = {"variant": v.name, "params": v.params.to_dict(), "scenario": s, "gait": gait,
                  "amount": amount, "seed": seed, "physics_hz": physics_hz, "robot_file": robot_file,
                  "thresholds": thresholds, "commands": commands, "results_version": RESULTS_VERSION}
-            if contact_sampling is not None:  # only when not the default, so the default's hashes stay
-                t["contact_sampling"] = contact_sampling
+            if rule != UNNAMED_CONTACT_SAMPLING:
+                t["contact_sampling"] = rule
             t["key"] = f"{v.name}#{s['index']}"
             t["hash"] = hashlib.sha256(json.dumps(t, sort_keys=True).encode()).hexdigest()[:16]
             tasks.append(t)
@@ -197,7 +203,7 @@ def run_task(task: dict, thresholds=None) -> dict:
             log = run_episode(robot_file=task["robot_file"], gait=task["gait"], amount=task["amount"],
                               variant="thesis", params_file=gait_file, seed=task["seed"],
                               physics_hz=task["physics_hz"], scenario=scenario,
-                              contact_sampling=task.get("contact_sampling"))
+                              contact_sampling=task.get("contact_sampling", UNNAMED_CONTACT_SAMPLING))
         log.meta["variant"] = task["variant"]
         report = build_report(log, thresholds or Thresholds())
         return {**head, "status": "ok", "summary": report["summary"]}

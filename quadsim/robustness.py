@@ -17,7 +17,7 @@ from pathlib import Path
 
 import yaml
 
-from .batch import _fmt, compare
+from .batch import _fmt, compare, normal_contact_sampling
 from .fileio import is_stale, write_atomic
 from .robot import default_robot
 from .scenarios import RANGES, load_ranges
@@ -74,7 +74,8 @@ def robustness(variants_file, gait: str, out_dir, *, amount=None, scenarios: int
                                   workers=workers, scheduler=scheduler, physics_hz=physics_hz, progress=progress,
                                   thresholds_file=thresholds_file, ranges_file=sub / "ranges.yaml",
                                   contact_sampling=contact_sampling)
-    for name, text in summary_files(by_group, gait, scenarios, variants_file, thresholds_file, ranges_file).items():
+    for name, text in summary_files(by_group, gait, scenarios, variants_file, thresholds_file, ranges_file,
+                                    contact_sampling).items():
         write_atomic(Path(out_dir) / name, text)
     return by_group
 
@@ -97,12 +98,13 @@ def stale_robustness(variants_file, gait: str, out_dir, *, amount=None, scenario
         by_group[group] = rows
     if why:
         return why
-    files = summary_files(by_group, gait, scenarios, variants_file, thresholds_file, ranges_file)
+    files = summary_files(by_group, gait, scenarios, variants_file, thresholds_file, ranges_file, contact_sampling)
     return [f"{Path(out_dir) / n}: differs from its groups' episodes" for n, t in files.items()
             if is_stale(Path(out_dir) / n, t)]
 
 
-def summary_files(by_group: dict, gait: str, scenarios: int, variants_file, thresholds_file, ranges_file) -> dict:
+def summary_files(by_group: dict, gait: str, scenarios: int, variants_file, thresholds_file, ranges_file,
+                  contact_sampling=None) -> dict:
     names = [r["variant"] for r in by_group["all"]]
     cell = {(g, r["variant"]): r for g, rows in by_group.items() for r in rows}
     buf = io.StringIO()
@@ -121,7 +123,9 @@ def summary_files(by_group: dict, gait: str, scenarios: int, variants_file, thre
              f"# Robustness of the {gait} gait: one scenario factor at a time", "",
              f"Pass rate over {scenarios} scenarios (scenario 0 nominal) when only that factor group is drawn "
              f"(within {src}) and every other factor is nominal; `all` draws every factor. Pass criteria: {crit}. "
-             "Each cell: passed/episodes, then worst slip per stance phase (mm) and worst stability margin (mm).",
+             "Each cell: passed/episodes, then worst slip per stance phase (mm) and worst stability margin (mm)."
+             + (f" Slip and belly contact read with the `{rule}` contact rule (`--contact-sampling {rule}`)."
+                if (rule := normal_contact_sampling(contact_sampling)) else ""),
              "", "| variant | " + " | ".join(f"`{g}`" for g in GROUPS) + " |",
              "|---|" + "---:|" * len(GROUPS)]
     for v in names:

@@ -1,5 +1,6 @@
 """quadsim compare: rows, determinism, resume after SIGKILL, failed episodes, the Dask path."""
 import dataclasses
+import hashlib
 import json
 import os
 import signal
@@ -341,18 +342,25 @@ def test_plan_digest_ignores_last_bit_noise_and_sees_real_changes(monkeypatch):
     assert episode.commands_digest(None, params, "turn", 45.0) != before
 
 
-def test_the_contact_rule_is_in_a_task_hash_only_when_it_is_not_the_default():
-    """Naming the default rule gives the default's tasks (so committed episodes stay current); the
-    other rule is other tasks; an unknown rule is refused."""
+def test_a_task_names_its_contact_rule_unless_it_is_the_rule_of_the_episodes_before_the_choice():
+    """None and the named default are the same tasks; the tick-end rule (every episode's before there
+    was a choice) leaves the rule out, so those hashes stay; the other rule names itself and hashes
+    apart; an unknown rule is refused."""
     from quadsim.sim import CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING
 
     scns = draw_scenarios(1, seed=0)
     vs = load_variants_file(batch.VARIANTS_FILE)[:1]
-    plain = batch.make_tasks(vs, scns, "turn", 15.0, 0)[0]
-    named = batch.make_tasks(vs, scns, "turn", 15.0, 0, contact_sampling=DEFAULT_CONTACT_SAMPLING)[0]
-    other = next(r for r in CONTACT_SAMPLING if r != DEFAULT_CONTACT_SAMPLING)
-    changed = batch.make_tasks(vs, scns, "turn", 15.0, 0, contact_sampling=other)[0]
-    assert named == plain and "contact_sampling" not in plain
-    assert changed["contact_sampling"] == other and changed["hash"] != plain["hash"]
+
+    def task(rule):
+        return batch.make_tasks(vs, scns, "turn", 15.0, 0, contact_sampling=rule)[0]
+
+    assert task(None) == task(DEFAULT_CONTACT_SAMPLING)
+    old = task(batch.UNNAMED_CONTACT_SAMPLING)
+    assert "contact_sampling" not in old
+    unnamed = dict(old)
+    del unnamed["hash"]
+    assert old["hash"] == hashlib.sha256(json.dumps(unnamed, sort_keys=True).encode()).hexdigest()[:16]
+    for rule in set(CONTACT_SAMPLING) - {batch.UNNAMED_CONTACT_SAMPLING}:
+        assert task(rule)["contact_sampling"] == rule and task(rule)["hash"] != old["hash"]
     with pytest.raises(InputError, match="contact_sampling: must be one of"):
-        batch.make_tasks(vs, scns, "turn", 15.0, 0, contact_sampling="sometimes")
+        task("sometimes")

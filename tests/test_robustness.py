@@ -93,3 +93,16 @@ def test_bad_input_is_one_line_and_exit_2(study, tmp_path):
     bad.write_text("variants: {a: {params: {wobble_mm: 1}}}\n")
     r = run("robustness", bad, "--out", tmp_path / "o")
     assert r.returncode == 2 and "variants.a.params.wobble_mm" in r.stderr and not (tmp_path / "o").exists()
+
+
+def test_the_contact_rule_is_an_input_of_the_study(study):
+    """Checked under the other contact rule, the study made under the default is stale: its episodes
+    read contacts another way (nothing runs)."""
+    from quadsim.sim import CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING
+
+    vf, out, run = study
+    other = next(r for r in CONTACT_SAMPLING if r != DEFAULT_CONTACT_SAMPLING)
+    r = run("robustness", vf, *ARGS, "--out", out, "--check", "--contact-sampling", other)
+    assert r.returncode == 1 and "missing or made from other inputs" in r.stderr
+    assert run("robustness", vf, *ARGS, "--out", out, "--check", "--contact-sampling",
+               DEFAULT_CONTACT_SAMPLING).returncode == 0
