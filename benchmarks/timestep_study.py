@@ -93,9 +93,9 @@ def main() -> int:
         "after the command. Torques: |joint torque| after the command, largest sample and 99.5th percentile.",
         f"A rate is acceptable when yaw, foot slip and the p99.5 torque are all within {TOLERANCE:.0%} of the",
         "finest rate's (the largest sample is a touchdown impulse that grows as the physics step shrinks, so",
-        "it does not converge). Contacts are sampled at each control tick's last physics step (`instant`, the",
-        "default) or over its whole interval (`interval`: a foot that touched the floor at any physics step",
-        "of the tick is in contact); the physics is the same, only what is counted differs.",
+        "it does not converge). Contacts are sampled at each control tick's last physics step (`instant`) or",
+        "over its whole interval (`interval`: a foot that touched the floor at any physics step of the tick is",
+        f"in contact); the default is `{DEFAULT_CONTACT_SAMPLING}`. The physics is the same, only what is counted differs.",
     ]
     for s in CONTACT_SAMPLING:
         lines += ["", f"## Contacts `{s}`" + (" (the default)" if s == DEFAULT_CONTACT_SAMPLING else ""), "",
@@ -116,7 +116,9 @@ def main() -> int:
               f"`{DEFAULT_CONTACT_SAMPLING}` contacts ({same}).", ""]
     write_atomic(OUT, "\n".join(lines))
     print(f"wrote {OUT.relative_to(ROOT)}")
-    print(f"lowest_physics_hz_within_5pct_interval_contacts: {chosen['interval']:.0f}")
+    for s in CONTACT_SAMPLING:
+        if s != DEFAULT_CONTACT_SAMPLING:
+            print(f"lowest_physics_hz_within_5pct_{s}_contacts: {chosen[s]:.0f}")
     print(f"lowest_physics_hz_within_5pct: {c:.0f}")
     return 0
 
