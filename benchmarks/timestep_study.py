@@ -95,7 +95,8 @@ def main() -> int:
         "finest rate's (the largest sample is a touchdown impulse that grows as the physics step shrinks, so",
         "it does not converge). Contacts are sampled at each control tick's last physics step (`instant`) or",
         "over its whole interval (`interval`: a foot that touched the floor at any physics step of the tick is",
-        f"in contact); the default is `{DEFAULT_CONTACT_SAMPLING}`. The physics is the same, only what is counted differs.",
+        f"in contact); the default is `{DEFAULT_CONTACT_SAMPLING}`. The physics is the same, only what is",
+        "counted differs.",
     ]
     for s in CONTACT_SAMPLING:
         lines += ["", f"## Contacts `{s}`" + (" (the default)" if s == DEFAULT_CONTACT_SAMPLING else ""), "",

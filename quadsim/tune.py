@@ -271,7 +271,8 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
         "evaluations": evals["n"],
         "scenarios": scenarios,
         **({"scenario_ranges": {k: list(v) for k, v in ranges.items()}} if ranges_file is not None else {}),
-        # Where the search started, the physics rate and the contact rule, for the rerun commands (omitted when default).
+        # Where the search started, the physics rate and the contact rule, for the rerun commands
+        # (omitted when default).
         **({"start_variant": variant} if variant != "thesis" else {}),
         **({"start_params_file": repo_relative(params_file)} if params_file is not None else {}),
         **({"physics_hz": physics_hz} if physics_hz is not None else {}),

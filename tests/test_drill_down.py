@@ -195,7 +195,8 @@ def test_a_comparison_under_the_other_contact_rule_runs_and_reruns_under_it(cli,
     command = re.search(r"full report \(steps, events, explanations, plots\): `([^`]+)`",
                         (out / "summary.md").read_text()).group(1)
     assert f"--contact-sampling {other}" in command
-    args = [{"VARIANT": "wave_turn", "K": "1", "DIR": str(tmp_path / "rep")}.get(a, a) for a in shlex.split(command)[2:]]
+    fill = {"VARIANT": "wave_turn", "K": "1", "DIR": str(tmp_path / "rep")}
+    args = [fill.get(a, a) for a in shlex.split(command)[2:]]
     r = cli("report", *args)
     assert r.returncode == 0, r.stderr
     rep = json.loads((tmp_path / "rep" / "report.json").read_text())
