@@ -11,10 +11,11 @@ Peak torque is judged by its 99.5th percentile over all joint samples: the singl
 a touchdown impulse resolved within one physics step, so it grows as the step shrinks (at 2000 Hz a
 foot strike briefly saturates a femur servo at its stall torque) and never converges. The table
 shows both.
-Writes results/timestep_study.md, which names the rate the rule picks beside the default in use.
+Writes results/timestep_study.md, which names the rate the rule picks beside the default in use;
+``--check`` writes nothing and exits 1 when that file is not what the study gives now.
 Last line: ``lowest_physics_hz_within_5pct: HZ``.
 
-    .venv/bin/python benchmarks/timestep_study.py
+    .venv/bin/python benchmarks/timestep_study.py [--check]
 """
 from __future__ import annotations
 
@@ -28,7 +29,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from quadsim.episode import EpisodeDiverged, run_episode, summarize_episode  # noqa: E402
-from quadsim.fileio import write_atomic  # noqa: E402
+from quadsim.fileio import is_stale, write_atomic  # noqa: E402
 from analysis.report import build_report  # noqa: E402
 from quadsim.sim import CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING, DEFAULT_PHYSICS_HZ  # noqa: E402
 
@@ -79,7 +80,11 @@ def pick(rows: list[dict]) -> float:
     return next(r["hz"] for r in rows if r["within"])
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    if set(args) - {"--check"}:
+        print(f"usage: timestep_study.py [--check] (got {' '.join(args)})", file=sys.stderr)
+        return 2
     rows = {s: [measure(hz, s) for hz in STUDY_HZ] for s in CONTACT_SAMPLING}
     chosen = {s: pick(rows[s]) for s in CONTACT_SAMPLING}
     lines = [
@@ -115,13 +120,20 @@ def main() -> int:
     same = "the same" if c == DEFAULT_PHYSICS_HZ else "not the same: see README.md, \"The physics\""
     lines += ["", f"The default in use, `quadsim.sim.DEFAULT_PHYSICS_HZ`, is {DEFAULT_PHYSICS_HZ:.0f} Hz with "
               f"`{DEFAULT_CONTACT_SAMPLING}` contacts ({same}).", ""]
-    write_atomic(OUT, "\n".join(lines))
-    print(f"wrote {OUT.relative_to(ROOT)}")
+    text = "\n".join(lines)
+    status = 0
+    if "--check" in args:
+        status = int(is_stale(OUT, text))
+        print(f"{OUT.relative_to(ROOT)}: " + ("stale; regenerate with `.venv/bin/python benchmarks/timestep_study.py`"
+                                               if status else "up to date"), file=sys.stderr if status else sys.stdout)
+    else:
+        write_atomic(OUT, text)
+        print(f"wrote {OUT.relative_to(ROOT)}")
     for s in CONTACT_SAMPLING:
         if s != DEFAULT_CONTACT_SAMPLING:
             print(f"lowest_physics_hz_within_5pct_{s}_contacts: {chosen[s]:.0f}")
     print(f"lowest_physics_hz_within_5pct: {c:.0f}")
-    return 0
+    return status
 
 
 if __name__ == "__main__":
