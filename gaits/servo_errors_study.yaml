@@ -1,3 +1,3 @@
-# Variants of results/compare-turn-servo-errors/: the best rotation wave and the sweep turns, under issue
+# Variants of results/compare-turn-servo-errors/: the best rotation wave and the sweep turns (with and without merged ends), under issue
 # 5's servo assembly errors alone (gaits/scenarios_servo_errors.yaml). Registered variants, by name.
-include: [wave_lift, sweep_turn, sweep_steep]
+include: [wave_lift, sweep_turn, sweep_steep, sweep_merged]

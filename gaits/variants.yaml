@@ -64,3 +64,10 @@ variants:
       (turn_scale 0.986), because its steps' slip over-turned the nominal robot by 5.0 deg in 360
     base: sweep_turn
     params: {swing_lift_exponent: 4.0, turn_scale: 0.986}
+  sweep_merged:
+    description: >-
+      sweep_steep with each body turn made while the leg that ends one sweep and starts the next is in
+      the air, in one step from its place before the turn to its landing after it: no four-foot body
+      turns, and 6 leg steps a cycle instead of 8 and 2 body turns
+    base: sweep_steep
+    params: {turn_sweep_merge_ends: true}

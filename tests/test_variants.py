@@ -72,5 +72,5 @@ def test_every_variants_file_in_gaits_loads():
     for f in sorted((ROOT / "gaits").glob("*.yaml")):
         if "variants" in yaml.safe_load(f.read_text()) or "include" in yaml.safe_load(f.read_text()):
             assert load_variants_file(f), f
-    merged = {v.name: v for v in load_variants_file(ROOT / "gaits" / "sweep_merged.yaml")}["sweep_merged"]
+    merged = {v.name: v for v in load_variants_file(ROOT / "gaits" / "variants.yaml")}["sweep_merged"]
     assert merged.params.turn_sweep_merge_ends and merged.params.swing_lift_exponent == 4.0
