@@ -294,8 +294,8 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
     decimetres, default 1). ``friction``: floor lateral friction (default: the robot file's).
     ``record``: path of a GIF to write. ``params``: a :class:`~quadsim.gait.GaitParams` to run instead of
     resolving ``variant`` over ``params_file`` (``variant`` then only names it). ``contact_sampling``:
-    "instant" (default) or "interval", see :meth:`quadsim.sim.Sim.contacts`. Raises
-    :class:`EpisodeDiverged` if the physics explodes and :class:`InputError` on bad arguments.
+    "instant" or "interval" (default: :data:`quadsim.sim.DEFAULT_CONTACT_SAMPLING`), see
+    :meth:`quadsim.sim.Sim.contacts`. Raises :class:`EpisodeDiverged` if the physics explodes and :class:`InputError` on bad arguments.
     """
     if gait not in DEFAULT_AMOUNT:
         raise InputError("run_episode", "gait", f"must be 'turn' or 'straight', got {gait!r}")

@@ -48,8 +48,9 @@ SUPPORTED_PHYSICS_HZ = (1000.0, 2000.0, 4000.0)  # the explicit servo law needs 
 SOLVER_ITERATIONS = 100
 # What slip and belly contact see of a control tick (Sim ``contact_sampling``): its last physics step,
 # or every physics step of its interval (what touched at any of them); support always sees the last.
+# The interval is the default: the slip it reads does not depend on the physics step (timestep study).
 CONTACT_SAMPLING = ("instant", "interval")
-DEFAULT_CONTACT_SAMPLING = "instant"
+DEFAULT_CONTACT_SAMPLING = "interval"
 # Heightfield floor: grid cell size and extent (m); the bumps are smooth random hills.
 HEIGHTFIELD_CELL_M = 0.01
 HEIGHTFIELD_SIZE_M = 2.0
