@@ -42,7 +42,7 @@ def test_committed_calibrated_comparison_matches_its_inputs(cli):
 
 
 def test_committed_servo_error_comparison_matches_its_inputs(cli):
-    """results/compare-turn-servo-errors: wave_lift and sweep_turn under issue 5's servo errors alone."""
+    """results/compare-turn-servo-errors: the sweep turns and wave_lift under issue 5's servo errors alone."""
     r = cli("compare", "gaits/servo_errors_study.yaml", "--gait", "turn", "--amount", 360, "--scenarios", 20,
             "--thresholds", "gaits/turn_pass.yaml", "--scenario-ranges", "gaits/scenarios_servo_errors.yaml",
             "--out", ROOT / "results" / "compare-turn-servo-errors", "--check")
@@ -50,9 +50,10 @@ def test_committed_servo_error_comparison_matches_its_inputs(cli):
 
 
 def test_committed_robustness_study_matches_its_inputs(cli):
-    """results/robustness-turn: every group's episodes and the side-by-side summary are current."""
+    """results/robustness-turn (the tick-end contact rule): every group's episodes and the summary are current."""
     r = cli("robustness", "gaits/robustness.yaml", "--gait", "turn", "--amount", 360, "--scenarios", 20,
-            "--thresholds", "gaits/turn_pass.yaml", "--out", ROOT / "results" / "robustness-turn", "--check")
+            "--thresholds", "gaits/turn_pass.yaml", "--contact-sampling", "instant",
+            "--out", ROOT / "results" / "robustness-turn", "--check")
     assert r.returncode == 0, r.stderr
 
 

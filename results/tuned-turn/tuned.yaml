@@ -44,7 +44,7 @@ bounds:
   sag_compensation:
   - 0.6
   - 1.2
-score: 0.4584
+score: 0.4585
 params:
   speed_steps_per_s: 0.668
   belly_y_mm: 51.018
@@ -79,7 +79,7 @@ before_params:
   max_turn_at_once_deg: 45.0
 before:
   label: thesis
-  score: 73.6917
+  score: 73.8118
   passed: 0
   unreachable_ticks: 0
   episodes:
@@ -87,8 +87,8 @@ before:
     verdict: fail
     min_stability_margin_mm: -7.08
     max_slip_mm_per_step: 4.94
-    max_slip_mm_per_stance_phase: 63.63
-    total_slip_mm: 825.29
+    max_slip_mm_per_stance_phase: 63.75
+    total_slip_mm: 938.25
     belly_contact: false
     tipped: false
     achieved_deg: 317.71
@@ -97,8 +97,8 @@ before:
     verdict: fail
     min_stability_margin_mm: -32.15
     max_slip_mm_per_step: 13.21
-    max_slip_mm_per_stance_phase: 18.43
-    total_slip_mm: 256.23
+    max_slip_mm_per_stance_phase: 30.33
+    total_slip_mm: 372.4
     belly_contact: false
     tipped: false
     achieved_deg: 295.7
@@ -107,15 +107,15 @@ before:
     verdict: fail
     min_stability_margin_mm: -8.37
     max_slip_mm_per_step: 12.39
-    max_slip_mm_per_stance_phase: 72.43
-    total_slip_mm: 1393.23
+    max_slip_mm_per_stance_phase: 72.49
+    total_slip_mm: 1412.08
     belly_contact: false
     tipped: false
     achieved_deg: 305.83
     yaw_error_deg: -54.17
 after:
   label: tuned
-  score: 0.4584
+  score: 0.4585
   passed: 1
   unreachable_ticks: 0
   episodes:
@@ -124,7 +124,7 @@ after:
     min_stability_margin_mm: 21.62
     max_slip_mm_per_step: 0.56
     max_slip_mm_per_stance_phase: 0.77
-    total_slip_mm: 23.44
+    total_slip_mm: 23.66
     belly_contact: false
     tipped: false
     achieved_deg: 357.96
@@ -133,8 +133,8 @@ after:
     verdict: fail
     min_stability_margin_mm: -2.4
     max_slip_mm_per_step: 3.67
-    max_slip_mm_per_stance_phase: 3.84
-    total_slip_mm: 99.77
+    max_slip_mm_per_stance_phase: 3.91
+    total_slip_mm: 115.23
     belly_contact: false
     tipped: false
     achieved_deg: 351.78
@@ -144,7 +144,7 @@ after:
     min_stability_margin_mm: 22.56
     max_slip_mm_per_step: 3.49
     max_slip_mm_per_stance_phase: 14.85
-    total_slip_mm: 393.07
+    total_slip_mm: 396.39
     belly_contact: false
     tipped: false
     achieved_deg: 347.06
