@@ -84,3 +84,18 @@ def test_cli_refuses_an_unknown_sampling_with_status_2():
                         "--contact-sampling", "sometimes"], capture_output=True, text=True)
     assert p.returncode == 2
     assert "--contact-sampling" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_the_command_line_offers_exactly_the_simulators_contact_rules():
+    import argparse
+
+    from quadsim.commands.common import add_contact_sampling_arg
+    from quadsim.sim import CONTACT_SAMPLING
+
+    p = argparse.ArgumentParser()
+    add_contact_sampling_arg(p)
+    action = next(a for a in p._actions if a.dest == "contact_sampling")
+    assert tuple(action.choices) == CONTACT_SAMPLING and action.default is None
+    from quadsim.commands.run_cmd import CONTACT_WORDS
+
+    assert set(CONTACT_WORDS) == set(CONTACT_SAMPLING)

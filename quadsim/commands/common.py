@@ -10,6 +10,8 @@ def add_robot_arg(p) -> None:
 
 
 def add_contact_sampling_arg(p) -> None:
+    """--contact-sampling (run, report, compare, robustness, tune); its choices are quadsim.sim.CONTACT_SAMPLING,
+    spelled out so the command line does not import pybullet (a test keeps them equal)."""
     p.add_argument("--contact-sampling", choices=("instant", "interval"), default=None, dest="contact_sampling",
                    help="what slip and belly contact see of a control tick: the contacts of its last physics step "
                         "(instant) or of any step in it (interval); default: see quadsim.sim")

@@ -4,6 +4,10 @@ from __future__ import annotations
 from .common import add_contact_sampling_arg, add_episode_source_args, add_robot_arg, episode_source
 
 
+# What the one-screen summary says of the episode's contact rule (quadsim.sim.CONTACT_SAMPLING).
+CONTACT_WORDS = {"interval": ", contacts over each control interval", "instant": ", contacts at each tick's end"}
+
+
 def register(sub) -> None:
     p = sub.add_parser("run", help="simulate one walk or turn in pybullet and print what it achieved")
     add_robot_arg(p)
@@ -48,7 +52,7 @@ def run(args) -> int:
     m = log.meta
     print(f"{s['gait']} {m['amount']:g} {'deg' if s['gait'] == 'turn' else 'dm'}, variant {m['variant']}, "
           f"controller {m['controller']}, friction {s['friction']:g}, physics {s['physics_hz']:g} Hz"
-          f"{', contacts over each control interval' if m.get('contact_sampling') == 'interval' else ''}, "
+          f"{CONTACT_WORDS.get(m.get('contact_sampling'), '')}, "
           f"mass {s['total_mass_kg'] * 1000:.1f} g")
     if m.get("scenario") and "index" in m["scenario"]:
         from ..scenarios import describe
