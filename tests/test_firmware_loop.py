@@ -14,6 +14,7 @@ from quadsim.variants import resolve_params
 
 DT_S = 0.02
 TOL_RAD = 1e-3
+IDLE_TICKS_COMPARED = 3
 
 
 def _params(**kw) -> GaitParams:
@@ -22,15 +23,17 @@ def _params(**kw) -> GaitParams:
 
 
 def _compare(params: GaitParams, commands, max_ticks=20000, clear_at=None):
-    """Run both controllers on the same commands; return the number of ticks and the worst error."""
+    """Run both controllers on the same commands, and a few idle ticks past them; return the number
+    of ticks until both were idle and the worst error."""
     robot = default_robot()
     py, c = WalkScript(params), FirmwareWalkScript(params)
     for name, arg in commands:
         getattr(py, name)(arg)
         getattr(c, name)(arg)
-    worst, ticks = 0.0, 0
+    worst, ticks, busy = 0.0, 0, None
     coxa = sag.CoxaDeadband(robot, params.deadband_compensation, kinematics.servos_from_feet(robot, py.feet_mm, knee="up"))
-    while not (py.idle and c.idle):
+    # On past the end: the idle robot stands on all four feet, and its command must say so in both.
+    while busy is None or ticks < busy + IDLE_TICKS_COMPARED:
         py.update(DT_S)
         c.update(DT_S)
         ticks += 1
@@ -46,7 +49,9 @@ def _compare(params: GaitParams, commands, max_ticks=20000, clear_at=None):
         assert (py.moving, py.step_index, py.idle) == (c.moving, c.step_index, c.idle), f"tick {ticks}"
         worst = max(worst, err)
         assert ticks < max_ticks, "did not finish"
-    return ticks, worst
+        if busy is None and py.idle and c.idle:
+            busy = ticks
+    return busy, worst
 
 
 def test_straight_walk_1dm_tick_by_tick():

@@ -22,12 +22,16 @@ typedef struct {
     float coxa_prev_rad[4];
     int8_t coxa_dir[4];
     uint8_t coxa_tracking;
+    /* 1 after a tick the script drove the servos: the next idle tick commands its feet once more, on
+     * all four (the last action's stepping leg has landed), then the command holds. */
+    uint8_t settle_pending;
 } fw_state_t;
 
 /* Servos centred, offsets from robot_params.h, an empty WalkScript with `params`. */
 void fw_init(fw_state_t *fw, const ws_params_t *params);
 /* Advance the WalkScript by dt_s; while it runs, q_plan_rad follows the IK (knee up) of its feet and
- * q_rad the sag-compensated command of them (fw_command). */
+ * q_rad the sag-compensated command of them (fw_command); on the first idle tick after it ran, once
+ * more with every foot in stance (as the Python plan's idle ticks); then the command holds. */
 fw_status_t fw_control_tick(fw_state_t *fw, float dt_s);
 /* The planned stance: every foot down except the WalkScript's stepping leg. */
 void fw_planned_stance(const fw_state_t *fw, uint8_t stance[4]);
@@ -36,7 +40,8 @@ void fw_planned_stance(const fw_state_t *fw, uint8_t stance[4]);
  * each coxa deadband_compensation x half the deadband in its direction of motion (quadsim/sag.py
  * CoxaDeadband). */
 void fw_command(fw_state_t *fw, const float q_plan[4][3], const float feet_mm[4][3]);
-/* Forget the coxa motion directions (after `set joints`, which bypasses the plan). */
+/* Forget the plan's history (after `set joints`, which bypasses the plan): the coxa motion
+ * directions, and a settling command still to come (fw_control_tick). */
 void fw_reset_coxa_tracking(fw_state_t *fw);
 /* Timer compare values for all twelve servos: angle + offset, direction, pulse, ticks. */
 void fw_servo_ticks(const fw_state_t *fw, uint32_t ticks[4][3]);

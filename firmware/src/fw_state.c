@@ -22,6 +22,11 @@ fw_status_t fw_control_tick(fw_state_t *fw, float dt_s)
     const int active = !ws_idle(&fw->ws);
     ws_update(&fw->ws, dt_s);
     if (!active) {
+        if (fw->settle_pending) {
+            /* The last action's stepping leg is down now: the same feet, their loads on all four. */
+            fw->settle_pending = 0;
+            fw_command(fw, (const float(*)[3])fw->q_plan_rad, (const float(*)[3])fw->ws.feet_mm);
+        }
         return FW_OK;
     }
     fw_status_t st = FW_OK;
@@ -45,6 +50,7 @@ fw_status_t fw_control_tick(fw_state_t *fw, float dt_s)
         (void)kin_servo_from_joint(&robot_legs[leg], theta, fw->q_plan_rad[leg]);
     }
     fw_command(fw, (const float(*)[3])fw->q_plan_rad, (const float(*)[3])fw->ws.feet_mm);
+    fw->settle_pending = 1;
     return st;
 }
 
@@ -87,6 +93,7 @@ void fw_reset_coxa_tracking(fw_state_t *fw)
 {
     memset(fw->coxa_dir, 0, sizeof fw->coxa_dir);
     fw->coxa_tracking = 0;
+    fw->settle_pending = 0;
 }
 
 void fw_servo_ticks(const fw_state_t *fw, uint32_t ticks[4][3])
