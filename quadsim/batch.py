@@ -150,10 +150,9 @@ def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, am
     ``contact_sampling``: see :func:`quadsim.episode.run_episode`; None is the default. A task names
     its rule unless it is :data:`UNNAMED_CONTACT_SAMPLING`, so changing the default changes the hashes
     of the tasks that follow it, and no others."""
-    from .episode import commands_digest
-    from .sim import DEFAULT_CONTACT_SAMPLING
+    from .episode import commands_digest, contact_rule
 
-    rule = normal_contact_sampling(contact_sampling) or DEFAULT_CONTACT_SAMPLING
+    rule = contact_rule(contact_sampling, "--contact-sampling")
     tasks = []
     for v in variants:
         commands = commands_digest(robot_file, v.params, gait, amount)
@@ -171,12 +170,11 @@ def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, am
 
 def normal_contact_sampling(contact_sampling: str | None) -> str | None:
     """None for the default rule (given or not), else the rule; an unknown one is an InputError."""
-    from .sim import CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING
+    from .episode import contact_rule
+    from .sim import DEFAULT_CONTACT_SAMPLING
 
-    if contact_sampling is not None and contact_sampling not in CONTACT_SAMPLING:
-        raise InputError("--contact-sampling", "contact_sampling",
-                         f"must be one of {', '.join(CONTACT_SAMPLING)}, got {contact_sampling!r}")
-    return None if contact_sampling == DEFAULT_CONTACT_SAMPLING else contact_sampling
+    rule = contact_rule(contact_sampling, "--contact-sampling")
+    return None if rule == DEFAULT_CONTACT_SAMPLING else rule
 
 
 def run_task(task: dict, thresholds=None) -> dict:

@@ -285,6 +285,15 @@ def home_stance(robot, feet_mm) -> tuple[np.ndarray, float]:
     return q_home, stand_z_m
 
 
+def contact_rule(contact_sampling: str | None, source: str = "run_episode") -> str:
+    """The contact rule an episode runs under: ``contact_sampling``, or the default for None; an unknown
+    rule is an InputError naming ``source``."""
+    rule = DEFAULT_CONTACT_SAMPLING if contact_sampling is None else contact_sampling
+    if rule not in CONTACT_SAMPLING:
+        raise InputError(source, "contact_sampling", f"must be one of {', '.join(CONTACT_SAMPLING)}, got {rule!r}")
+    return rule
+
+
 def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", params_file=None, friction=None,
                 seed=0, physics_hz=None, controller="python", scenario=None, gui=False, record=None,
                 params=None, contact_sampling=None) -> EpisodeLog:
@@ -295,7 +304,8 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
     ``record``: path of a GIF to write. ``params``: a :class:`~quadsim.gait.GaitParams` to run instead of
     resolving ``variant`` over ``params_file`` (``variant`` then only names it). ``contact_sampling``:
     "instant" or "interval" (default: :data:`quadsim.sim.DEFAULT_CONTACT_SAMPLING`), see
-    :meth:`quadsim.sim.Sim.contacts`. Raises :class:`EpisodeDiverged` if the physics explodes and :class:`InputError` on bad arguments.
+    :meth:`quadsim.sim.Sim.contacts`. Raises :class:`EpisodeDiverged` if the physics explodes and
+    :class:`InputError` on bad arguments.
     """
     if gait not in DEFAULT_AMOUNT:
         raise InputError("run_episode", "gait", f"must be 'turn' or 'straight', got {gait!r}")
@@ -310,10 +320,7 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
     physics_hz = float(DEFAULT_PHYSICS_HZ if physics_hz is None else physics_hz)
     if not (math.isfinite(physics_hz) and CONTROL_HZ <= physics_hz <= 20000.0):
         raise InputError("run_episode", "physics_hz", f"must be in [{CONTROL_HZ:g}, 20000], got {physics_hz}")
-    contact_sampling = DEFAULT_CONTACT_SAMPLING if contact_sampling is None else contact_sampling
-    if contact_sampling not in CONTACT_SAMPLING:
-        raise InputError("run_episode", "contact_sampling", f"must be one of {', '.join(CONTACT_SAMPLING)}, "
-                                                            f"got {contact_sampling!r}")
+    contact_sampling = contact_rule(contact_sampling)
     mu = friction if friction is not None else _scenario_value(scn, "friction", robot.floor_friction, positive=True)
     mu = float(mu)
     if not (math.isfinite(mu) and mu > 0):
