@@ -34,6 +34,18 @@ def comparison(tmp_path_factory):
     return f, ranges, out
 
 
+def _rerun_printed(cli, out, variant, k, dest):
+    """Run the `quadsim report` command summary.md prints, for VARIANT#K, into ``dest``; its report.json."""
+    md = (out / "summary.md").read_text()
+    command = re.search(r"full report \(steps, events, explanations, plots\): `([^`]+)`", md).group(1)
+    args = shlex.split(command)
+    assert args[:3] == ["quadsim", "report", "turn"]
+    args = [{"VARIANT": variant, "K": str(k), "DIR": str(dest)}.get(a, a) for a in args[2:]]
+    r = cli("report", *args)
+    assert r.returncode == 0, r.stderr
+    return command, json.loads((dest / "report.json").read_text())
+
+
 def test_scenario_at_is_the_drawn_scenario():
     drawn = draw_scenarios(6, seed=4)
     assert [scenario_at(k, seed=4) for k in range(6)] == drawn
@@ -44,14 +56,7 @@ def test_scenario_at_is_the_drawn_scenario():
 @pytest.mark.parametrize("variant", ["shift[body_shift_mm=12.0]", "wave_turn"])
 def test_the_printed_command_reproduces_the_episode_bit_for_bit(cli, comparison, tmp_path, variant):
     f, ranges, out = comparison
-    md = (out / "summary.md").read_text()
-    command = re.search(r"full report \(steps, events, explanations, plots\): `([^`]+)`", md).group(1)
-    args = shlex.split(command)
-    assert args[:3] == ["quadsim", "report", "turn"]
-    args = [{"VARIANT": variant, "K": "1", "DIR": str(tmp_path / "rep")}.get(a, a) for a in args[2:]]
-    r = cli("report", *args)
-    assert r.returncode == 0, r.stderr
-    rep = json.loads((tmp_path / "rep" / "report.json").read_text())
+    _, rep = _rerun_printed(cli, out, variant, 1, tmp_path / "rep")
     episode = read_results(out / EPISODES_FILE)[f"{variant}#1"]
     assert rep["summary"] == episode["summary"]
     assert rep["variant"] == variant and rep["scenario"]["index"] == 1
@@ -192,13 +197,7 @@ def test_a_comparison_under_the_other_contact_rule_runs_and_reruns_under_it(cli,
     r = cli("compare", f, "--gait", "turn", "--amount", AMOUNT, "--scenarios", 2, "--seed", 3,
             "--contact-sampling", other, "--out", out, "--no-progress")
     assert r.returncode == 0, r.stderr
-    command = re.search(r"full report \(steps, events, explanations, plots\): `([^`]+)`",
-                        (out / "summary.md").read_text()).group(1)
+    command, rep = _rerun_printed(cli, out, "wave_turn", 1, tmp_path / "rep")
     assert f"--contact-sampling {other}" in command
-    fill = {"VARIANT": "wave_turn", "K": "1", "DIR": str(tmp_path / "rep")}
-    args = [fill.get(a, a) for a in shlex.split(command)[2:]]
-    r = cli("report", *args)
-    assert r.returncode == 0, r.stderr
-    rep = json.loads((tmp_path / "rep" / "report.json").read_text())
     assert rep["contact_sampling"] == other
     assert rep["summary"] == read_results(out / EPISODES_FILE)["wave_turn#1"]["summary"]
