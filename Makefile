@@ -47,8 +47,7 @@ report: setup
 COMPARE_ARGS := gaits/variants.yaml --gait turn --amount 360 --scenarios 20 --thresholds gaits/turn_pass.yaml --out results/compare-turn
 CALIBRATED_ARGS := gaits/variants.yaml --gait turn --amount 360 --scenarios 20 --thresholds gaits/turn_pass.yaml --scenario-ranges gaits/scenarios_calibrated.yaml --out results/compare-turn-calibrated
 SERVO_ERRORS_ARGS := gaits/servo_errors_study.yaml --gait turn --amount 360 --scenarios 20 --thresholds gaits/turn_pass.yaml --scenario-ranges gaits/scenarios_servo_errors.yaml --out results/compare-turn-servo-errors
-# The robustness study is still the tick-end contact rule's (its episodes predate the interval default).
-ROBUSTNESS_ARGS := gaits/robustness.yaml --gait turn --amount 360 --scenarios 20 --thresholds gaits/turn_pass.yaml --contact-sampling instant --out results/robustness-turn
+ROBUSTNESS_ARGS := gaits/robustness.yaml --gait turn --amount 360 --scenarios 20 --thresholds gaits/turn_pass.yaml --out results/robustness-turn
 results: report
 	$(BIN)/quadsim report straight --variant thesis --out results/straight-thesis
 	$(BIN)/quadsim tune turn --out results/tuned-turn --budget 28 --scenarios 3 --amount 360

@@ -50,10 +50,9 @@ def test_committed_servo_error_comparison_matches_its_inputs(cli):
 
 
 def test_committed_robustness_study_matches_its_inputs(cli):
-    """results/robustness-turn (the tick-end contact rule): every group's episodes and the summary are current."""
+    """results/robustness-turn: every group's episodes and the side-by-side summary are current."""
     r = cli("robustness", "gaits/robustness.yaml", "--gait", "turn", "--amount", 360, "--scenarios", 20,
-            "--thresholds", "gaits/turn_pass.yaml", "--contact-sampling", "instant",
-            "--out", ROOT / "results" / "robustness-turn", "--check")
+            "--thresholds", "gaits/turn_pass.yaml", "--out", ROOT / "results" / "robustness-turn", "--check")
     assert r.returncode == 0, r.stderr
 
 
