@@ -71,3 +71,11 @@ variants:
       turns, and 6 leg steps a cycle instead of 8 and 2 body turns
     base: sweep_steep
     params: {turn_sweep_merge_ends: true}
+  sweep_trim:
+    description: >-
+      sweep_merged with its turn planned 0.4 % shorter (turn_scale 0.982, where sweep_merged keeps
+      sweep_steep's 0.986): with the merged ends the nominal robot under-turns by 2.5 deg in 360 and
+      servos at 0.71 of their torque over-turn it by 6.4 (the robustness study's torque draws), and 0.982
+      centres that spread in the 10 deg yaw window
+    base: sweep_merged
+    params: {turn_scale: 0.982}

@@ -50,6 +50,11 @@ def test_registered_sweep_steep_is_sweep_turn_plus_its_two_keys():
                                             "turn_scale": 0.986}
 
 
+def test_registered_sweep_trim_is_sweep_merged_with_only_its_turn_trimmed():
+    reg = load_variants()
+    assert reg["sweep_trim"]["params"] == {**reg["sweep_merged"]["params"], "turn_scale": 0.982}
+
+
 @pytest.mark.parametrize("spec,field,problem", [
     ({"base": "nope"}, "variants.x.base", "unknown variant 'nope'"),
     ({"params_from": "gaits/nope.yaml"}, "variants.x.params_from", "no such gait file"),
