@@ -42,7 +42,7 @@ void fw_planned_stance(const fw_state_t *fw, uint8_t stance[4]);
 void fw_command(fw_state_t *fw, const float q_plan[4][3], const float feet_mm[4][3]);
 /* Forget the plan's history (after `set joints`, which bypasses the plan): the coxa motion
  * directions, and a settling command still to come (fw_control_tick). */
-void fw_reset_coxa_tracking(fw_state_t *fw);
+void fw_forget_plan_history(fw_state_t *fw);
 /* Timer compare values for all twelve servos: angle + offset, direction, pulse, ticks. */
 void fw_servo_ticks(const fw_state_t *fw, uint32_t ticks[4][3]);
 

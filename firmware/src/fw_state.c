@@ -89,7 +89,7 @@ void fw_command(fw_state_t *fw, const float q_plan[4][3], const float feet_mm[4]
     fw->coxa_tracking = 1;
 }
 
-void fw_reset_coxa_tracking(fw_state_t *fw)
+void fw_forget_plan_history(fw_state_t *fw)
 {
     memset(fw->coxa_dir, 0, sizeof fw->coxa_dir);
     fw->coxa_tracking = 0;

@@ -111,7 +111,7 @@ size_t proto_handle_frame(fw_state_t *fw, const uint8_t *frame, size_t len, uint
         /* Servo angles as given: the host commands the servos directly, no sag compensation. */
         memcpy(fw->q_rad, v, sizeof v);
         memcpy(fw->q_plan_rad, v, sizeof v);
-        fw_reset_coxa_tracking(fw);
+        fw_forget_plan_history(fw);
         return ack(cmd, reply);
     case PROTO_SET_OFFSETS:
         get_array(frame + 1, v);
