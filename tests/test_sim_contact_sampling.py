@@ -90,12 +90,11 @@ def test_the_command_line_offers_exactly_the_simulators_contact_rules():
     import argparse
 
     from quadsim.commands.common import add_contact_sampling_arg
+    from quadsim.commands.run_cmd import CONTACT_WORDS
     from quadsim.sim import CONTACT_SAMPLING
 
     p = argparse.ArgumentParser()
     add_contact_sampling_arg(p)
     action = next(a for a in p._actions if a.dest == "contact_sampling")
     assert tuple(action.choices) == CONTACT_SAMPLING and action.default is None
-    from quadsim.commands.run_cmd import CONTACT_WORDS
-
     assert set(CONTACT_WORDS) == set(CONTACT_SAMPLING)
