@@ -44,6 +44,9 @@ MAX_EVENTS_IN_MARKDOWN = 60
 REPORTED_OUTSIDE_MM = 0.05
 # A lift margin this close to zero (mm) is the 'CoM on the triangle's edge' case of the square stance.
 ON_EDGE_MM = 2.0
+# A handover: the ticks where the load moves between the legs, from one tick before a planned stance
+# change (a foot that sits lower than planned touches early) to this many after it (the load settling).
+HANDOVER_TICKS_BEFORE, HANDOVER_TICKS_AFTER = 1, 3
 
 
 # ---------------------------------------------------------------------------------------------
@@ -142,6 +145,10 @@ def _analyse(log, th: Thresholds) -> dict:
     # Rocking: every foot planned down, one of them off the floor, so the robot stands on a tripod.
     four_planned = active & stance.all(axis=1)
     rocking = four_planned & (stance & ~down).any(axis=1)
+    change = np.flatnonzero((stance[1:] != stance[:-1]).any(axis=1)) + 1
+    handover = np.zeros(n, dtype=bool)
+    for k in change:
+        handover[max(k - HANDOVER_TICKS_BEFORE, 0):k + HANDOVER_TICKS_AFTER + 1] = True
     sl = slip_mod.analyse_slip(log, mu, th.slip_noise_floor_mm, th.min_normal_force_n)
     rpy = np.asarray(log.base_rpy_rad, dtype=float)
     roll_deg, pitch_deg = tipping.tilt_deg(rpy)
@@ -154,7 +161,7 @@ def _analyse(log, th: Thresholds) -> dict:
         nesm=np.where(active, nesm_mm(margin, com_z), np.nan), first=first, active=active,
         slip=sl, roll=roll_deg, pitch=pitch_deg, tilt=np.where(active, tilt, 0.0),
         base_xy=ground_xy_mm(base), base_z=1000.0 * base[:, 2], rpy=rpy, contact=contact,
-        stance=stance, four_planned=four_planned, rocking=rocking,
+        stance=stance, four_planned=four_planned, rocking=rocking, handover=handover,
         body_contact=np.asarray(log.body_contact, dtype=bool) & active,
         moving=np.asarray(log.moving, dtype=int), step_index=np.asarray(log.step_index, dtype=int),
     )
@@ -276,6 +283,7 @@ def _events(log, a, steps, th: Thresholds, fall) -> list[dict]:
         add(iv.start, "com_outside",
             f"CoM {-iv.worst:.1f} mm outside the support {kind} for {iv.duration_s:.2f} s", 1)
     inc, use = a["slip"].increments_mm, a["slip"].friction_use
+    named = set()  # (foot, first tick, last tick) of the steps with a per-step slip event
     for st in steps:
         ticks = slice(st["start"], st["end"] + 1)
         slid = [(leg, mm) for leg, mm in st["slip_mm"].items() if mm > th.max_slip_mm_per_step]
@@ -284,6 +292,7 @@ def _events(log, a, steps, th: Thresholds, fall) -> list[dict]:
             words = ", ".join(f"{leg} {mm:.1f} mm" for leg, mm in slid)
             add(st["start"] + first, "slip", f"{words.replace(' ', ' slid ', 1) if len(slid) == 1 else 'slid: ' + words}"
                 f" (limit {th.max_slip_mm_per_step:g} mm per step)", 2)
+        named.update((LEG_LABELS.index(leg), st["start"], st["end"]) for leg, _ in slid)
         hot = [(leg, u) for leg, u in st["friction_use"].items() if u > th.max_friction_use]
         if hot:
             first = min(int(np.flatnonzero(use[ticks, LEG_LABELS.index(leg)] > th.max_friction_use)[0])
@@ -291,6 +300,16 @@ def _events(log, a, steps, th: Thresholds, fall) -> list[dict]:
             words = ", ".join(f"{leg} {100 * u:.0f}%" for leg, u in hot)
             add(st["start"] + first, "friction", f"friction cone use {words} "
                 f"(limit {100 * th.max_friction_use:.0f}%)", 3)
+    for p in a["slip"].phases:
+        if p.slip_mm <= th.max_slip_mm_per_stance_phase:
+            continue
+        if any(f == p.foot and s0 <= p.end and e0 >= p.start for f, s0, e0 in named):
+            continue  # the step's sentence already says this foot slid
+        k = p.start + int(np.argmax(inc[p.start:p.end + 1, p.foot]))
+        add(k, "stance_slip",
+            f"{LEG_LABELS[p.foot]} slid {p.slip_mm:.1f} mm over its stance phase (t = {t[p.start]:.2f}-"
+            f"{t[p.end]:.2f} s; limit {th.max_slip_mm_per_stance_phase:g} mm), {inc[k, p.foot]:.1f} mm of it in "
+            f"this tick and {_handover_slip_mm(p, a):.1f} mm in all where a leg landed or lifted", 2)
     names = list(log.meta.get("link_names") or [])
     for iv in tipping.body_contact_intervals(a["body_contact"], dt):
         links = tipping.links_in_contact(log.body_contact_links, names, iv.start, iv.end)
@@ -426,7 +445,7 @@ def build_report(log, thresholds: Thresholds | None = None) -> dict:
         "summary": summary,
         "margin_loss": _margin_loss(a, th),
         "steps": [_step_json(st, t) for st in steps],
-        "stance_phases": [_phase_json(p, t) for p in a["slip"].phases],
+        "stance_phases": [_phase_json(p, t, a) for p in a["slip"].phases],
         "events": events,
         "samples": _samples_json(a),
     }
@@ -482,10 +501,17 @@ def _step_json(st, t) -> dict:
     }
 
 
-def _phase_json(p, t) -> dict:
+def _handover_slip_mm(p, a) -> float:
+    """Slip (mm) of stance phase ``p`` in handover ticks (see HANDOVER_TICKS_BEFORE)."""
+    ticks = slice(p.start, p.end + 1)
+    return float(np.sum(a["slip"].increments_mm[ticks, p.foot][a["handover"][ticks]]))
+
+
+def _phase_json(p, t, a) -> dict:
     return {
         "foot": LEG_LABELS[p.foot], "start_t_s": _r(t[p.start], _S), "end_t_s": _r(t[p.end], _S),
-        "slip_mm": _r(p.slip_mm, _MM), "drift_mm": _r(p.drift_mm, _MM), "max_drift_mm": _r(p.max_drift_mm, _MM),
+        "slip_mm": _r(p.slip_mm, _MM), "slip_at_handover_mm": _r(_handover_slip_mm(p, a), _MM),
+        "drift_mm": _r(p.drift_mm, _MM), "max_drift_mm": _r(p.max_drift_mm, _MM),
         "max_friction_use": _r(p.max_friction_use, _RATIO),
     }
 
@@ -596,13 +622,26 @@ def _explanations(report) -> list[str]:
             "over it. Keep the CoM the bar's distance off both diagonals whenever four feet are down (the "
             "rotation wave's stagger does, between its first and last cycle), or make the legs equal "
             "(calibrated servo offsets).")
-    if s["max_slip_mm_per_step"] > th["max_slip_mm_per_step"] or s["total_slip_mm"] > th["max_total_slip_mm"]:
+    phase_over = s["max_slip_mm_per_stance_phase"] > th["max_slip_mm_per_stance_phase"]
+    if (s["max_slip_mm_per_step"] > th["max_slip_mm_per_step"] or s["total_slip_mm"] > th["max_total_slip_mm"]
+            or phase_over):
         worst = max(((v, st["index"], leg) for st in report["steps"] for leg, v in st["slip_mm"].items()),
                     default=None)
         text = (f"**Feet slide**: {s['total_slip_mm']:.1f} mm in total"
                 + (f", worst {worst[2]} {worst[0]:.1f} mm in step {worst[1]}" if worst else "")
                 + f"; friction use up to {100 * s['max_friction_use']:.0f}% of mu = {report['friction']}. "
                 "A foot slides when its horizontal force reaches mu times its normal force.")
+        if phase_over and report["stance_phases"]:
+            ph = max(report["stance_phases"], key=lambda p: p["slip_mm"])
+            share = ph["slip_at_handover_mm"]
+            text += (f" The worst stance phase: {ph['foot']} slid {ph['slip_mm']:.1f} mm from t = {ph['start_t_s']:.2f} "
+                     f"to {ph['end_t_s']:.2f} s (limit {th['max_slip_mm_per_stance_phase']:g} mm), {share:.1f} mm of "
+                     "it in the ticks where a leg landed or lifted")
+            if share >= 0.5 * ph["slip_mm"]:
+                text += (": the load moving between the legs. Each loaded leg gives sideways, the floor holds "
+                         "that as sideways force, and a foot lets it go when its load changes.")
+            else:
+                text += "."
         if s["standing_friction_use"] is not None and s["standing_friction_use"] > th["max_friction_use"]:
             text += (f" Even standing before the command the feet used {100 * s['standing_friction_use']:.0f}% "
                      "of their friction cone")

@@ -155,6 +155,50 @@ def test_the_thesis_like_turn_reports_its_flaws():
         assert key in fails
 
 
+# The square stance lifts with the CoM on the diagonal (margin 0), so only slip is judged here.
+ONLY_PHASE_BAR = dict(max_slip_mm_per_step=1.0, max_slip_mm_per_stance_phase=1.0, min_stability_margin_mm=-1.0)
+
+
+def test_slip_over_the_stance_phase_bar_alone_is_explained_and_listed():
+    """LF slides 0.6 mm in each of two steps: under the per-step bar, over the stance-phase bar. The
+    report must say why it failed (it once said 'all thresholds were met') and list where."""
+    log = (SyntheticEpisode().stand(10).leg_step("RB", 10, slide_mm={"LF": (0.6, 0.0)})
+           .leg_step("RF", 10, slide_mm={"LF": (0.6, 0.0)}).stand(10).build())
+    r = build_report(log, Thresholds(**ONLY_PHASE_BAR))
+    s = r["summary"]
+    assert s["max_slip_mm_per_step"] == pytest.approx(0.6, abs=0.01)
+    assert s["max_slip_mm_per_stance_phase"] == pytest.approx(1.2, abs=0.01)
+    assert s["verdict"] == "fail" and len(s["failures"]) == 1 and "max_slip_mm_per_stance_phase" in s["failures"][0]
+    ev = [e for e in r["events"] if e["kind"] == "stance_slip"]
+    assert len(ev) == 1 and ev[0]["text"].split(": ", 1)[1].startswith("LF slid 1.2 mm over its stance phase")
+    md = report_markdown(r)
+    why = md[md.index("## Why"):]
+    assert "All thresholds were met" not in why
+    assert "The worst stance phase: LF slid 1.2 mm" in why
+
+
+def test_a_step_that_already_names_the_slide_gets_no_stance_phase_event():
+    log = SyntheticEpisode().stand(10).leg_step("RB", 10, slide_mm={"LF": (3.0, 0.0)}).stand(10).build()
+    r = build_report(log, Thresholds(**ONLY_PHASE_BAR))
+    kinds = [e["kind"] for e in r["events"]]
+    assert "slip" in kinds and "stance_slip" not in kinds
+
+
+@pytest.mark.parametrize("step, handover_mm", [("body", 0.0), ("leg", 1.2)])
+def test_slip_at_handover_counts_the_ticks_around_a_lift_or_landing(step, handover_mm):
+    """A slide in a body move on four feet is none of it at a handover; one in a two-tick leg step is
+    all of it (a tick before the stance changes to three after)."""
+    ep = SyntheticEpisode().stand(10)
+    if step == "body":
+        ep.body_step(10, slide_mm={"LF": (1.2, 0.0)})
+    else:
+        ep.leg_step("RB", 2, slide_mm={"LF": (1.2, 0.0)})
+    r = build_report(ep.stand(10).build(), Thresholds(**ONLY_PHASE_BAR))
+    lf = [p for p in r["stance_phases"] if p["foot"] == "LF"]
+    assert len(lf) == 1 and lf[0]["slip_mm"] == pytest.approx(1.2, abs=0.01)
+    assert lf[0]["slip_at_handover_mm"] == pytest.approx(handover_mm, abs=0.01)
+
+
 def test_an_unreachable_plan_fails_and_says_so():
     """An episode whose plan put a foot out of reach (the controller held its last reachable command)
     fails whatever the thresholds; a reachable one's summary has no such key."""
