@@ -228,6 +228,24 @@ def read_results(path: Path) -> dict[str, dict]:
     return out
 
 
+def reusable_results(dirs: Iterable[str | Path]) -> dict[str, dict]:
+    """Results by key from other runs' folders (``--reuse``), the first folder's first; read only, so a
+    torn last line there is skipped, not cut off. A folder without episodes is an InputError."""
+    found: dict[str, dict] = {}
+    for d in dirs:
+        path = Path(d) / EPISODES_FILE
+        if not path.is_file():
+            raise InputError(str(path), "--reuse", f"no {EPISODES_FILE} in {d}")
+        for line in path.read_text().splitlines():
+            try:
+                r = json.loads(line)
+            except json.JSONDecodeError:
+                continue
+            if isinstance(r, dict) and "key" in r and "hash" in r:
+                found.setdefault(r["key"], r)
+    return found
+
+
 def _append(path: Path, result: dict) -> None:
     line = (json.dumps(result, sort_keys=True) + "\n").encode()
     fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
@@ -239,14 +257,24 @@ def _append(path: Path, result: dict) -> None:
 
 
 def run_batch(tasks: list[dict], out_dir: str | Path, *, workers: int = 2, scheduler: str | None = None,
-              progress: bool = True, runner: Callable[[dict], dict] = run_task) -> list[dict]:
-    """Run every task not yet in ``out_dir``; returns all results in task order."""
+              progress: bool = True, runner: Callable[[dict], dict] = run_task,
+              reuse: dict[str, dict] | None = None) -> list[dict]:
+    """Run every task not yet in ``out_dir``; returns all results in task order. ``reuse``: results by
+    key (:func:`reusable_results`); one with a pending task's hash is copied into ``out_dir`` instead
+    of run, as a resume would keep it."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     jsonl = out / EPISODES_FILE
     done = read_results(jsonl)
     # A result counts only if it was made from the same inputs (same hash).
     pending = [t for t in tasks if done.get(t["key"], {}).get("hash") != t["hash"]]
+    copied = [reuse[t["key"]] for t in pending if (reuse or {}).get(t["key"], {}).get("hash") == t["hash"]]
+    for result in copied:
+        _append(jsonl, result)
+        done[result["key"]] = result
+    if copied:
+        pending = [t for t in pending if done.get(t["key"], {}).get("hash") != t["hash"]]
+        print(f"{out}: {len(copied)} episode{'s' if len(copied) != 1 else ''} reused", file=sys.stderr)
     bar = None
     if progress:
         from tqdm import tqdm
@@ -515,13 +543,15 @@ def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount
             scenarios: int = 1, seed: int = 0, workers: int = 2, scheduler: str | None = None,
             physics_hz: float | None = None, progress: bool = True, runner=run_task,
             thresholds_file: str | Path | None = None, ranges_file: str | Path | None = None,
-            contact_sampling: str | None = None) -> list[dict]:
+            contact_sampling: str | None = None, reuse: Iterable[str | Path] = ()) -> list[dict]:
     """The whole ``quadsim compare`` job; returns the ranked summary rows. ``ranges_file``: scenario
     ranges (see :func:`quadsim.scenarios.load_ranges`), None for issue 5's. ``contact_sampling``: see
-    :func:`quadsim.episode.run_episode`."""
+    :func:`quadsim.episode.run_episode`. ``reuse``: other results folders whose episodes of the same
+    task (key and hash) are copied in instead of run."""
     variants, amount, scns, tasks = _prepare(variants_file, gait, amount, scenarios, seed, physics_hz,
                                              thresholds_file, ranges_file, contact_sampling)
-    results = run_batch(tasks, out_dir, workers=workers, scheduler=scheduler, progress=progress, runner=runner)
+    results = run_batch(tasks, out_dir, workers=workers, scheduler=scheduler, progress=progress, runner=runner,
+                        reuse=reusable_results(reuse))
     rows = summarise(results, variants)
     out = Path(out_dir)
     for name, text in _summary_files(rows, variants, scns, gait, amount, results, variants_file,

@@ -17,7 +17,8 @@ from pathlib import Path
 
 import yaml
 
-from .batch import _fmt, compare, normal_contact_sampling
+from .batch import EPISODES_FILE, _fmt, compare, normal_contact_sampling
+from .errors import InputError
 from .fileio import is_stale, write_atomic
 from .robot import default_robot
 from .scenarios import RANGES, load_ranges
@@ -64,16 +65,22 @@ def _jobs(out_dir, ranges_file):
 
 def robustness(variants_file, gait: str, out_dir, *, amount=None, scenarios: int = 20, seed: int = 0,
                workers: int = 2, scheduler=None, physics_hz=None, progress: bool = True, thresholds_file=None,
-               ranges_file=None, contact_sampling=None) -> dict:
+               ranges_file=None, contact_sampling=None, reuse=()) -> dict:
     """Run every group's comparison (resumable, like ``quadsim compare``) and write the side-by-side
-    summary. Returns {group: ranked summary rows}."""
+    summary. Returns {group: ranked summary rows}. ``reuse``: other robustness folders, each group's
+    episodes reused from the same group's folder there (see :func:`quadsim.batch.compare`)."""
+    reuse = [Path(d) for d in reuse]
+    for d in reuse:
+        if not any((d / g / EPISODES_FILE).is_file() for g in GROUPS):
+            raise InputError(str(d), "--reuse", f"no group folder with {EPISODES_FILE} ({', '.join(GROUPS)})")
     by_group = {}
     for group, sub, text in _jobs(out_dir, ranges_file):
         write_atomic(sub / "ranges.yaml", text)
         by_group[group] = compare(variants_file, gait, sub, amount=amount, scenarios=scenarios, seed=seed,
                                   workers=workers, scheduler=scheduler, physics_hz=physics_hz, progress=progress,
                                   thresholds_file=thresholds_file, ranges_file=sub / "ranges.yaml",
-                                  contact_sampling=contact_sampling)
+                                  contact_sampling=contact_sampling,
+                                  reuse=[d / group for d in reuse if (d / group / EPISODES_FILE).is_file()])
     for name, text in summary_files(by_group, gait, scenarios, variants_file, thresholds_file, ranges_file,
                                     contact_sampling).items():
         write_atomic(Path(out_dir) / name, text)

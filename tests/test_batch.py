@@ -108,6 +108,47 @@ def test_resume_after_sigkill(reference, tmp_path):
     assert (out / "summary.csv").read_bytes() == (ref_out / "summary.csv").read_bytes()
 
 
+def test_reuse_copies_matching_episodes_from_another_folder_and_runs_only_the_rest(reference, tmp_path):
+    """A bigger comparison reuses the reference's 4 episodes (same key and hash) and runs the 2 new
+    ones; its summary is an uninterrupted run's. Episodes of other inputs are not reused."""
+    f, ref_out, _ = reference
+    bigger = tmp_path / "bigger.yaml"
+    bigger.write_text(yaml.safe_dump({"variants": {**SMALL["variants"], "small": {"base": "small_turn", "params": {}}}}))
+    ran = []
+
+    def counting(task):
+        ran.append(task["key"])
+        return batch.run_task(task)
+
+    out = tmp_path / "reused"
+    compare(bigger, "turn", out, amount=AMOUNT, scenarios=2, workers=1, progress=False, runner=counting,
+            reuse=[ref_out])
+    assert sorted(ran) == ["small#0", "small#1"]
+    copied = read_results(out / EPISODES_FILE)
+    for k, v in read_results(ref_out / EPISODES_FILE).items():
+        assert copied[k] == v
+    fresh = tmp_path / "fresh"
+    r = _cli("compare", bigger, "--gait", "turn", "--amount", AMOUNT, "--scenarios", 2, "--out", fresh, "--workers", 2)
+    assert r.returncode == 0, r.stderr
+    assert (out / "summary.csv").read_bytes() == (fresh / "summary.csv").read_bytes()
+    assert (out / "summary.md").read_bytes() == (fresh / "summary.md").read_bytes()
+    # another amount is another task: nothing matches, everything runs
+    ran.clear()
+    compare(f, "turn", tmp_path / "other", amount=AMOUNT + 5.0, scenarios=1, workers=1, progress=False,
+            runner=counting, reuse=[ref_out])
+    assert sorted(ran) == ["shifted#0", "thesis#0"]
+
+
+def test_reuse_of_a_folder_without_episodes_is_refused_before_anything_runs(small_file, tmp_path):
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    r = _cli("compare", small_file, "--gait", "turn", "--amount", AMOUNT, "--out", tmp_path / "o",
+             "--reuse", empty)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "--reuse" in r.stderr and str(empty) in r.stderr
+    assert not (tmp_path / "o").exists()
+
+
 def test_torn_last_line_is_dropped(tmp_path):
     p = tmp_path / EPISODES_FILE
     p.write_text(json.dumps({"key": "a#0", "hash": "x"}) + "\n" + '{"key": "b#0", "ha')

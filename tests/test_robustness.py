@@ -85,6 +85,20 @@ def test_check_mode(study):
     rf.write_text(keep)
 
 
+def test_reuse_takes_each_group_from_the_same_group_of_the_other_study(study, tmp_path):
+    """Reusing the whole study runs nothing and writes the same summaries."""
+    vf, out, run = study
+    again = tmp_path / "again"
+    r = run("robustness", vf, *ARGS, "--out", again, "--reuse", out)
+    assert r.returncode == 0, r.stderr
+    assert r.stderr.count("4 episodes reused") == len(GROUPS)
+    for g in GROUPS:
+        assert (again / g / "summary.csv").read_bytes() == (out / g / "summary.csv").read_bytes()
+    assert (again / "summary.md").read_bytes() == (out / "summary.md").read_bytes()
+    r = run("robustness", vf, *ARGS, "--out", tmp_path / "o", "--reuse", tmp_path)
+    assert r.returncode == 2 and "--reuse" in r.stderr and "Traceback" not in r.stderr
+
+
 def test_bad_input_is_one_line_and_exit_2(study, tmp_path):
     vf, out, run = study
     r = run("robustness", vf, "--out", tmp_path / "o", "--scenarios", 0)

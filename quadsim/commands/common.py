@@ -35,6 +35,9 @@ def add_batch_args(p, out_help: str, scenarios_default: int, scenarios_help: str
     p.add_argument("--scenario-ranges", metavar="FILE", default=None,
                    help="YAML of factor: [low, high] for the scenario draw (default: issue 5's ranges), "
                         "e.g. gaits/scenarios_calibrated.yaml")
+    p.add_argument("--reuse", metavar="OTHER_DIR", action="append", default=[],
+                   help="copy in the episodes of the same tasks (same key and hash) from another results folder "
+                        "of this command instead of running them; repeatable")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--check", action="store_true",
                    help="run nothing; exit 1 if DIR's episodes or summaries are not what these inputs give")

@@ -26,7 +26,7 @@ def run(args) -> int:
     rows = compare(args.variants_file, args.gait, args.out, amount=args.amount, scenarios=args.scenarios,
                    seed=args.seed, workers=args.workers, scheduler=args.scheduler, physics_hz=args.physics_hz,
                    progress=not args.no_progress, thresholds_file=args.thresholds,
-                   ranges_file=args.scenario_ranges, contact_sampling=args.contact_sampling)
+                   ranges_file=args.scenario_ranges, contact_sampling=args.contact_sampling, reuse=args.reuse)
     for r in rows:
         print(f"{r['rank']:>3}  {r['variant']:<40} pass {r['passed']}/{r['episodes']}  "
               f"worst margin {r['worst_margin_mm']:.1f} mm  worst slip/step {r['worst_slip_per_step_mm']:.2f} mm")

@@ -24,7 +24,7 @@ def run(args) -> int:
         why = stale_robustness(args.variants_file, args.gait, args.out, **common)
         return report_check(why, args.out, "robustness")
     by_group = robustness(args.variants_file, args.gait, args.out, workers=args.workers, scheduler=args.scheduler,
-                          progress=not args.no_progress, **common)
+                          progress=not args.no_progress, reuse=args.reuse, **common)
     for row in by_group["all"]:
         v = row["variant"]
         cells = "  ".join(f"{g} {next(r for r in by_group[g] if r['variant'] == v)['passed']}/{row['episodes']}"
