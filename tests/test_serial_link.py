@@ -184,12 +184,15 @@ def test_recovers_after_garbage_bytes(client):
     client.stop()
 
 
-def test_recovers_after_a_frame_cut_short(client):
+def test_recovers_after_a_frame_cut_short(server, client):
     client.stop()
     q_old = client.get_joints()
     frame = p.encode_set(p.SET_JOINTS, _home_joints() + 0.07)
     client.port.write(frame[:20])
     client.port.flush()
+    # The 100 ms run from when the server reads the bytes, which a busy machine can delay by more than
+    # the wait's slack: the second tick after the write polled the link after it, so they are read.
+    _read_status(server[1], _read_status(server[1])["tick"] + 1)
     time.sleep(FRAME_TIMEOUT_WAIT_S)  # protocol requirement: the partial frame expires after 100 ms
     np.testing.assert_array_equal(client.get_joints(), q_old)  # understood, and the cut frame did nothing
     client.set_joints(_home_joints() + 0.07)  # a whole frame after that works
