@@ -218,31 +218,33 @@ def read_results(path: Path) -> dict[str, dict]:
         raw = raw[: raw.rfind(b"\n") + 1]
         with open(path, "r+b") as f:
             f.truncate(len(raw))
-    out = {}
-    for line in raw.decode().splitlines():
+    return _results_by_key(raw.decode())
+
+
+def _results_by_key(text: str) -> dict[str, dict]:
+    """The results of an episodes file's text by key, the last line of each key winning."""
+    out: dict[str, dict] = {}
+    for line in text.splitlines():
         try:
             r = json.loads(line)
         except json.JSONDecodeError:
             continue
-        out[r["key"]] = r
+        if isinstance(r, dict) and "key" in r:
+            out[r["key"]] = r
     return out
 
 
-def reusable_results(dirs: Iterable[str | Path]) -> dict[str, dict]:
-    """Results by key from other runs' folders (``--reuse``), the first folder's first; read only, so a
-    torn last line there is skipped, not cut off. A folder without episodes is an InputError."""
-    found: dict[str, dict] = {}
+def reusable_results(dirs: Iterable[str | Path]) -> dict[tuple[str, str], dict]:
+    """Results by (key, hash) from other runs' folders (``--reuse``), each read as a resume reads it
+    but read only (a torn last line there is skipped, not cut off); the first folder's win. A folder
+    without episodes is an InputError."""
+    found: dict[tuple[str, str], dict] = {}
     for d in dirs:
         path = Path(d) / EPISODES_FILE
         if not path.is_file():
             raise InputError(str(path), "--reuse", f"no {EPISODES_FILE} in {d}")
-        for line in path.read_text().splitlines():
-            try:
-                r = json.loads(line)
-            except json.JSONDecodeError:
-                continue
-            if isinstance(r, dict) and "key" in r and "hash" in r:
-                found.setdefault(r["key"], r)
+        for key, r in _results_by_key(path.read_text()).items():
+            found.setdefault((key, r.get("hash")), r)
     return found
 
 
@@ -258,17 +260,17 @@ def _append(path: Path, result: dict) -> None:
 
 def run_batch(tasks: list[dict], out_dir: str | Path, *, workers: int = 2, scheduler: str | None = None,
               progress: bool = True, runner: Callable[[dict], dict] = run_task,
-              reuse: dict[str, dict] | None = None) -> list[dict]:
+              reuse: dict[tuple[str, str], dict] | None = None) -> list[dict]:
     """Run every task not yet in ``out_dir``; returns all results in task order. ``reuse``: results by
-    key (:func:`reusable_results`); one with a pending task's hash is copied into ``out_dir`` instead
-    of run, as a resume would keep it."""
+    (key, hash) (:func:`reusable_results`); a pending task's is copied into ``out_dir`` instead of run,
+    as a resume would keep it."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     jsonl = out / EPISODES_FILE
     done = read_results(jsonl)
     # A result counts only if it was made from the same inputs (same hash).
     pending = [t for t in tasks if done.get(t["key"], {}).get("hash") != t["hash"]]
-    copied = [reuse[t["key"]] for t in pending if (reuse or {}).get(t["key"], {}).get("hash") == t["hash"]]
+    copied = [reuse[t["key"], t["hash"]] for t in pending if (t["key"], t["hash"]) in (reuse or {})]
     for result in copied:
         _append(jsonl, result)
         done[result["key"]] = result

@@ -139,6 +139,23 @@ def test_reuse_copies_matching_episodes_from_another_folder_and_runs_only_the_re
     assert sorted(ran) == ["shifted#0", "thesis#0"]
 
 
+def test_reuse_finds_the_matching_hash_in_any_folder_and_leaves_them_untouched(tmp_path):
+    """No physics: the first folder holds a stale result of the task (and a torn last line), the second
+    the current one; that one is copied, nothing runs, and neither folder changes."""
+    a, b = tmp_path / "a", tmp_path / "b"
+    a.mkdir()
+    b.mkdir()
+    (a / EPISODES_FILE).write_text(json.dumps({"key": "v#0", "hash": "old", "status": "ok"}) + "\n{\"key\": \"v#1")
+    (b / EPISODES_FILE).write_text(json.dumps({"key": "v#0", "hash": "new", "status": "ok", "summary": {}}) + "\n")
+    before = [(d / EPISODES_FILE).read_bytes() for d in (a, b)]
+    ran = []
+    out = batch.run_batch([{"key": "v#0", "hash": "new"}, {"key": "v#1", "hash": "h1"}], tmp_path / "out",
+                          workers=1, progress=False, reuse=batch.reusable_results([a, b]),
+                          runner=lambda t: ran.append(t["key"]) or {**t, "status": "ok", "summary": {}})
+    assert ran == ["v#1"] and out[0] == {"key": "v#0", "hash": "new", "status": "ok", "summary": {}}
+    assert [(d / EPISODES_FILE).read_bytes() for d in (a, b)] == before
+
+
 def test_reuse_of_a_folder_without_episodes_is_refused_before_anything_runs(small_file, tmp_path):
     empty = tmp_path / "empty"
     empty.mkdir()
