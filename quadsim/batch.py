@@ -270,12 +270,13 @@ def run_batch(tasks: list[dict], out_dir: str | Path, *, workers: int = 2, sched
     done = read_results(jsonl)
     # A result counts only if it was made from the same inputs (same hash).
     pending = [t for t in tasks if done.get(t["key"], {}).get("hash") != t["hash"]]
-    copied = [reuse[t["key"], t["hash"]] for t in pending if (t["key"], t["hash"]) in (reuse or {})]
+    reuse = reuse or {}
+    copied = [reuse[t["key"], t["hash"]] for t in pending if (t["key"], t["hash"]) in reuse]
     for result in copied:
         _append(jsonl, result)
         done[result["key"]] = result
     if copied:
-        pending = [t for t in pending if done.get(t["key"], {}).get("hash") != t["hash"]]
+        pending = [t for t in pending if (t["key"], t["hash"]) not in reuse]
         print(f"{out}: {len(copied)} episode{'s' if len(copied) != 1 else ''} reused", file=sys.stderr)
     bar = None
     if progress:

@@ -69,9 +69,10 @@ def robustness(variants_file, gait: str, out_dir, *, amount=None, scenarios: int
     """Run every group's comparison (resumable, like ``quadsim compare``) and write the side-by-side
     summary. Returns {group: ranked summary rows}. ``reuse``: other robustness folders, each group's
     episodes reused from the same group's folder there (see :func:`quadsim.batch.compare`)."""
-    reuse = [Path(d) for d in reuse]
-    for d in reuse:
-        if not any((d / g / EPISODES_FILE).is_file() for g in GROUPS):
+    # The groups each other study has episodes of; one with none is no robustness folder.
+    reuse = {Path(d): {g for g in GROUPS if (Path(d) / g / EPISODES_FILE).is_file()} for d in reuse}
+    for d, groups in reuse.items():
+        if not groups:
             raise InputError(str(d), "--reuse", f"no group folder with {EPISODES_FILE} ({', '.join(GROUPS)})")
     by_group = {}
     for group, sub, text in _jobs(out_dir, ranges_file):
@@ -80,7 +81,7 @@ def robustness(variants_file, gait: str, out_dir, *, amount=None, scenarios: int
                                   workers=workers, scheduler=scheduler, physics_hz=physics_hz, progress=progress,
                                   thresholds_file=thresholds_file, ranges_file=sub / "ranges.yaml",
                                   contact_sampling=contact_sampling,
-                                  reuse=[d / group for d in reuse if (d / group / EPISODES_FILE).is_file()])
+                                  reuse=[d / group for d, groups in reuse.items() if group in groups])
     for name, text in summary_files(by_group, gait, scenarios, variants_file, thresholds_file, ranges_file,
                                     contact_sampling).items():
         write_atomic(Path(out_dir) / name, text)
