@@ -157,6 +157,7 @@ _WALK_COMMENTS = {
     "swing_lift_exponent": "a step lifts its foot (1 - |2s - 1|^n) x leg_lift_mm at progress s; 2: the thesis' parabola, larger: steeper off and onto the floor",
     "turn_scale": "a turn plans this times the commanded angle, for a gait whose steps' slip turns the body further than planned; 1: as commanded",
     "turn_sweep_merge_ends": "1: the sweep turn's body turns happen while the leg that ends one sweep and starts the next is in the air, in one step; 0: on four feet between the sweeps",
+    "turn_rest_hover_mm": "> 0: a merged sweep turn's last step holds its foot this far up (mm), so the robot rests on the last tripod; the next command sets it down first; 0: rests on four feet",
     "body_shift_to_margin": "1: a shift towards the incentre stops once the centre is body_shift_mm inside the next support triangle; 0: it moves body_shift_mm (or to the incentre)",
 }
 

@@ -39,7 +39,8 @@ void fw_api_init(void *state, float speed_steps_per_s, float max_turn_at_once_ra
                  int right_balanced, float body_shift_mm, const uint8_t turn_leg_order[4],
                  float sag_compensation, int turn_wave, float deadband_compensation,
                  int body_shift_to_margin, float swing_vertical_fraction, float turn_sweep_margin_mm,
-                 float swing_lift_exponent, float turn_scale, int turn_sweep_merge_ends);
+                 float swing_lift_exponent, float turn_scale, int turn_sweep_merge_ends,
+                 float turn_rest_hover_mm);
 void fw_api_init_default(void *state);
 int fw_api_add_walk_straight(void *state, float distance_dm);
 int fw_api_add_turn(void *state, float angle_rad);
@@ -49,6 +50,7 @@ void fw_api_feet_mm(const void *state, float out[12]);
 void fw_api_joints_rad(const void *state, float out[12]);
 void fw_api_servo_ticks(const void *state, uint32_t out[12]);
 int fw_api_moving(const void *state);
+void fw_api_planned_stance(const void *state, uint8_t out[4]);
 int fw_api_step_index(const void *state);
 int fw_api_idle(const void *state);
 int fw_api_running(const void *state);
@@ -115,7 +117,8 @@ class FirmwareWalkScript:
                                   params.sag_compensation, int(params.turn_wave), params.deadband_compensation,
                                   int(params.body_shift_to_margin), params.swing_vertical_fraction,
                                   params.turn_sweep_margin_mm, params.swing_lift_exponent,
-                                  params.turn_scale, int(params.turn_sweep_merge_ends))
+                                  params.turn_scale, int(params.turn_sweep_merge_ends),
+                                  params.turn_rest_hover_mm)
         self.last_tick_status = 0
 
     @property
@@ -205,11 +208,10 @@ class FirmwareWalkScript:
 
     @property
     def planned_stance(self) -> np.ndarray:
-        """(4,) bool: the feet the controller keeps on the ground now."""
-        s = np.ones(4, dtype=bool)
-        if 0 <= self.moving < 4:
-            s[self.moving] = False
-        return s
+        """(4,) bool: the feet the controller keeps on the ground now (the firmware's ws_planned_stance)."""
+        out = _ffi.new("uint8_t[4]")
+        self._lib.fw_api_planned_stance(self._state, out)
+        return np.array(list(out), dtype=bool)
 
     def feed(self, data: bytes, now_ms: int) -> bytes:
         """Feed serial bytes (all at clock ``now_ms``) to the firmware's protocol handler; returns the replies."""

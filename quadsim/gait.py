@@ -40,6 +40,8 @@ _PROGRESS_EPS = 1e-4
 # A body shift stops short of taking a planned foot nearer than this (mm) to full stretch (a straight
 # knee: out of reach a hair further, and no give left for the servo). walkscript.c alike.
 REACH_MARGIN_MM = 2.0
+# A foot target this far (mm) above its stance height is held up (turn_rest_hover_mm), not standing.
+HELD_UP_TOL_MM = 1e-3
 
 
 @dataclass(frozen=True)
@@ -84,6 +86,10 @@ class GaitParams:
     # air, in one step from its landing before the turn to its landing after (no four-foot turn, and
     # two steps fewer a cycle). False: the body turns on four feet between the sweeps.
     turn_sweep_merge_ends: bool = False
+    # > 0 (merged sweep ends only): a turn's last step ends with its foot held this far (mm) above the
+    # floor, so the robot rests on the last tripod, whose loads it planned, instead of on four feet of
+    # unequal length; the next command sets the foot down first. 0: the robot rests on all four.
+    turn_rest_hover_mm: float = 0.0
 
     def to_dict(self, complete: bool = False) -> dict:
         """YAML-style dict (degrees for the turn, leg names for the order). An optional parameter at its
@@ -123,13 +129,14 @@ PARAM_BOUNDS: dict[str, tuple[float, float]] = {
     "turn_sweep_margin_mm": (0.0, 40.0),
     "swing_lift_exponent": (1.0, 8.0),
     "turn_scale": (0.8, 1.2),
+    "turn_rest_hover_mm": (0.0, 20.0),
 }
 BOOL_KEYS = ("right_balanced", "turn_wave", "body_shift_to_margin", "turn_sweep_merge_ends")
 PARAM_KEYS = tuple(PARAM_BOUNDS) + BOOL_KEYS + ("turn_leg_order",)
 # Parameters a complete gait file may leave out, with the value that then applies (the thesis').
 OPTIONAL_PARAMS = {"turn_wave": False, "deadband_compensation": 0.0, "body_shift_to_margin": False,
                    "swing_vertical_fraction": 0.0, "turn_sweep_margin_mm": 0.0, "swing_lift_exponent": 2.0,
-                   "turn_scale": 1.0, "turn_sweep_merge_ends": False}
+                   "turn_scale": 1.0, "turn_sweep_merge_ends": False, "turn_rest_hover_mm": 0.0}
 # The sweep's two stagger patterns, in units of its stagger angle, for legs o0..o3 of the wave order:
 # a sweep up steps the feet from A to B (o0 first), a sweep down from B back to A (o3 first).
 SWEEP_A = (-3.0, -3.0, -1.0, -1.0)
@@ -184,6 +191,11 @@ def params_from_mapping(data: Mapping, source: str, base: GaitParams | None = No
         raise InputError(source, f"{prefix}turn_sweep_merge_ends",
                          f"needs body_shift_mm ({p.body_shift_mm:g}) below turn_sweep_margin_mm "
                          f"({p.turn_sweep_margin_mm:g}), so that no lift of the sweep shifts the body")
+    if p.turn_rest_hover_mm > 0.0 and not (p.turn_sweep_margin_mm > 0.0 and p.turn_sweep_merge_ends):
+        # Only a merged sweep ends on a leg step, and only the sweep's stagger holds the last tripod.
+        raise InputError(source, f"{prefix}turn_rest_hover_mm",
+                         "needs the sweep turn with merged ends (turn_sweep_margin_mm > 0 and "
+                         "turn_sweep_merge_ends true)")
     return p
 
 
@@ -344,9 +356,10 @@ class WalkScript:
 
     @property
     def planned_stance(self) -> np.ndarray:
-        """(4,) bool: the feet the controller keeps on the ground now."""
+        """(4,) bool: the feet the controller keeps on the ground now: not the stepping leg, nor a foot
+        held above the stance height (y = -belly_y_mm) after a turn (``turn_rest_hover_mm``)."""
         m = self.moving
-        s = np.ones(4, dtype=bool)
+        s = self.feet_mm[:, 1] <= -self.params.belly_y_mm + HELD_UP_TOL_MM
         if 0 <= m < 4:
             s[m] = False
         return s
@@ -473,6 +486,8 @@ class WalkScript:
             if np.any(self._plan_shift_xz != 0.0):
                 self._add_body(self._plan_nominal.copy(), 0.0)  # take the repositioning's shifts back
             self._sweep = (True, 0.0)
+        # A whole turn ends in A of a left turn with o0 stepped last, and every turn from there steps o0
+        # first, so a foot held up (turn_rest_hover_mm) comes down in the next turn's first step.
         halves = []
         for _ in range(2 * n):
             in_a_left, c_left = self._sweep
@@ -502,21 +517,27 @@ class WalkScript:
                 self._add_body(rotate_ground(self._plan_nominal, -phi / 2.0), phi / 2.0)
                 continue
             leg = order[ks[-1]]
+            hover = 0.0
             if i + 1 < len(halves):
                 ks2, units2, c2, arc2 = halves[i + 1]
                 target, way = rotate_ground(self.home_mm[leg], sense * (units2[ks2[0]] * q + c2)), arc + arc2
             else:
                 target, way = rotate_ground(self.home_mm[leg], sense * (units[ks[-1]] * q + c) - phi / 2.0), arc
-            self._add_turning_step(leg, target, way, phi / 2.0)
+                hover = self.params.turn_rest_hover_mm  # the turn's last step: the robot rests on the others
+            self._add_turning_step(leg, target, way, phi / 2.0, hover)
 
-    def _add_turning_step(self, leg: int, target: np.ndarray, arc_rad: float, body_turn_rad: float) -> None:
+    def _add_turning_step(self, leg: int, target: np.ndarray, arc_rad: float, body_turn_rad: float,
+                          hover_mm: float = 0.0) -> None:
         """A step of ``leg`` to ``target`` (mm, body frame after the turn) on an arc of ``arc_rad`` over
-        the floor, while the body turns by ``body_turn_rad`` on the other three feet (no body shift)."""
+        the floor, while the body turns by ``body_turn_rad`` on the other three feet (no body shift);
+        with ``hover_mm`` > 0 the foot stops that far above ``target`` and stays up."""
         nominal = rotate_ground(self._plan_nominal, -body_turn_rad)
         nominal[leg] = target
         self._plan_shift_xz = np.zeros(2)
         self._plan_nominal = nominal
-        self._append(QuadAction(who=leg, target=tuple(float(v) for v in target), turn_rad=arc_rad, kind="step",
+        end = np.array(target, dtype=float)
+        end[1] += hover_mm
+        self._append(QuadAction(who=leg, target=tuple(float(v) for v in end), turn_rad=arc_rad, kind="step",
                                 body_turn_rad=body_turn_rad))
 
     def _wave_order(self, phi: float) -> tuple:
@@ -618,8 +639,13 @@ class WalkScript:
         self._append(QuadAction(who=BODY, target=_tup(nominal_after), turn_rad=turn_rad, kind="body"))
 
     def _reposition(self, stance: np.ndarray) -> None:
-        """Step every foot that is not at ``stance`` there, one at a time, back legs first."""
-        for leg in (RB, LB, RF, LF):
+        """Step every foot that is not at ``stance`` there, one at a time, back legs first, but a foot
+        held up after a turn (``turn_rest_hover_mm``) first, so that no other leg lifts while it is up.
+        A held foot is never at ``stance``: it stands turned in the sweep's stagger, off every stance
+        repositioned to, and after a clear the plan's nominal foot is the held one."""
+        order = (RB, LB, RF, LF)
+        held = [leg for leg in order if self._plan_feet[leg][1] > -self.params.belly_y_mm + HELD_UP_TOL_MM]
+        for leg in held + [leg for leg in order if leg not in held]:
             if np.max(np.abs(self._plan_nominal[leg] - stance[leg])) > 1e-6:
                 self._add_leg_step(leg, stance[leg].copy(), 0.0, "reposition")
 

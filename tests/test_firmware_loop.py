@@ -8,7 +8,7 @@ import pytest
 
 from quadsim import kinematics, sag
 from quadsim.firmware_loop import FirmwareWalkScript
-from quadsim.gait import REACH_MARGIN_MM, GaitParams, WalkScript, load_gait_params
+from quadsim.gait import LF, LB, RB, RF, REACH_MARGIN_MM, GaitParams, WalkScript, load_gait_params
 from quadsim.robot import REPO_ROOT, default_robot
 from quadsim.variants import resolve_params
 
@@ -22,9 +22,10 @@ def _params(**kw) -> GaitParams:
     return GaitParams(**{**base.__dict__, **kw})
 
 
-def _compare(params: GaitParams, commands, max_ticks=20000, clear_at=None):
+def _compare(params: GaitParams, commands, max_ticks=20000, clear_at=None, after_clear=()):
     """Run both controllers on the same commands, and a few idle ticks past them; return the number
-    of ticks until both were idle and the worst error."""
+    of ticks until both were idle and the worst error. At tick ``clear_at`` both are cleared and given
+    the commands ``after_clear``."""
     robot = default_robot()
     py, c = WalkScript(params), FirmwareWalkScript(params)
     for name, arg in commands:
@@ -33,13 +34,17 @@ def _compare(params: GaitParams, commands, max_ticks=20000, clear_at=None):
     worst, ticks, busy = 0.0, 0, None
     coxa = sag.CoxaDeadband(robot, params.deadband_compensation, kinematics.servos_from_feet(robot, py.feet_mm, knee="up"))
     # On past the end: the idle robot stands on all four feet, and its command must say so in both.
-    while busy is None or ticks < busy + IDLE_TICKS_COMPARED:
+    while busy is None or ticks < max(busy + IDLE_TICKS_COMPARED, clear_at or 0):
         py.update(DT_S)
         c.update(DT_S)
         ticks += 1
         if ticks == clear_at:
             py.clear()
             c.clear()
+            for name, arg in after_clear:
+                getattr(py, name)(arg)
+                getattr(c, name)(arg)
+                busy = None
         q_py = kinematics.servos_from_feet(robot, py.feet_mm, knee="up")
         # As run_episode commands the Python controller: its IK compensated for the planned sag.
         q_py = coxa(q_py, sag.compensate(robot, q_py, py.feet_mm, py.planned_stance, params.sag_compensation))
@@ -47,6 +52,7 @@ def _compare(params: GaitParams, commands, max_ticks=20000, clear_at=None):
         assert err < TOL_RAD, f"tick {ticks}: joint error {err:.2e} rad"
         assert c.last_tick_status == 0, f"tick {ticks}: the firmware found no IK solution"
         assert (py.moving, py.step_index, py.idle) == (c.moving, c.step_index, c.idle), f"tick {ticks}"
+        assert np.array_equal(py.planned_stance, c.planned_stance), f"tick {ticks}"
         worst = max(worst, err)
         assert ticks < max_ticks, "did not finish"
         if busy is None and py.idle and c.idle:
@@ -255,6 +261,21 @@ def test_sweep_with_merged_ends_tick_by_tick(commands):
     """turn_sweep_merge_ends: each body turn made while a sweep's end leg is in the air, merged across
     the half cycles the firmware plans one at a time, left and right, and after a walk."""
     ticks, worst = _compare(_params(**SWEEP, turn_sweep_merge_ends=True), commands, max_ticks=40000)
+    assert worst < TOL_RAD
+
+
+@pytest.mark.parametrize("commands,clear_at,after_clear", [
+    ([("add_turn", -math.pi / 2), ("add_turn", 0.3), ("add_walk_straight", 0.3)], None, ()),
+    # Cleared while the turn's last foot is held up (the 0.5 rad turn is done at tick 325), then a turn.
+    ([("add_turn", 0.5)], 400, [("add_turn", -0.3)]),
+])
+def test_rest_on_the_last_tripod_tick_by_tick(commands, clear_at, after_clear):
+    """turn_rest_hover_mm: the firmware holds the last foot up where the Python plan does, leaves it
+    out of the planned stance (so neither compensates it for a load), and sets it down in the next
+    turn's first step, in a walk's repositioning, or in the repositioning after a clear."""
+    # RF first in the turn: the held foot is RF, which a repositioning must step before the back legs.
+    params = _params(**SWEEP, turn_sweep_merge_ends=True, turn_rest_hover_mm=8.0, turn_leg_order=(RF, LF, LB, RB))
+    ticks, worst = _compare(params, commands, max_ticks=40000, clear_at=clear_at, after_clear=after_clear)
     assert worst < TOL_RAD
 
 

@@ -399,6 +399,66 @@ def test_merged_sweep_ends_law(margin_mm, phi_deg, turns, walk_first):
     assert turned == pytest.approx(math.radians(sum(turns)), abs=1e-9)
 
 
+@settings(max_examples=25, deadline=None)
+@given(hover_mm=st.floats(1.0, 20.0), phi_deg=st.floats(8.0, 25.0), order=st.permutations(range(4)),
+       commands=st.lists(st.one_of(st.floats(-200.0, 200.0).filter(lambda a: abs(a) > 0.5),
+                                   st.just(("w", 0.3))), min_size=1, max_size=4))
+@example(hover_mm=8.0, phi_deg=20.0, order=[0, 1, 2, 3], commands=[360.0, -45.0, ("w", 0.3), 30.0])
+def test_rest_on_the_last_tripod_law(hover_mm, phi_deg, order, commands):
+    """turn_rest_hover_mm: until a walk follows a turn, the plan is the merged sweep's action for
+    action, but that each turn's last step stops hover_mm above its landing; that foot steps first in
+    the next turn, or first in a walk's repositioning (the merged sweep's back legs first may differ),
+    and no other foot is ever held up. Run, the held foot is out of the planned stance until it steps
+    again, no other leg lifts meanwhile, and every other foot stands."""
+    base = dict(turn_sweep_margin_mm=22.0, body_shift_mm=15.0, max_turn_at_once_rad=math.radians(phi_deg),
+                turn_sweep_merge_ends=True, turn_leg_order=tuple(order))
+    plain, held = WalkScript(GaitParams(**base)), WalkScript(GaitParams(**base, turn_rest_hover_mm=hover_mm))
+    ends, cut = [], None  # index of each turn's last action; of the first action of a walk after a turn
+    for c in commands:
+        if isinstance(c, tuple) and ends and cut is None:
+            cut = len(held.script)
+        for ws in (plain, held):
+            _queue(ws, [c])
+        if not isinstance(c, tuple):
+            ends.append(len(held.script) - 1)
+    assert len(plain.script) == len(held.script)
+    ground = -held.params.belly_y_mm
+    for i, (a, b) in enumerate(list(zip(plain.script, held.script))[:cut]):
+        assert (a.who, a.kind, a.turn_rad, a.body_turn_rad) == (b.who, b.kind, b.turn_rad, b.body_turn_rad)
+        if b.who != BODY:
+            lift = hover_mm if i in ends else 0.0
+            np.testing.assert_allclose(np.subtract(b.target, a.target), [0.0, lift, 0.0], atol=1e-9)
+    for i, b in enumerate(held.script):
+        if i in ends:
+            steps = [n for n in list(held.script)[i + 1:] if n.who != BODY]
+            assert not steps or (steps[0].who == b.who and steps[0].target[1] == ground)  # it comes down first
+    held_leg, ticks_idle = None, 0
+    while ticks_idle < 2:  # on past the end, where the robot rests
+        ticks_idle += held.idle
+        held.update(0.02)
+        up = held.feet_mm[:, 1] > ground + 1e-9
+        assert np.array_equal(held.planned_stance, ~up & (np.arange(4) != held.moving))
+        resting = up & (np.arange(4) != held.moving)
+        assert resting.sum() <= 1
+        assert not resting.any() or held.moving in (BODY, IDLE)  # no other leg lifts while one is held
+        held_leg = int(np.flatnonzero(resting)[0]) if resting.any() else None
+    assert (held_leg is not None) == (not isinstance(commands[-1], tuple))
+    if held_leg is not None:
+        assert held.feet_mm[held_leg, 1] == pytest.approx(ground + hover_mm)
+
+
+@pytest.mark.parametrize("params,problem", [
+    ({"turn_rest_hover_mm": 8.0}, "needs the sweep turn with merged ends"),
+    ({"turn_rest_hover_mm": 8.0, "turn_sweep_margin_mm": 22.0}, "needs the sweep turn with merged ends"),
+    ({"turn_rest_hover_mm": 25.0, "turn_sweep_margin_mm": 22.0, "turn_sweep_merge_ends": True}, "outside its bounds"),
+])
+def test_rest_hover_needs_the_merged_sweep(params, problem):
+    with pytest.raises(InputError) as exc:
+        g.params_from_mapping(params, "gaits/x.yaml", base=load_gait_params())
+    assert str(exc.value).startswith("gaits/x.yaml: turn_rest_hover_mm: ") and problem in str(exc.value)
+    assert "turn_rest_hover_mm" not in GaitParams().to_dict()
+
+
 def _shifts(params, gait, amount):
     """(length mm, centre's margin mm in the next lift's triangle after it) of every shift of a plan."""
     ws = g.command_script(params, gait, amount)

@@ -13,7 +13,8 @@ void fw_api_init(void *state, float speed_steps_per_s, float max_turn_at_once_ra
                  int right_balanced, float body_shift_mm, const uint8_t turn_leg_order[4],
                  float sag_compensation, int turn_wave, float deadband_compensation,
                  int body_shift_to_margin, float swing_vertical_fraction, float turn_sweep_margin_mm,
-                 float swing_lift_exponent, float turn_scale, int turn_sweep_merge_ends);
+                 float swing_lift_exponent, float turn_scale, int turn_sweep_merge_ends,
+                 float turn_rest_hover_mm);
 /* Same, with the compiled-in walk_params.h. */
 void fw_api_init_default(void *state);
 int fw_api_add_walk_straight(void *state, float distance_dm);
@@ -24,6 +25,8 @@ void fw_api_feet_mm(const void *state, float out[12]);
 void fw_api_joints_rad(const void *state, float out[12]);
 void fw_api_servo_ticks(const void *state, uint32_t out[12]);
 int fw_api_moving(const void *state);
+/* 1 for each foot planned on the ground (ws_planned_stance). */
+void fw_api_planned_stance(const void *state, uint8_t out[4]);
 int fw_api_step_index(const void *state);
 int fw_api_idle(const void *state);
 int fw_api_running(const void *state);

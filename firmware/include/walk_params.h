@@ -64,4 +64,7 @@
 /* 1: the sweep turn's body turns happen while the leg that ends one sweep and starts the next is in the air, in one step; 0: on four feet between the sweeps */
 #define WALK_TURN_SWEEP_MERGE_ENDS 0
 
+/* > 0: a merged sweep turn's last step holds its foot this far up (mm), so the robot rests on the last tripod; the next command sets it down first; 0: rests on four feet */
+#define WALK_TURN_REST_HOVER_MM 0.0f
+
 #endif /* QUADSIM_WALK_PARAMS_H */

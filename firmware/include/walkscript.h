@@ -55,6 +55,7 @@ typedef struct {
     float swing_lift_exponent; /* a step lifts its foot (1 - |2s - 1|^n) x leg_lift_mm; 2: the parabola */
     float turn_scale; /* a turn plans turn_scale x the commanded angle; 1: as commanded */
     uint8_t turn_sweep_merge_ends; /* 1: the sweep's body turns happen while its end leg is in the air */
+    float turn_rest_hover_mm; /* > 0: a merged sweep's last step holds its foot this far up (mm) at the rest */
 } ws_params_t;
 
 /* One action. A leg step keeps its foot target and its arc centre; a body move keeps only the mean
@@ -116,6 +117,9 @@ ws_status_t ws_add_turn(walkscript_t *ws, float angle_rad);
 void ws_update(walkscript_t *ws, float dt_s);
 /* The stepping leg (0..3), WS_BODY, or WS_IDLE. */
 int ws_moving(const walkscript_t *ws);
+/* 1 for each foot planned on the ground: not the stepping leg, nor a foot held above its stance height
+ * (y = -belly_y_mm) after a turn (turn_rest_hover_mm); gait.py WalkScript.planned_stance. */
+void ws_planned_stance(const walkscript_t *ws, uint8_t stance[4]);
 /* 1 when nothing is queued or pending and the current action (if any) has finished. */
 int ws_idle(const walkscript_t *ws);
 /* Actions expanded and not yet started (pending commands not counted). */

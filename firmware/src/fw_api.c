@@ -17,7 +17,8 @@ void fw_api_init(void *state, float speed_steps_per_s, float max_turn_at_once_ra
                  int right_balanced, float body_shift_mm, const uint8_t turn_leg_order[4],
                  float sag_compensation, int turn_wave, float deadband_compensation,
                  int body_shift_to_margin, float swing_vertical_fraction, float turn_sweep_margin_mm,
-                 float swing_lift_exponent, float turn_scale, int turn_sweep_merge_ends)
+                 float swing_lift_exponent, float turn_scale, int turn_sweep_merge_ends,
+                 float turn_rest_hover_mm)
 {
     ws_params_t p;
     p.speed_steps_per_s = speed_steps_per_s;
@@ -39,6 +40,7 @@ void fw_api_init(void *state, float speed_steps_per_s, float max_turn_at_once_ra
     p.swing_lift_exponent = swing_lift_exponent;
     p.turn_scale = turn_scale;
     p.turn_sweep_merge_ends = turn_sweep_merge_ends ? 1u : 0u;
+    p.turn_rest_hover_mm = turn_rest_hover_mm;
     fw_init((fw_state_t *)state, &p);
 }
 
@@ -89,6 +91,11 @@ void fw_api_servo_ticks(const void *state, uint32_t out[12])
 int fw_api_moving(const void *state)
 {
     return ws_moving(&((const fw_state_t *)state)->ws);
+}
+
+void fw_api_planned_stance(const void *state, uint8_t out[4])
+{
+    fw_planned_stance((const fw_state_t *)state, out);
 }
 
 int fw_api_step_index(const void *state)

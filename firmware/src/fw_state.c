@@ -56,10 +56,7 @@ fw_status_t fw_control_tick(fw_state_t *fw, float dt_s)
 
 void fw_planned_stance(const fw_state_t *fw, uint8_t stance[4])
 {
-    const int moving = ws_moving(&fw->ws);
-    for (int leg = 0; leg < ROBOT_LEG_COUNT; leg++) {
-        stance[leg] = leg != moving;
-    }
+    ws_planned_stance(&fw->ws, stance);
 }
 
 /* A planned coxa change below this (rad) per tick is holding still (sag.py COXA_MOTION_EPS_RAD). */

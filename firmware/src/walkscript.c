@@ -24,6 +24,8 @@ enum { RF = 0, RB = 1, LF = 2, LB = 3 };
 /* A body shift stops short of taking a planned foot nearer than this (mm) to full stretch (gait.py's
  * REACH_MARGIN_MM). */
 #define REACH_MARGIN_MM 2.0f
+/* A foot target this far (mm) above its stance height is held up (turn_rest_hover_mm), not standing. */
+#define HELD_UP_TOL_MM 1e-3f
 
 void ws_params_default(ws_params_t *params)
 {
@@ -47,6 +49,7 @@ void ws_params_default(ws_params_t *params)
     params->swing_lift_exponent = WALK_SWING_LIFT_EXPONENT;
     params->turn_scale = WALK_TURN_SCALE;
     params->turn_sweep_merge_ends = WALK_TURN_SWEEP_MERGE_ENDS;
+    params->turn_rest_hover_mm = WALK_TURN_REST_HOVER_MM;
 }
 
 static void copy_feet(float dst[4][3], const float src[4][3])
@@ -422,10 +425,22 @@ static ws_status_t add_body(walkscript_t *ws, const float nominal_after[4][3], f
     return append(ws, &a);
 }
 
-/* Step every foot that is not at `stance` there, one at a time, back legs first. */
+/* Step every foot that is not at `stance` there, one at a time, back legs first, but a foot held up
+ * after a turn (turn_rest_hover_mm) first, so that no other leg lifts while it is up (gait.py
+ * WalkScript._reposition). */
 static ws_status_t reposition(walkscript_t *ws, const float stance[4][3])
 {
-    static const int order[4] = {RB, LB, RF, LF};
+    static const int back_first[4] = {RB, LB, RF, LF};
+    int order[4], n = 0;
+    for (int pass = 0; pass < 2; pass++) {
+        for (int k = 0; k < 4; k++) {
+            const int leg = back_first[k];
+            const int held = ws->plan_feet_mm[leg][1] > -ws->params.belly_y_mm + HELD_UP_TOL_MM;
+            if (held == (pass == 0)) {
+                order[n++] = leg;
+            }
+        }
+    }
     for (int k = 0; k < 4; k++) {
         const int leg = order[k];
         float dmax = 0.0f;
@@ -590,9 +605,10 @@ static ws_status_t expand_wave_cycle(walkscript_t *ws, float phi, int first, int
 }
 
 /* A step of `leg` to `target` (body frame after the turn) on an arc of arc_rad over the floor while the
- * body turns by body_turn_rad on the other three feet (gait.py WalkScript._add_turning_step). */
+ * body turns by body_turn_rad on the other three feet (gait.py WalkScript._add_turning_step); with
+ * hover_mm > 0 the foot stops that far above `target` and stays up. */
 static ws_status_t add_turning_step(walkscript_t *ws, int leg, const float target[3], float arc_rad,
-                                    float body_turn_rad)
+                                    float body_turn_rad, float hover_mm)
 {
     ws_action_t a;
     a.who = (int8_t)leg;
@@ -601,6 +617,7 @@ static ws_status_t add_turning_step(walkscript_t *ws, int leg, const float targe
     for (int j = 0; j < 3; j++) {
         a.target_mm[j] = target[j];
     }
+    a.target_mm[1] += hover_mm;
     a.centre_xz_mm[0] = body_turn_rad; /* the arc is about the body centre (body_turn_of) */
     a.centre_xz_mm[1] = 0.0f;
     if (append(ws, &a) != WS_OK) {
@@ -669,8 +686,10 @@ static ws_status_t expand_sweep_half(walkscript_t *ws, float phi, int first, int
     const int leg = order[k];
     float tgt[3];
     float way = arc;
+    float hover = 0.0f;
     if (last) {
         rotate_ground(ws->home_mm[leg], sense * ((SWEEP_A[k] + (up ? 4.0f : 0.0f)) * q + c) - phi / 2.0f, tgt);
+        hover = p->turn_rest_hover_mm; /* the turn's last step: the robot rests on the other three */
     } else {
         /* The next sweep's first step of this leg, from the stagger the turn leaves. */
         const float c0n = sense * ws->sweep_c_left_rad;
@@ -678,7 +697,9 @@ static ws_status_t expand_sweep_half(walkscript_t *ws, float phi, int first, int
         rotate_ground(ws->home_mm[leg], sense * ((SWEEP_A[k] + (up ? 0.0f : 4.0f)) * q + cn), tgt);
         way += sense * ((up ? -4.0f : 4.0f) * q + cn - c0n);
     }
-    return add_turning_step(ws, leg, tgt, way, phi / 2.0f);
+    /* A whole turn ends in A of a left turn with o0 stepped last, and every turn from there steps o0
+     * first, so a held-up foot comes down in the next turn's first step. */
+    return add_turning_step(ws, leg, tgt, way, phi / 2.0f, hover);
 }
 
 /* One turn cycle of phi rad, after the move to the home square when it is the turn's first. */
@@ -826,6 +847,14 @@ void ws_update(walkscript_t *ws, float dt_s)
 int ws_moving(const walkscript_t *ws)
 {
     return ws->running ? ws->action.who : WS_IDLE;
+}
+
+void ws_planned_stance(const walkscript_t *ws, uint8_t stance[4])
+{
+    const int moving = ws_moving(ws);
+    for (int leg = 0; leg < 4; leg++) {
+        stance[leg] = leg != moving && ws->feet_mm[leg][1] <= -ws->params.belly_y_mm + HELD_UP_TOL_MM;
+    }
 }
 
 int ws_idle(const walkscript_t *ws)

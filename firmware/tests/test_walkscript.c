@@ -13,6 +13,7 @@
 #include "walkscript.h"
 
 static walkscript_t ws, before;
+enum { RB_LEG = 1 };
 
 static void init(void)
 {
@@ -270,14 +271,20 @@ static float centre_to_line_mm(const float a[3], const float b[3])
     return fabsf(dx * a[2] - dz * a[0]) / sqrtf(dx * dx + dz * dz);
 }
 
+/* The sweep turn: 20 mm margin, 20 deg a cycle, shifts of up to 15 mm allowed (none needed). */
+static void sweep_params(ws_params_t *p)
+{
+    ws_params_default(p);
+    p->turn_sweep_margin_mm = 20.0f;
+    p->body_shift_mm = 15.0f;
+    p->max_turn_at_once_rad = 20.0f * 3.14159265f / 180.0f;
+}
+
 static void test_sweep_turn_rests_in_its_stagger_and_never_shifts(void **state)
 {
     (void)state;
     ws_params_t p;
-    ws_params_default(&p);
-    p.turn_sweep_margin_mm = 20.0f;
-    p.body_shift_mm = 15.0f;
-    p.max_turn_at_once_rad = 20.0f * 3.14159265f / 180.0f;
+    sweep_params(&p);
     ws_init(&ws, &p);
     /* It boots off both diagonals of the four feet (RF LB and RB LF), 20 mm from each. */
     assert_float_equal(centre_to_line_mm(ws.feet_mm[0], ws.feet_mm[3]), 20.0f, 1e-3f);
@@ -287,6 +294,55 @@ static void test_sweep_turn_rests_in_its_stagger_and_never_shifts(void **state)
     assert_int_equal(ws_add_turn(&ws, -3.14159265f / 2.0f), WS_OK);
     assert_int_equal(run_counting_shifts(), 0);
     assert_int_equal(ws.step_index + 1, 2 * 10 * 5);
+}
+
+/* turn_rest_hover_mm: a turn ends with its last foot (o0, RB) held up and out of the planned stance;
+ * the next turn steps it first, and a walk repositions it before any other leg lifts. */
+static void test_rest_on_the_last_tripod(void **state)
+{
+    (void)state;
+    ws_params_t p;
+    sweep_params(&p);
+    p.turn_sweep_merge_ends = 1;
+    p.turn_rest_hover_mm = 8.0f;
+    ws_init(&ws, &p);
+    const float ground = -p.belly_y_mm;
+    uint8_t stance[4];
+    int ticks;
+    for (int c = 0; c < 3; c++) {
+        if (c < 2) {
+            assert_int_equal(ws_add_turn(&ws, c == 0 ? 0.5f : -0.3f), WS_OK);
+        } else {
+            assert_int_equal(ws_add_walk_straight(&ws, 0.3f), WS_OK);
+        }
+        int first_leg = WS_IDLE;
+        while (!ws_idle(&ws)) {
+            ws_update(&ws, 0.02f);
+            const int m = ws_moving(&ws);
+            if (first_leg == WS_IDLE && m >= 0 && m < 4) {
+                first_leg = m;
+            }
+            ws_planned_stance(&ws, stance);
+            for (int leg = 0; leg < 4; leg++) {
+                const int up = ws.feet_mm[leg][1] > ground + 1e-3f;
+                assert_int_equal(stance[leg], leg != m && !up);
+                if (up && leg != m) {
+                    assert_true(m == WS_BODY || m == WS_IDLE); /* no other leg lifts while it is held */
+                }
+            }
+        }
+        if (c > 0) {
+            assert_int_equal(first_leg, RB_LEG); /* the held foot stepped first */
+        }
+        run_until_idle(5, &ticks);
+        ws_update(&ws, 0.02f);
+        ws_planned_stance(&ws, stance);
+        for (int leg = 0; leg < 4; leg++) {
+            const int held = c < 2 && leg == RB_LEG;
+            assert_float_equal(ws.feet_mm[leg][1], ground + (held ? 8.0f : 0.0f), 1e-4f);
+            assert_int_equal(stance[leg], !held);
+        }
+    }
 }
 
 /* Found by the fuzzer: a distance far below a step rounded down to zero cycles and divided by zero. */
@@ -322,6 +378,7 @@ int main(void)
         cmocka_unit_test(test_wave_turn_cycles_and_square),
         cmocka_unit_test(test_small_wave_turn_shifts_every_lift),
         cmocka_unit_test(test_sweep_turn_rests_in_its_stagger_and_never_shifts),
+        cmocka_unit_test(test_rest_on_the_last_tripod),
         cmocka_unit_test(test_tiny_amounts_stay_finite),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
