@@ -79,3 +79,11 @@ variants:
       centres that spread in the 10 deg yaw window
     base: sweep_merged
     params: {turn_scale: 0.982}
+  sweep_rest:
+    description: >-
+      sweep_trim resting on the last tripod: a turn's last step ends with its foot held 8 mm up
+      (turn_rest_hover_mm), so the robot stands on the three feet whose loads it planned instead of on
+      four feet of unequal length, where a barely loaded foot slid 0.8-2.9 mm under the servo errors;
+      the next command sets the foot down first. Nothing else differs, sweep_trim's turn_scale included
+    base: sweep_trim
+    params: {turn_rest_hover_mm: 8.0}

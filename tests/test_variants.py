@@ -55,6 +55,11 @@ def test_registered_sweep_trim_is_sweep_merged_with_only_its_turn_trimmed():
     assert reg["sweep_trim"]["params"] == {**reg["sweep_merged"]["params"], "turn_scale": 0.982}
 
 
+def test_registered_sweep_rest_is_sweep_trim_resting_on_its_last_tripod():
+    reg = load_variants()
+    assert reg["sweep_rest"]["params"] == {**reg["sweep_trim"]["params"], "turn_rest_hover_mm": 8.0}
+
+
 @pytest.mark.parametrize("spec,field,problem", [
     ({"base": "nope"}, "variants.x.base", "unknown variant 'nope'"),
     ({"params_from": "gaits/nope.yaml"}, "variants.x.params_from", "no such gait file"),
