@@ -359,7 +359,7 @@ class WalkScript:
         """(4,) bool: the feet the controller keeps on the ground now: not the stepping leg, nor a foot
         held above the stance height (y = -belly_y_mm) after a turn (``turn_rest_hover_mm``)."""
         m = self.moving
-        s = self.feet_mm[:, 1] <= -self.params.belly_y_mm + HELD_UP_TOL_MM
+        s = ~self._held_up(self.feet_mm)
         if 0 <= m < 4:
             s[m] = False
         return s
@@ -643,11 +643,15 @@ class WalkScript:
         held up after a turn (``turn_rest_hover_mm``) first, so that no other leg lifts while it is up.
         A held foot is never at ``stance``: it stands turned in the sweep's stagger, off every stance
         repositioned to, and after a clear the plan's nominal foot is the held one."""
-        order = (RB, LB, RF, LF)
-        held = [leg for leg in order if self._plan_feet[leg][1] > -self.params.belly_y_mm + HELD_UP_TOL_MM]
-        for leg in held + [leg for leg in order if leg not in held]:
+        up = self._held_up(self._plan_feet)
+        for leg in sorted((RB, LB, RF, LF), key=lambda leg: not up[leg]):
             if np.max(np.abs(self._plan_nominal[leg] - stance[leg])) > 1e-6:
                 self._add_leg_step(leg, stance[leg].copy(), 0.0, "reposition")
+
+    def _held_up(self, feet: np.ndarray) -> np.ndarray:
+        """(4,) bool: which of ``feet`` (4, 3) mm, body frame, are held above the stance height
+        (y = -belly_y_mm; ``turn_rest_hover_mm``)."""
+        return np.asarray(feet)[:, 1] > -self.params.belly_y_mm + HELD_UP_TOL_MM
 
     # ---- execution -----------------------------------------------------------------------------
     def _start(self, action: QuadAction) -> None:

@@ -52,6 +52,12 @@ void ws_params_default(ws_params_t *params)
     params->turn_rest_hover_mm = WALK_TURN_REST_HOVER_MM;
 }
 
+/* A foot (mm, body frame) held above the stance height, y = -belly_y_mm (turn_rest_hover_mm). */
+static int held_up(const walkscript_t *ws, const float foot[3])
+{
+    return foot[1] > -ws->params.belly_y_mm + HELD_UP_TOL_MM;
+}
+
 static void copy_feet(float dst[4][3], const float src[4][3])
 {
     memcpy(dst, src, sizeof(float[4][3]));
@@ -435,8 +441,7 @@ static ws_status_t reposition(walkscript_t *ws, const float stance[4][3])
     for (int pass = 0; pass < 2; pass++) {
         for (int k = 0; k < 4; k++) {
             const int leg = back_first[k];
-            const int held = ws->plan_feet_mm[leg][1] > -ws->params.belly_y_mm + HELD_UP_TOL_MM;
-            if (held == (pass == 0)) {
+            if (held_up(ws, ws->plan_feet_mm[leg]) == (pass == 0)) {
                 order[n++] = leg;
             }
         }
@@ -853,7 +858,7 @@ void ws_planned_stance(const walkscript_t *ws, uint8_t stance[4])
 {
     const int moving = ws_moving(ws);
     for (int leg = 0; leg < 4; leg++) {
-        stance[leg] = leg != moving && ws->feet_mm[leg][1] <= -ws->params.belly_y_mm + HELD_UP_TOL_MM;
+        stance[leg] = leg != moving && !held_up(ws, ws->feet_mm[leg]);
     }
 }
 
