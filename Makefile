@@ -47,6 +47,7 @@ report: setup
 COMPARE_ARGS := gaits/variants.yaml --gait turn --amount 360 --scenarios 20 --thresholds gaits/turn_pass.yaml --out results/compare-turn
 CALIBRATED_ARGS := gaits/variants.yaml --gait turn --amount 360 --scenarios 20 --thresholds gaits/turn_pass.yaml --scenario-ranges gaits/scenarios_calibrated.yaml --out results/compare-turn-calibrated
 SERVO_ERRORS_ARGS := gaits/servo_errors_study.yaml --gait turn --amount 360 --scenarios 20 --thresholds gaits/turn_pass.yaml --scenario-ranges gaits/scenarios_servo_errors.yaml --out results/compare-turn-servo-errors
+TRIM_ARGS := gaits/trim_study.yaml --gait turn --amount 360 --scenarios 20 --thresholds gaits/turn_pass.yaml --trim-turn 360
 ROBUSTNESS_ARGS := gaits/robustness.yaml --gait turn --amount 360 --scenarios 20 --thresholds gaits/turn_pass.yaml --out results/robustness-turn
 results: report
 	$(BIN)/quadsim report straight --variant thesis --out results/straight-thesis
@@ -54,6 +55,9 @@ results: report
 	$(BIN)/quadsim compare $(COMPARE_ARGS)
 	$(BIN)/quadsim compare $(CALIBRATED_ARGS)
 	$(BIN)/quadsim compare $(SERVO_ERRORS_ARGS)
+	$(BIN)/quadsim compare $(TRIM_ARGS) --out results/compare-turn-trimmed
+	$(BIN)/quadsim compare $(TRIM_ARGS) --scenario-ranges gaits/scenarios_servo_errors.yaml --out results/compare-turn-servo-errors-trimmed
+	$(BIN)/quadsim compare $(TRIM_ARGS) --scenario-ranges gaits/scenarios_calibrated.yaml --out results/compare-turn-calibrated-trimmed
 	$(BIN)/quadsim robustness $(ROBUSTNESS_ARGS)
 	$(BIN)/python benchmarks/timestep_study.py
 

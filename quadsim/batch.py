@@ -16,7 +16,7 @@ import os
 import statistics
 import sys
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Callable, Iterable
 
@@ -24,7 +24,8 @@ import yaml
 
 from .errors import InputError
 from .fileio import is_stale, read_yaml, repo_relative, write_atomic
-from .gait import DEFAULT_GAIT_FILE, GaitParams, check_amount, load_gait_params, params_from_mapping
+from .gait import (DEFAULT_GAIT_FILE, GaitParams, check_amount, load_gait_params, params_from_mapping,
+                   trimmed_turn_scale)
 from .scenarios import describe, describe_ranges, draw_scenarios, load_ranges
 from .variants import VARIANTS_FILE, load_variants, params_from_file
 
@@ -143,13 +144,15 @@ def find_variant(variants_file: str | Path, name: str) -> Variant:
 
 def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, amount: float, seed: int,
                physics_hz: float | None = None, robot_file: str | None = None,
-               thresholds: dict | None = None, contact_sampling: str | None = None) -> list[dict]:
+               thresholds: dict | None = None, contact_sampling: str | None = None,
+               trim_turn_deg: float | None = None) -> list[dict]:
     """One task per (variant, scenario), each with a key and a hash of everything that shapes it
     (``thresholds``: Thresholds fields as a dict, None for the report's defaults), the controller's
     whole plan included, so a code change that alters a plan makes its episodes stale.
     ``contact_sampling``: see :func:`quadsim.episode.run_episode`; None is the default. A task names
     its rule unless it is :data:`UNNAMED_CONTACT_SAMPLING`, so changing the default changes the hashes
-    of the tasks that follow it, and no others."""
+    of the tasks that follow it, and no others. ``trim_turn_deg``: each robot's turn is first trimmed
+    by a calibration turn of that many degrees (see :func:`run_task`); None: no trim, and no key."""
     from .episode import commands_digest, contact_rule
 
     rule = contact_rule(contact_sampling, "--contact-sampling")
@@ -162,6 +165,8 @@ def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, am
                  "thresholds": thresholds, "commands": commands, "results_version": RESULTS_VERSION}
             if rule != UNNAMED_CONTACT_SAMPLING:
                 t["contact_sampling"] = rule
+            if trim_turn_deg is not None:
+                t["trim_turn_deg"] = float(trim_turn_deg)
             t["key"] = f"{v.name}#{s['index']}"
             t["hash"] = hashlib.sha256(json.dumps(t, sort_keys=True).encode()).hexdigest()[:16]
             tasks.append(t)
@@ -180,33 +185,49 @@ def normal_contact_sampling(contact_sampling: str | None) -> str | None:
 def run_task(task: dict, thresholds=None) -> dict:
     """Run one episode and analyse it. Never raises: a failure is a result with its reason.
 
-    ``thresholds`` (a Thresholds) wins over the task's own ``thresholds`` dict.
+    ``thresholds`` (a Thresholds) wins over the task's own ``thresholds`` dict. With the task's
+    ``trim_turn_deg``, the same robot first makes a calibration turn of that many degrees, and the
+    episode runs with the ``turn_scale`` its measured yaw asks for (:func:`quadsim.gait.trimmed_turn_scale`),
+    as a builder trims a real robot; the result's ``trim`` records both.
     """
     from analysis.report import build_report
     from analysis.thresholds import Thresholds
 
     if thresholds is None and task.get("thresholds"):
         thresholds = Thresholds(**task["thresholds"])
-    from .episode import run_episode
-
     head = {"key": task["key"], "hash": task["hash"], "variant": task["variant"],
             "scenario": task["scenario"]["index"]}
     try:
         params = params_from_mapping(task["params"], f"task {task['key']}")
-        scenario = {k: v for k, v in task["scenario"].items() if k != "index"}
-        with tempfile.TemporaryDirectory(prefix="quadsim-task-") as tmp:
-            # The runner takes a complete gait file; this one holds exactly the variant's parameters.
-            gait_file = Path(tmp) / "gait.yaml"
-            gait_file.write_text(yaml.safe_dump(params.to_dict(), sort_keys=True))
-            log = run_episode(robot_file=task["robot_file"], gait=task["gait"], amount=task["amount"],
-                              variant="thesis", params_file=gait_file, seed=task["seed"],
-                              physics_hz=task["physics_hz"], scenario=scenario,
-                              contact_sampling=task.get("contact_sampling", UNNAMED_CONTACT_SAMPLING))
+        extra = {}
+        if task.get("trim_turn_deg") is not None:
+            calibration = build_report(_episode(task, params, task["trim_turn_deg"]), Thresholds())["summary"]
+            scale = trimmed_turn_scale(params.turn_scale, task["trim_turn_deg"], calibration["achieved"],
+                                       f"task {task['key']} calibration turn")
+            params = replace(params, turn_scale=scale)
+            extra["trim"] = {"calibration_deg": task["trim_turn_deg"], "achieved_deg": calibration["achieved"],
+                             "turn_scale": scale}
+        log = _episode(task, params, task["amount"])
         log.meta["variant"] = task["variant"]
         report = build_report(log, thresholds or Thresholds())
-        return {**head, "status": "ok", "summary": report["summary"]}
+        return {**head, "status": "ok", "summary": report["summary"], **extra}
     except Exception as exc:  # noqa: BLE001 - one bad episode must not stop the batch
         return {**head, "status": "failed", "reason": f"{type(exc).__name__}: {exc}"[:500]}
+
+
+def _episode(task: dict, params, amount: float):
+    """The task's robot and scenario running ``params`` for ``amount`` (deg or dm)."""
+    from .episode import run_episode
+
+    scenario = {k: v for k, v in task["scenario"].items() if k != "index"}
+    with tempfile.TemporaryDirectory(prefix="quadsim-task-") as tmp:
+        # The runner takes a complete gait file; this one holds exactly these parameters.
+        gait_file = Path(tmp) / "gait.yaml"
+        gait_file.write_text(yaml.safe_dump(params.to_dict(), sort_keys=True))
+        return run_episode(robot_file=task["robot_file"], gait=task["gait"], amount=amount,
+                           variant="thesis", params_file=gait_file, seed=task["seed"],
+                           physics_hz=task["physics_hz"], scenario=scenario,
+                           contact_sampling=task.get("contact_sampling", UNNAMED_CONTACT_SAMPLING))
 
 
 def read_results(path: Path) -> dict[str, dict]:
@@ -475,9 +496,26 @@ def _scenario_table(rows: list[dict], scenarios: list[dict], results: list[dict]
     return lines
 
 
+def _trim_table(rows: list[dict], scenarios: list[dict], results: list[dict], trim_turn_deg: float) -> list[str]:
+    """Scenario x variant: the calibration turn's yaw (deg) and the turn_scale it trimmed the robot to."""
+    by = {(r["variant"], r["scenario"]): r for r in results}
+    lines = ["", "## Per-robot turn trim", "",
+             f"Each robot first turned {trim_turn_deg:g} deg as a calibration; its episode then ran with "
+             f"turn_scale x {trim_turn_deg:g} / (the yaw it made), as `quadsim trim-turn` trims a real robot. "
+             "Each cell: the calibration turn's yaw (deg) -> the trimmed turn_scale.", "",
+             "| scenario | " + " | ".join(f"`{r['variant']}`" for r in rows) + " |", "|---:|" + "---|" * len(rows)]
+    for s in scenarios:
+        cells = []
+        for row in rows:
+            t = by.get((row["variant"], s["index"]), {}).get("trim")
+            cells.append(f"{t['achieved_deg']:.2f} -> {t['turn_scale']:.4f}" if t else "-")
+        lines.append(f"| {s['index']} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def summary_md(rows: list[dict], variants: list[Variant], scenarios: list[dict], gait: str, amount: float,
                results: list[dict], source: str, thresholds_file=None, ranges_file=None,
-               reproduce: str | None = None) -> str:
+               reproduce: str | None = None, trim_turn_deg: float | None = None) -> str:
     unit = "deg" if gait == "turn" else "dm"
     crit = (f"pass criteria from `{Path(thresholds_file).name}`" if thresholds_file is not None
             else "the report's default pass criteria")
@@ -508,6 +546,8 @@ def summary_md(rows: list[dict], variants: list[Variant], scenarios: list[dict],
               "margin (min, mm), slip (worst per stance phase, mm), yaw (error, deg), belly (body on the floor), "
               "fell, tilt (deg), friction (cone use), position (mm).", ""]
     lines += _scenario_table(rows, scenarios, results)
+    if trim_turn_deg is not None:
+        lines += _trim_table(rows, scenarios, results, trim_turn_deg)
     if reproduce:
         lines += ["", f"One episode's full report (steps, events, explanations, plots): `{reproduce}`."]
     failed = [r for r in results if r["status"] != "ok"]
@@ -518,7 +558,7 @@ def summary_md(rows: list[dict], variants: list[Variant], scenarios: list[dict],
 
 
 def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, thresholds_file, ranges_file=None,
-             contact_sampling=None):
+             contact_sampling=None, trim_turn_deg=None):
     variants = load_variants_file(variants_file)
     th = None
     if thresholds_file is not None:
@@ -527,38 +567,52 @@ def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, threshold
         th = load_thresholds(thresholds_file).as_dict()
     amount = check_amount(gait, (90.0 if gait == "turn" else 1.0) if amount is None else amount)
     scns = draw_scenarios(scenarios, seed, load_ranges(ranges_file))
+    if trim_turn_deg is not None:
+        if gait != "turn":
+            raise InputError("--trim-turn", "trim_turn", "trims a turn; it needs --gait turn")
+        trim_turn_deg = check_amount("turn", trim_turn_deg, "--trim-turn")
+        if trim_turn_deg == 0.0:
+            raise InputError("--trim-turn", "trim_turn", "a calibration turn of 0 deg measures nothing")
     tasks = make_tasks(variants, scns, gait, float(amount), seed, physics_hz, thresholds=th,
-                       contact_sampling=contact_sampling)
+                       contact_sampling=contact_sampling, trim_turn_deg=trim_turn_deg)
     return variants, float(amount), scns, tasks
 
 
 def _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file,
-                   ranges_file=None, seed=0, physics_hz=None, contact_sampling=None) -> dict:
-    again = report_command(gait, amount, seed, f"--variants {repo_relative(variants_file)} --variant VARIANT",
-                           thresholds_file, None if ranges_file is None else repo_relative(ranges_file), physics_hz,
+                   ranges_file=None, seed=0, physics_hz=None, contact_sampling=None, trim_turn_deg=None) -> dict:
+    gait_args = f"--variants {repo_relative(variants_file)} --variant VARIANT"
+    if trim_turn_deg is not None:
+        gait_args = "--params TRIMMED.yaml"
+    again = report_command(gait, amount, seed, gait_args, thresholds_file,
+                           None if ranges_file is None else repo_relative(ranges_file), physics_hz,
                            normal_contact_sampling(contact_sampling))
+    if trim_turn_deg is not None:
+        again = (f"quadsim trim-turn --variants {repo_relative(variants_file)} --variant VARIANT --commanded-deg "
+                 f"{trim_turn_deg:g} --measured-deg YAW --out TRIMMED.yaml` (YAW from the trim table), then `{again}")
     return {"summary.csv": summary_csv(rows),
             "summary.md": summary_md(rows, variants, scns, gait, amount, results, Path(variants_file).name,
-                                     thresholds_file, ranges_file, again)}
+                                     thresholds_file, ranges_file, again, trim_turn_deg)}
 
 
 def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount: float | None = None,
             scenarios: int = 1, seed: int = 0, workers: int = 2, scheduler: str | None = None,
             physics_hz: float | None = None, progress: bool = True, runner=run_task,
             thresholds_file: str | Path | None = None, ranges_file: str | Path | None = None,
-            contact_sampling: str | None = None, reuse: Iterable[str | Path] = ()) -> list[dict]:
+            contact_sampling: str | None = None, reuse: Iterable[str | Path] = (),
+            trim_turn_deg: float | None = None) -> list[dict]:
     """The whole ``quadsim compare`` job; returns the ranked summary rows. ``ranges_file``: scenario
     ranges (see :func:`quadsim.scenarios.load_ranges`), None for issue 5's. ``contact_sampling``: see
     :func:`quadsim.episode.run_episode`. ``reuse``: other results folders whose episodes of the same
-    task (key and hash) are copied in instead of run."""
+    task (key and hash) are copied in instead of run. ``trim_turn_deg``: trim each robot's turn by a
+    calibration turn of that many degrees first (:func:`run_task`)."""
     variants, amount, scns, tasks = _prepare(variants_file, gait, amount, scenarios, seed, physics_hz,
-                                             thresholds_file, ranges_file, contact_sampling)
+                                             thresholds_file, ranges_file, contact_sampling, trim_turn_deg)
     results = run_batch(tasks, out_dir, workers=workers, scheduler=scheduler, progress=progress, runner=runner,
                         reuse=reusable_results(reuse))
     rows = summarise(results, variants)
     out = Path(out_dir)
-    for name, text in _summary_files(rows, variants, scns, gait, amount, results, variants_file,
-                                     thresholds_file, ranges_file, seed, physics_hz, contact_sampling).items():
+    for name, text in _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file,
+                                     ranges_file, seed, physics_hz, contact_sampling, trim_turn_deg).items():
         write_atomic(out / name, text)
     return rows
 
@@ -566,21 +620,22 @@ def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount
 def stale_compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount: float | None = None,
                   scenarios: int = 1, seed: int = 0, physics_hz: float | None = None,
                   thresholds_file: str | Path | None = None, ranges_file: str | Path | None = None,
-                  contact_sampling: str | None = None) -> list[str]:
+                  contact_sampling: str | None = None, trim_turn_deg: float | None = None) -> list[str]:
     """Why a committed comparison is stale, without running anything: episodes missing or made from
     other inputs (a variant, scenario, threshold or the code's task hash changed), or summaries that
     differ from the episodes'. Empty when current."""
     return check_compare(variants_file, gait, out_dir, amount=amount, scenarios=scenarios, seed=seed,
                          physics_hz=physics_hz, thresholds_file=thresholds_file, ranges_file=ranges_file,
-                         contact_sampling=contact_sampling)[0]
+                         contact_sampling=contact_sampling, trim_turn_deg=trim_turn_deg)[0]
 
 
 def check_compare(variants_file, gait, out_dir, *, amount=None, scenarios=1, seed=0, physics_hz=None,
-                  thresholds_file=None, ranges_file=None, contact_sampling=None) -> tuple[list[str], list[dict] | None]:
+                  thresholds_file=None, ranges_file=None, contact_sampling=None,
+                  trim_turn_deg=None) -> tuple[list[str], list[dict] | None]:
     """:func:`stale_compare`'s reasons, and the ranked summary rows of the committed episodes (None
     when some are missing or stale)."""
     variants, amount, scns, tasks = _prepare(variants_file, gait, amount, scenarios, seed, physics_hz,
-                                             thresholds_file, ranges_file, contact_sampling)
+                                             thresholds_file, ranges_file, contact_sampling, trim_turn_deg)
     out = Path(out_dir)
     done = read_results(out / EPISODES_FILE) if (out / EPISODES_FILE).exists() else {}
     why = [f"{out / EPISODES_FILE}: episode {t['key']} missing or made from other inputs"
@@ -590,5 +645,5 @@ def check_compare(variants_file, gait, out_dir, *, amount=None, scenarios=1, see
     results = [done[t["key"]] for t in tasks]
     rows = summarise(results, variants)
     files = _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file, ranges_file,
-                           seed, physics_hz, contact_sampling)
+                           seed, physics_hz, contact_sampling, trim_turn_deg)
     return [f"{out / n}: differs from its episodes" for n, text in files.items() if is_stale(out / n, text)], rows

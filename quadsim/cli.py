@@ -19,6 +19,7 @@ COMMAND_MODULES = (
     "quadsim.commands.report_cmd",
     "quadsim.commands.client_cmd",
     "quadsim.commands.serve_cmd",
+    "quadsim.commands.trim_cmd",
 )
 
 

@@ -761,3 +761,25 @@ def plan_command(params: GaitParams, gait: str, amount: float) -> tuple[np.ndarr
         feet.append(ws.feet_mm.copy())
         stance.append(ws.planned_stance.copy())
     return np.asarray(feet), np.asarray(stance)
+
+
+def trimmed_turn_scale(turn_scale: float, commanded_deg: float, achieved_deg: float,
+                       source: str = "--measured-deg") -> float:
+    """The ``turn_scale`` that makes a robot which turned ``achieved_deg`` (deg, body yaw over the floor,
+    positive = left) when commanded ``commanded_deg`` under ``turn_scale`` turn as commanded: the turn
+    it makes is proportional to the one it plans (measured under the servo errors: corr 0.998 between
+    its 120 and 360 deg errors), so the trim is turn_scale x commanded / achieved, rounded to 6 decimals
+    (what a gait file holds, so a study's trim and the file written from it run alike). InputError, naming
+    ``source``, unless both turns are finite, non-zero, of one sense and the result within bounds."""
+    c, a, k = float(commanded_deg), float(achieved_deg), float(turn_scale)
+    if not (math.isfinite(c) and c != 0.0):
+        raise InputError(source, "commanded_deg", f"must be a finite, non-zero turn, got {c:g}")
+    if not (math.isfinite(a) and a * c > 0.0):
+        raise InputError(source, "measured_deg", f"must be finite and turn the same way as the command "
+                                                 f"({c:g} deg), got {a:g}")
+    trimmed = round(k * c / a, 6)
+    lo, hi = PARAM_BOUNDS["turn_scale"]
+    if not lo <= trimmed <= hi:
+        raise InputError(source, "turn_scale", f"trimmed to {trimmed:.4f}, outside its bounds [{lo}, {hi}]: "
+                                               f"a robot that turns {a:g} deg for {c:g} is not a trim away")
+    return trimmed

@@ -49,6 +49,20 @@ def test_committed_servo_error_comparison_matches_its_inputs(cli):
     assert r.returncode == 0, r.stderr
 
 
+@pytest.mark.parametrize("folder,ranges", [
+    ("compare-turn-trimmed", None),
+    ("compare-turn-servo-errors-trimmed", "gaits/scenarios_servo_errors.yaml"),
+    ("compare-turn-calibrated-trimmed", "gaits/scenarios_calibrated.yaml"),
+])
+def test_committed_trimmed_comparisons_match_their_inputs(cli, folder, ranges):
+    """results/*-trimmed: the trim study's variants, each robot's turn trimmed by a 360 deg turn first."""
+    extra = ("--scenario-ranges", ranges) if ranges else ()
+    r = cli("compare", "gaits/trim_study.yaml", "--gait", "turn", "--amount", 360, "--scenarios", 20,
+            "--thresholds", "gaits/turn_pass.yaml", *extra, "--trim-turn", 360,
+            "--out", ROOT / "results" / folder, "--check")
+    assert r.returncode == 0, r.stderr
+
+
 def test_committed_robustness_study_matches_its_inputs(cli):
     """results/robustness-turn: every group's episodes and the side-by-side summary are current."""
     r = cli("robustness", "gaits/robustness.yaml", "--gait", "turn", "--amount", 360, "--scenarios", 20,

@@ -647,3 +647,30 @@ def test_vertical_step_ends_bounds():
     """A fraction of 0.5 or more would leave no time to move along: refused, naming the key."""
     with pytest.raises(InputError, match="swing_vertical_fraction"):
         g.params_from_mapping({"swing_vertical_fraction": 0.5}, "gaits/x.yaml", base=load_gait_params())
+
+
+@settings(max_examples=200, deadline=None)
+@given(k=st.floats(0.9, 1.1), gain=st.floats(0.7, 1.4), c=st.floats(5.0, 720.0), left=st.booleans())
+def test_a_trimmed_turn_is_the_commanded_one_for_a_robot_that_turns_in_proportion(k, gain, c, left):
+    """A robot turning ``gain`` x its plan (turn_scale x command) turns as commanded once trimmed from
+    one measured turn, to the 6 decimals the gait file keeps; or the trim is refused, never clipped."""
+    c = c if left else -c
+    measured = gain * k * c
+    try:
+        t = g.trimmed_turn_scale(k, c, measured)
+    except InputError as exc:
+        assert "turn_scale: trimmed to" in str(exc) and not 0.8 <= 1.0 / gain <= 1.2
+        return
+    lo, hi = g.PARAM_BOUNDS["turn_scale"]
+    assert lo <= t <= hi and t == round(t, 6)
+    assert abs(gain * t * c - c) <= gain * 5e-7 * abs(c) + 1e-12
+
+
+@pytest.mark.parametrize("commanded,measured,field", [
+    (360.0, -350.0, "measured_deg"), (360.0, 0.0, "measured_deg"), (360.0, float("nan"), "measured_deg"),
+    (360.0, float("inf"), "measured_deg"), (0.0, 10.0, "commanded_deg"), (float("nan"), 10.0, "commanded_deg"),
+    (360.0, 200.0, "turn_scale"), (360.0, 500.0, "turn_scale")])
+def test_a_trim_that_is_no_trim_is_refused(commanded, measured, field):
+    with pytest.raises(InputError) as exc:
+        g.trimmed_turn_scale(0.982, commanded, measured, "--measured-deg")
+    assert str(exc.value).startswith(f"--measured-deg: {field}: ")

@@ -9,6 +9,9 @@ from .common import add_batch_args, check_batch_inputs, report_check
 def register(sub) -> None:
     p = sub.add_parser("compare", help="run every (variant, scenario) episode and rank the variants")
     add_batch_args(p, "results folder; rerunning with it resumes", 1, "scenarios per variant; scenario 0 is nominal")
+    p.add_argument("--trim-turn", metavar="DEG", type=float, default=None, dest="trim_turn",
+                   help="trim each robot's turn first, as a builder does: a calibration turn of DEG, then the "
+                        "episode with turn_scale x DEG / its measured yaw (see `quadsim trim-turn`)")
     p.set_defaults(func=run)
 
 
@@ -21,12 +24,14 @@ def run(args) -> int:
 
         why = stale_compare(args.variants_file, args.gait, args.out, amount=args.amount, scenarios=args.scenarios,
                             seed=args.seed, physics_hz=args.physics_hz, thresholds_file=args.thresholds,
-                            ranges_file=args.scenario_ranges, contact_sampling=args.contact_sampling)
+                            ranges_file=args.scenario_ranges, contact_sampling=args.contact_sampling,
+                            trim_turn_deg=args.trim_turn)
         return report_check(why, args.out, "compare")
     rows = compare(args.variants_file, args.gait, args.out, amount=args.amount, scenarios=args.scenarios,
                    seed=args.seed, workers=args.workers, scheduler=args.scheduler, physics_hz=args.physics_hz,
                    progress=not args.no_progress, thresholds_file=args.thresholds,
-                   ranges_file=args.scenario_ranges, contact_sampling=args.contact_sampling, reuse=args.reuse)
+                   ranges_file=args.scenario_ranges, contact_sampling=args.contact_sampling, reuse=args.reuse,
+                   trim_turn_deg=args.trim_turn)
     for r in rows:
         print(f"{r['rank']:>3}  {r['variant']:<40} pass {r['passed']}/{r['episodes']}  "
               f"worst margin {r['worst_margin_mm']:.1f} mm  worst slip/step {r['worst_slip_per_step_mm']:.2f} mm")
