@@ -90,6 +90,10 @@ class GaitParams:
     # floor, so the robot rests on the last tripod, whose loads it planned, instead of on four feet of
     # unequal length; the next command sets the foot down first. 0: the robot rests on all four.
     turn_rest_hover_mm: float = 0.0
+    # True (merged sweep ends, swing_vertical_fraction > 0): a turning step turns the body only while its
+    # foot is clear of the floor, over the middle 1 - 2 swing_vertical_fraction of the step, so the body
+    # never turns while the foot may still touch where a servo error puts it low. False: over the whole step.
+    turn_body_while_clear: bool = False
 
     def to_dict(self, complete: bool = False) -> dict:
         """YAML-style dict (degrees for the turn, leg names for the order). An optional parameter at its
@@ -131,12 +135,13 @@ PARAM_BOUNDS: dict[str, tuple[float, float]] = {
     "turn_scale": (0.8, 1.2),
     "turn_rest_hover_mm": (0.0, 20.0),
 }
-BOOL_KEYS = ("right_balanced", "turn_wave", "body_shift_to_margin", "turn_sweep_merge_ends")
+BOOL_KEYS = ("right_balanced", "turn_wave", "body_shift_to_margin", "turn_sweep_merge_ends", "turn_body_while_clear")
 PARAM_KEYS = tuple(PARAM_BOUNDS) + BOOL_KEYS + ("turn_leg_order",)
 # Parameters a complete gait file may leave out, with the value that then applies (the thesis').
 OPTIONAL_PARAMS = {"turn_wave": False, "deadband_compensation": 0.0, "body_shift_to_margin": False,
                    "swing_vertical_fraction": 0.0, "turn_sweep_margin_mm": 0.0, "swing_lift_exponent": 2.0,
-                   "turn_scale": 1.0, "turn_sweep_merge_ends": False, "turn_rest_hover_mm": 0.0}
+                   "turn_scale": 1.0, "turn_sweep_merge_ends": False, "turn_rest_hover_mm": 0.0,
+                   "turn_body_while_clear": False}
 # The sweep's two stagger patterns, in units of its stagger angle, for legs o0..o3 of the wave order:
 # a sweep up steps the feet from A to B (o0 first), a sweep down from B back to A (o3 first).
 SWEEP_A = (-3.0, -3.0, -1.0, -1.0)
@@ -196,6 +201,12 @@ def params_from_mapping(data: Mapping, source: str, base: GaitParams | None = No
         raise InputError(source, f"{prefix}turn_rest_hover_mm",
                          "needs the sweep turn with merged ends (turn_sweep_margin_mm > 0 and "
                          "turn_sweep_merge_ends true)")
+    if p.turn_body_while_clear and not (p.turn_sweep_margin_mm > 0.0 and p.turn_sweep_merge_ends
+                                        and p.swing_vertical_fraction > 0.0):
+        # Only a merged sweep's steps turn the body, and only vertical step ends leave a part to skip.
+        raise InputError(source, f"{prefix}turn_body_while_clear",
+                         "needs the sweep turn with merged ends (turn_sweep_margin_mm > 0 and "
+                         "turn_sweep_merge_ends true) and swing_vertical_fraction > 0")
     return p
 
 
@@ -687,6 +698,8 @@ class WalkScript:
         lift = (1.0 - abs(2.0 * s - 1.0) ** self.params.swing_lift_exponent) * self.params.leg_lift_mm
         a = self.params.swing_vertical_fraction
         s = min(max((s - a) / (1.0 - 2.0 * a), 0.0), 1.0)  # progress along the way, once clear of the floor
+        if self.params.turn_body_while_clear:
+            s_turn = s  # the body turns with the foot's way, not while it rises or lowers
         if action.turn_rad != 0.0:
             # On the circle about the turn centre (a straight line would pass close to the leg's root).
             cx, cz = action.centre_xz

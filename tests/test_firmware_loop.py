@@ -279,6 +279,16 @@ def test_rest_on_the_last_tripod_tick_by_tick(commands, clear_at, after_clear):
     assert worst < TOL_RAD
 
 
+@pytest.mark.parametrize("hover_mm", [0.0, 8.0])
+def test_turning_the_body_while_clear_tick_by_tick(hover_mm):
+    """turn_body_while_clear: the firmware turns the body over the middle of each turning step, as the
+    Python plan does, left and right, resting on four feet or on the last tripod."""
+    params = _params(**SWEEP, turn_sweep_merge_ends=True, turn_body_while_clear=True, turn_rest_hover_mm=hover_mm)
+    assert params.swing_vertical_fraction > 0.0
+    ticks, worst = _compare(params, [("add_turn", 1.3), ("add_turn", -0.4)], max_ticks=40000)
+    assert worst < TOL_RAD
+
+
 @pytest.mark.parametrize("params", [dict(turn_scale=0.93), dict(SWEEP, turn_scale=1.07)])
 def test_turn_scale_tick_by_tick(params):
     """turn_scale: the firmware scales a turn before planning it, as the Python plan does (the thesis'

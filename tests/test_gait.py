@@ -459,6 +459,53 @@ def test_rest_hover_needs_the_merged_sweep(params, problem):
     assert "turn_rest_hover_mm" not in GaitParams().to_dict()
 
 
+@settings(max_examples=25, deadline=None)
+@given(v=st.floats(0.05, 0.45), phi_deg=st.floats(8.0, 25.0), order=st.permutations(range(4)),
+       turns=st.lists(st.floats(-200.0, 200.0).filter(lambda a: abs(a) > 0.5), min_size=1, max_size=3),
+       s=st.lists(st.floats(0.0, 1.0), min_size=1, max_size=8))
+@example(v=0.15, phi_deg=20.0, order=[0, 1, 2, 3], turns=[360.0, -45.0], s=[0.0, 0.1, 0.15, 0.5, 0.85, 0.9, 1.0])
+def test_turning_the_body_while_clear_law(v, phi_deg, order, turns, s):
+    """turn_body_while_clear: the same plan, action for action; a turning step's foot takes the same way
+    over the floor, and the body makes the same turn, but only over the step's middle 1 - 2v: none while
+    the foot rises, all of it by the time it lowers. Every other action moves exactly as before."""
+    base = dict(turn_sweep_margin_mm=22.0, body_shift_mm=15.0, max_turn_at_once_rad=math.radians(phi_deg),
+                turn_sweep_merge_ends=True, turn_leg_order=tuple(order), swing_vertical_fraction=v)
+    plain, clear = WalkScript(GaitParams(**base)), WalkScript(GaitParams(**base, turn_body_while_clear=True))
+    for ws in (plain, clear):
+        _queue(ws, turns)
+    assert list(plain.script) == list(clear.script)
+    start, turning = g.rest_stance(plain.params), 0
+    for a in plain.script:
+        for ws in (plain, clear):
+            ws._start_feet = start
+            ws._body_T = g._body_translation(a, start) if a.who == BODY else None
+        for si in s:
+            p_feet, c_feet = plain._pose(a, si), clear._pose(a, si)
+            if not a.body_turn_rad:
+                np.testing.assert_array_equal(p_feet, c_feet)
+                continue
+            sc = min(max((si - v) / (1.0 - 2.0 * v), 0.0), 1.0)
+            stand = np.arange(4) != a.who
+            np.testing.assert_allclose(c_feet[stand], g.rotate_ground(start, -a.body_turn_rad * sc)[stand], atol=1e-9)
+            np.testing.assert_allclose(g.rotate_ground(c_feet[a.who], a.body_turn_rad * sc),
+                                       g.rotate_ground(p_feet[a.who], a.body_turn_rad * si), atol=1e-9)
+        turning += bool(a.body_turn_rad)
+        start = plain._end_feet(a, start)
+    assert turning > 0
+
+
+@pytest.mark.parametrize("params", [
+    {"turn_body_while_clear": True, "swing_vertical_fraction": 0.15},
+    {"turn_body_while_clear": True, "swing_vertical_fraction": 0.15, "turn_sweep_margin_mm": 22.0},
+    {"turn_body_while_clear": True, "turn_sweep_margin_mm": 22.0, "turn_sweep_merge_ends": True},
+])
+def test_turning_while_clear_needs_the_merged_sweep_and_vertical_step_ends(params):
+    with pytest.raises(InputError) as exc:
+        g.params_from_mapping(params, "gaits/x.yaml", base=load_gait_params())
+    assert str(exc.value).startswith("gaits/x.yaml: turn_body_while_clear: needs the sweep turn with merged ends")
+    assert "turn_body_while_clear" not in GaitParams().to_dict()
+
+
 def _shifts(params, gait, amount):
     """(length mm, centre's margin mm in the next lift's triangle after it) of every shift of a plan."""
     ws = g.command_script(params, gait, amount)

@@ -67,4 +67,7 @@
 /* > 0: a merged sweep turn's last step holds its foot this far up (mm), so the robot rests on the last tripod; the next command sets it down first; 0: rests on four feet */
 #define WALK_TURN_REST_HOVER_MM 0.0f
 
+/* 1: a merged sweep's turning step turns the body only while its foot is clear of the floor (the middle 1 - 2 x swing_vertical_fraction of the step); 0: over the whole step */
+#define WALK_TURN_BODY_WHILE_CLEAR 0
+
 #endif /* QUADSIM_WALK_PARAMS_H */

@@ -56,6 +56,7 @@ typedef struct {
     float turn_scale; /* a turn plans turn_scale x the commanded angle; 1: as commanded */
     uint8_t turn_sweep_merge_ends; /* 1: the sweep's body turns happen while its end leg is in the air */
     float turn_rest_hover_mm; /* > 0: a merged sweep's last step holds its foot this far up (mm) at the rest */
+    uint8_t turn_body_while_clear; /* 1: a turning step turns the body only while its foot is clear of the floor */
 } ws_params_t;
 
 /* One action. A leg step keeps its foot target and its arc centre; a body move keeps only the mean

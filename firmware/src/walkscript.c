@@ -50,6 +50,7 @@ void ws_params_default(ws_params_t *params)
     params->turn_scale = WALK_TURN_SCALE;
     params->turn_sweep_merge_ends = WALK_TURN_SWEEP_MERGE_ENDS;
     params->turn_rest_hover_mm = WALK_TURN_REST_HOVER_MM;
+    params->turn_body_while_clear = WALK_TURN_BODY_WHILE_CLEAR;
 }
 
 /* A foot (mm, body frame) held above the stance height, y = -belly_y_mm (turn_rest_hover_mm). */
@@ -776,7 +777,7 @@ static void pose(const walkscript_t *ws, float s, float feet[4][3])
     copy_feet(feet, ws->start_feet_mm);
     const float *p0 = ws->start_feet_mm[a->who];
     const float bt = body_turn_of(a);
-    const float s_turn = s;
+    float s_turn = s;
     float p1_floor[3];
     const float *p1 = a->target_mm;
     if (bt != 0.0f) {
@@ -794,6 +795,9 @@ static void pose(const walkscript_t *ws, float s, float feet[4][3])
     /* Progress along the way only once clear of the floor (gait.py WalkScript._pose). */
     const float v = ws->params.swing_vertical_fraction;
     s = fminf(fmaxf((s - v) / (1.0f - 2.0f * v), 0.0f), 1.0f);
+    if (ws->params.turn_body_while_clear) {
+        s_turn = s; /* the body turns with the foot's way, not while it rises or lowers */
+    }
     float foot[3];
     if (a->turn_rad != 0.0f) {
         /* On the circle about the turn centre (a straight line would pass close to the leg's root). */

@@ -345,6 +345,53 @@ static void test_rest_on_the_last_tripod(void **state)
     }
 }
 
+/* turn_body_while_clear: a turning step's stance feet stand still while its foot rises and lowers
+ * (the first and last swing_vertical_fraction of the step), and every action ends where it did. */
+static void test_turn_the_body_while_clear(void **state)
+{
+    (void)state;
+    static walkscript_t plain;
+    ws_params_t p;
+    sweep_params(&p);
+    p.turn_sweep_merge_ends = 1;
+    p.swing_vertical_fraction = 0.15f;
+    ws_init(&plain, &p);
+    p.turn_body_while_clear = 1;
+    ws_init(&ws, &p);
+    assert_int_equal(ws_add_turn(&plain, 1.0f), WS_OK);
+    assert_int_equal(ws_add_turn(&ws, 1.0f), WS_OK);
+    int still = 0, moved = 0, turning_steps = 0, last = -1;
+    while (!ws_idle(&ws)) {
+        ws_update(&plain, 0.02f);
+        ws_update(&ws, 0.02f);
+        assert_int_equal(ws.step_index, plain.step_index);
+        const int m = ws_moving(&ws);
+        if (ws.action_done || m == WS_IDLE) {
+            assert_feet_near((const float(*)[3])ws.feet_mm, (const float(*)[3])plain.feet_mm, 1e-4f);
+        }
+        if (m < 0 || m > 3 || ws.action.kind != WS_KIND_TURNING_STEP) {
+            continue;
+        }
+        turning_steps += ws.step_index != last;
+        last = ws.step_index;
+        const float s = ws.time_s * p.speed_steps_per_s;
+        for (int leg = 0; leg < 4; leg++) {
+            if (leg == m) {
+                continue;
+            }
+            const float d = fabsf(ws.feet_mm[leg][0] - ws.start_feet_mm[leg][0]) +
+                            fabsf(ws.feet_mm[leg][2] - ws.start_feet_mm[leg][2]);
+            if (s <= 0.15f) {
+                assert_true(d < 1e-5f);
+                still++;
+            } else if (s < 0.85f) {
+                moved += d > 1e-3f;
+            }
+        }
+    }
+    assert_true(turning_steps >= 6 && still > 0 && moved > 0);
+}
+
 /* Found by the fuzzer: a distance far below a step rounded down to zero cycles and divided by zero. */
 static void test_tiny_amounts_stay_finite(void **state)
 {
@@ -379,6 +426,7 @@ int main(void)
         cmocka_unit_test(test_small_wave_turn_shifts_every_lift),
         cmocka_unit_test(test_sweep_turn_rests_in_its_stagger_and_never_shifts),
         cmocka_unit_test(test_rest_on_the_last_tripod),
+        cmocka_unit_test(test_turn_the_body_while_clear),
         cmocka_unit_test(test_tiny_amounts_stay_finite),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
