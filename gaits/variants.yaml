@@ -87,3 +87,11 @@ variants:
       the next command sets the foot down first. Nothing else differs, sweep_trim's turn_scale included
     base: sweep_trim
     params: {turn_rest_hover_mm: 8.0}
+  sweep_clear:
+    description: >-
+      sweep_rest turning its body only while the stepping foot is clear of the floor
+      (turn_body_while_clear: over the middle 70 % of each turning step, not while the foot rises or
+      lowers where a servo error may put it on the floor), with turn_scale 1.002, where the later body
+      turn makes the nominal robot turn 355.5 deg at 1.001 and 349.0 at sweep_rest's 0.982
+    base: sweep_rest
+    params: {turn_body_while_clear: true, turn_scale: 1.002}

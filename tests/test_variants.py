@@ -60,6 +60,12 @@ def test_registered_sweep_rest_is_sweep_trim_resting_on_its_last_tripod():
     assert reg["sweep_rest"]["params"] == {**reg["sweep_trim"]["params"], "turn_rest_hover_mm": 8.0}
 
 
+def test_registered_sweep_clear_is_sweep_rest_turning_while_clear_and_retrimmed():
+    reg = load_variants()
+    assert reg["sweep_clear"]["params"] == {**reg["sweep_rest"]["params"], "turn_body_while_clear": True,
+                                            "turn_scale": 1.002}
+
+
 @pytest.mark.parametrize("spec,field,problem", [
     ({"base": "nope"}, "variants.x.base", "unknown variant 'nope'"),
     ({"params_from": "gaits/nope.yaml"}, "variants.x.params_from", "no such gait file"),
