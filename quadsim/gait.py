@@ -196,17 +196,14 @@ def params_from_mapping(data: Mapping, source: str, base: GaitParams | None = No
         raise InputError(source, f"{prefix}turn_sweep_merge_ends",
                          f"needs body_shift_mm ({p.body_shift_mm:g}) below turn_sweep_margin_mm "
                          f"({p.turn_sweep_margin_mm:g}), so that no lift of the sweep shifts the body")
-    if p.turn_rest_hover_mm > 0.0 and not (p.turn_sweep_margin_mm > 0.0 and p.turn_sweep_merge_ends):
+    merged_sweep = p.turn_sweep_margin_mm > 0.0 and p.turn_sweep_merge_ends
+    needs_merged = "needs the sweep turn with merged ends (turn_sweep_margin_mm > 0 and turn_sweep_merge_ends true)"
+    if p.turn_rest_hover_mm > 0.0 and not merged_sweep:
         # Only a merged sweep ends on a leg step, and only the sweep's stagger holds the last tripod.
-        raise InputError(source, f"{prefix}turn_rest_hover_mm",
-                         "needs the sweep turn with merged ends (turn_sweep_margin_mm > 0 and "
-                         "turn_sweep_merge_ends true)")
-    if p.turn_body_while_clear and not (p.turn_sweep_margin_mm > 0.0 and p.turn_sweep_merge_ends
-                                        and p.swing_vertical_fraction > 0.0):
+        raise InputError(source, f"{prefix}turn_rest_hover_mm", needs_merged)
+    if p.turn_body_while_clear and not (merged_sweep and p.swing_vertical_fraction > 0.0):
         # Only a merged sweep's steps turn the body, and only vertical step ends leave a part to skip.
-        raise InputError(source, f"{prefix}turn_body_while_clear",
-                         "needs the sweep turn with merged ends (turn_sweep_margin_mm > 0 and "
-                         "turn_sweep_merge_ends true) and swing_vertical_fraction > 0")
+        raise InputError(source, f"{prefix}turn_body_while_clear", f"{needs_merged} and swing_vertical_fraction > 0")
     return p
 
 

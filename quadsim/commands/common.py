@@ -83,15 +83,22 @@ def add_episode_source_args(p) -> None:
                    help="ranges of that draw, as compare's --scenario-ranges (default: issue 5's)")
 
 
+def refuse_params_with_variants(args) -> None:
+    """InputError when both --variants and --params are given (report, run, trim-turn)."""
+    from ..errors import InputError
+
+    if args.variants is not None and args.params is not None:
+        raise InputError("--params", "params", "cannot be combined with --variants (its variants are over "
+                                                "gaits/default.yaml, as in compare)")
+
+
 def episode_source(args) -> dict:
     """run_episode keyword arguments (variant, params_file, params, scenario) for the arguments of
     :func:`add_episode_source_args`; a bad combination or file is an InputError (exit 2)."""
     from ..errors import InputError
     from ..scenarios import load_ranges, scenario_at
 
-    if args.variants is not None and args.params is not None:
-        raise InputError("--params", "params", "cannot be combined with --variants (its variants are over "
-                                                "gaits/default.yaml, as in compare)")
+    refuse_params_with_variants(args)
     if args.scenario_ranges is not None and args.scenario is None:
         raise InputError("--scenario-ranges", "scenario_ranges", "needs --scenario K")
     out = {"variant": args.variant, "params_file": args.params, "params": None, "scenario": None}
