@@ -159,6 +159,7 @@ _WALK_COMMENTS = {
     "turn_sweep_merge_ends": "1: the sweep turn's body turns happen while the leg that ends one sweep and starts the next is in the air, in one step; 0: on four feet between the sweeps",
     "turn_rest_hover_mm": "> 0: a merged sweep turn's last step holds its foot this far up (mm), so the robot rests on the last tripod; the next command sets it down first; 0: rests on four feet",
     "turn_body_while_clear": "1: a merged sweep's turning step turns the body only while its foot is clear of the floor (the middle 1 - 2 x swing_vertical_fraction of the step); 0: over the whole step",
+    "swing_hold_fraction": "the last fraction of every leg step, in which the foot stands at its landing target (the way, lift and body turn done by 1 - h), so a lagging servo has set it down before the next foot lifts; 0: the target is reached as the step ends",
     "body_shift_to_margin": "1: a shift towards the incentre stops once the centre is body_shift_mm inside the next support triangle; 0: it moves body_shift_mm (or to the incentre)",
 }
 

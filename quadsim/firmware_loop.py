@@ -40,7 +40,8 @@ void fw_api_init(void *state, float speed_steps_per_s, float max_turn_at_once_ra
                  float sag_compensation, int turn_wave, float deadband_compensation,
                  int body_shift_to_margin, float swing_vertical_fraction, float turn_sweep_margin_mm,
                  float swing_lift_exponent, float turn_scale, int turn_sweep_merge_ends,
-                 float turn_rest_hover_mm, int turn_body_while_clear);
+                 float turn_rest_hover_mm, int turn_body_while_clear,
+                 float swing_hold_fraction);
 void fw_api_init_default(void *state);
 int fw_api_add_walk_straight(void *state, float distance_dm);
 int fw_api_add_turn(void *state, float angle_rad);
@@ -118,7 +119,8 @@ class FirmwareWalkScript:
                                   int(params.body_shift_to_margin), params.swing_vertical_fraction,
                                   params.turn_sweep_margin_mm, params.swing_lift_exponent,
                                   params.turn_scale, int(params.turn_sweep_merge_ends),
-                                  params.turn_rest_hover_mm, int(params.turn_body_while_clear))
+                                  params.turn_rest_hover_mm, int(params.turn_body_while_clear),
+                                  params.swing_hold_fraction)
         self.last_tick_status = 0
 
     @property

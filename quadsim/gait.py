@@ -94,6 +94,11 @@ class GaitParams:
     # foot is clear of the floor, over the middle 1 - 2 swing_vertical_fraction of the step, so the body
     # never turns while the foot may still touch where a servo error puts it low. False: over the whole step.
     turn_body_while_clear: bool = False
+    # Fraction of every leg step, at its end, in which the foot stands at its landing target: the step's
+    # way, lift and body turn are done by 1 - h. A lagging servo has then set the foot down before the
+    # next foot lifts, so the robot does not rock onto a diagonal in between. 0: the foot reaches its
+    # target as the step ends.
+    swing_hold_fraction: float = 0.0
 
     def to_dict(self, complete: bool = False) -> dict:
         """YAML-style dict (degrees for the turn, leg names for the order). An optional parameter at its
@@ -134,6 +139,7 @@ PARAM_BOUNDS: dict[str, tuple[float, float]] = {
     "swing_lift_exponent": (1.0, 8.0),
     "turn_scale": (0.8, 1.2),
     "turn_rest_hover_mm": (0.0, 20.0),
+    "swing_hold_fraction": (0.0, 0.25),
 }
 BOOL_KEYS = ("right_balanced", "turn_wave", "body_shift_to_margin", "turn_sweep_merge_ends", "turn_body_while_clear")
 PARAM_KEYS = tuple(PARAM_BOUNDS) + BOOL_KEYS + ("turn_leg_order",)
@@ -141,7 +147,7 @@ PARAM_KEYS = tuple(PARAM_BOUNDS) + BOOL_KEYS + ("turn_leg_order",)
 OPTIONAL_PARAMS = {"turn_wave": False, "deadband_compensation": 0.0, "body_shift_to_margin": False,
                    "swing_vertical_fraction": 0.0, "turn_sweep_margin_mm": 0.0, "swing_lift_exponent": 2.0,
                    "turn_scale": 1.0, "turn_sweep_merge_ends": False, "turn_rest_hover_mm": 0.0,
-                   "turn_body_while_clear": False}
+                   "turn_body_while_clear": False, "swing_hold_fraction": 0.0}
 # The sweep's two stagger patterns, in units of its stagger angle, for legs o0..o3 of the wave order:
 # a sweep up steps the feet from A to B (o0 first), a sweep down from B back to A (o3 first).
 SWEEP_A = (-3.0, -3.0, -1.0, -1.0)
@@ -684,6 +690,9 @@ class WalkScript:
         start = self._start_feet
         if action.who == BODY:
             return _body_pose(action, start, self._body_T, s)
+        h = self.params.swing_hold_fraction
+        if h > 0.0:
+            s = min(s / (1.0 - h), 1.0)  # the step is done by 1 - h; the foot then stands at its target
         feet = start.copy()
         p0 = start[action.who]
         p1 = np.asarray(action.target, dtype=float)

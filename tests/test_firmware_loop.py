@@ -289,6 +289,19 @@ def test_turning_the_body_while_clear_tick_by_tick(hover_mm):
     assert worst < TOL_RAD
 
 
+@pytest.mark.parametrize("params, commands", [
+    (dict(SWEEP, turn_sweep_merge_ends=True, turn_rest_hover_mm=8.0, swing_hold_fraction=0.014),
+     [("add_turn", 1.3), ("add_turn", -0.4), ("add_walk_straight", 0.3)]),
+    (dict(swing_hold_fraction=0.2), [("add_walk_straight", 0.5), ("add_turn", 0.6)]),
+])
+def test_swing_hold_tick_by_tick(params, commands):
+    """swing_hold_fraction: the firmware finishes every leg step that fraction early and holds the foot
+    at its target, as the Python plan does (the merged sweep resting on the last tripod, then a walk;
+    the thesis' walk and turn)."""
+    ticks, worst = _compare(_params(**params), commands, max_ticks=40000)
+    assert worst < TOL_RAD
+
+
 @pytest.mark.parametrize("params", [dict(turn_scale=0.93), dict(SWEEP, turn_scale=1.07)])
 def test_turn_scale_tick_by_tick(params):
     """turn_scale: the firmware scales a turn before planning it, as the Python plan does (the thesis'

@@ -506,6 +506,62 @@ def test_turning_while_clear_needs_the_merged_sweep_and_vertical_step_ends(param
     assert "turn_body_while_clear" not in GaitParams().to_dict()
 
 
+@settings(max_examples=25, deadline=None)
+@given(h=st.floats(0.005, 0.25), v=st.sampled_from([0.0, 0.15]), sweep=st.booleans(), clear=st.booleans(),
+       commands=st.lists(st.one_of(st.floats(-120.0, 120.0).filter(lambda a: abs(a) > 0.5),
+                                   st.tuples(st.just("w"), st.floats(-1.0, 1.0).filter(lambda d: abs(d) > 0.05))),
+                         min_size=1, max_size=3),
+       s=st.lists(st.floats(0.0, 1.0), min_size=1, max_size=8))
+@example(h=0.014, v=0.15, sweep=True, clear=False, commands=[360.0, ("w", 0.5)], s=[0.0, 0.5, 0.985, 0.986, 0.99, 1.0])
+def test_swing_hold_law(h, v, sweep, clear, commands, s):
+    """swing_hold_fraction h: the same plan, action for action; a leg step at progress s stands where the
+    step without the hold stands at min(s / (1 - h), 1), so over its last h the foot stands at its
+    target and every foot where the action ends; a body move is unchanged. The same feet are planned
+    down at every tick."""
+    base = dict(body_shift_mm=15.0, swing_vertical_fraction=v, speed_steps_per_s=5.0)
+    if sweep:
+        base.update(turn_sweep_margin_mm=22.0, max_turn_at_once_rad=math.radians(20.0), turn_sweep_merge_ends=True,
+                    turn_rest_hover_mm=8.0, turn_body_while_clear=clear and v > 0.0)
+    plain, held = WalkScript(GaitParams(**base)), WalkScript(GaitParams(**base, swing_hold_fraction=h))
+    for ws in (plain, held):
+        _queue(ws, commands)
+    assert list(plain.script) == list(held.script)
+    start, legs = plain.feet_mm.copy(), 0
+    for a in plain.script:
+        for ws in (plain, held):
+            ws._start_feet = start
+            ws._body_T = g._body_translation(a, start) if a.who == BODY else None
+        end = plain._end_feet(a, start)
+        for si in s:
+            if a.who == BODY:
+                np.testing.assert_array_equal(held._pose(a, si), plain._pose(a, si))
+                continue
+            np.testing.assert_array_equal(held._pose(a, si), plain._pose(a, min(si / (1.0 - h), 1.0)))
+            if si >= 1.0 - h:
+                np.testing.assert_allclose(held._pose(a, si), end, atol=1e-9)
+        legs += a.who != BODY
+        start = end
+    assert legs > 0
+    plain, held = WalkScript(GaitParams(**base)), WalkScript(GaitParams(**base, swing_hold_fraction=h))
+    for ws in (plain, held):
+        _queue(ws, commands)
+    while not plain.idle:
+        plain.update(0.02)
+        held.update(0.02)
+        assert plain.step_index == held.step_index and plain.moving == held.moving
+        np.testing.assert_array_equal(plain.planned_stance, held.planned_stance)
+    assert held.idle
+    np.testing.assert_allclose(held.feet_mm, plain.feet_mm, atol=1e-9)
+    assert "swing_hold_fraction" not in GaitParams().to_dict()
+
+
+@pytest.mark.parametrize("value, problem", [(0.3, "outside"), (-0.01, "outside"), ("a tick", "number")])
+def test_swing_hold_is_refused_out_of_bounds(value, problem):
+    with pytest.raises(InputError) as exc:
+        g.params_from_mapping({"swing_hold_fraction": value}, "gaits/x.yaml", base=load_gait_params())
+    assert str(exc.value).startswith("gaits/x.yaml: swing_hold_fraction: ") and problem in str(exc.value)
+
+
 def _shifts(params, gait, amount):
     """(length mm, centre's margin mm in the next lift's triangle after it) of every shift of a plan."""
     ws = g.command_script(params, gait, amount)

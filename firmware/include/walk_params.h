@@ -70,4 +70,7 @@
 /* 1: a merged sweep's turning step turns the body only while its foot is clear of the floor (the middle 1 - 2 x swing_vertical_fraction of the step); 0: over the whole step */
 #define WALK_TURN_BODY_WHILE_CLEAR 0
 
+/* the last fraction of every leg step, in which the foot stands at its landing target (the way, lift and body turn done by 1 - h), so a lagging servo has set it down before the next foot lifts; 0: the target is reached as the step ends */
+#define WALK_SWING_HOLD_FRACTION 0.0f
+
 #endif /* QUADSIM_WALK_PARAMS_H */

@@ -57,6 +57,7 @@ typedef struct {
     uint8_t turn_sweep_merge_ends; /* 1: the sweep's body turns happen while its end leg is in the air */
     float turn_rest_hover_mm; /* > 0: a merged sweep's last step holds its foot this far up (mm) at the rest */
     uint8_t turn_body_while_clear; /* 1: a turning step turns the body only while its foot is clear of the floor */
+    float swing_hold_fraction; /* the last fraction of a leg step in which its foot stands at its target */
 } ws_params_t;
 
 /* One action. A leg step keeps its foot target and its arc centre; a body move keeps only the mean

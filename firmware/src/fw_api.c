@@ -18,7 +18,8 @@ void fw_api_init(void *state, float speed_steps_per_s, float max_turn_at_once_ra
                  float sag_compensation, int turn_wave, float deadband_compensation,
                  int body_shift_to_margin, float swing_vertical_fraction, float turn_sweep_margin_mm,
                  float swing_lift_exponent, float turn_scale, int turn_sweep_merge_ends,
-                 float turn_rest_hover_mm, int turn_body_while_clear)
+                 float turn_rest_hover_mm, int turn_body_while_clear,
+                 float swing_hold_fraction)
 {
     ws_params_t p;
     p.speed_steps_per_s = speed_steps_per_s;
@@ -42,6 +43,7 @@ void fw_api_init(void *state, float speed_steps_per_s, float max_turn_at_once_ra
     p.turn_sweep_merge_ends = turn_sweep_merge_ends ? 1u : 0u;
     p.turn_rest_hover_mm = turn_rest_hover_mm;
     p.turn_body_while_clear = turn_body_while_clear ? 1u : 0u;
+    p.swing_hold_fraction = swing_hold_fraction;
     fw_init((fw_state_t *)state, &p);
 }
 

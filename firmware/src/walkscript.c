@@ -51,6 +51,7 @@ void ws_params_default(ws_params_t *params)
     params->turn_sweep_merge_ends = WALK_TURN_SWEEP_MERGE_ENDS;
     params->turn_rest_hover_mm = WALK_TURN_REST_HOVER_MM;
     params->turn_body_while_clear = WALK_TURN_BODY_WHILE_CLEAR;
+    params->swing_hold_fraction = WALK_SWING_HOLD_FRACTION;
 }
 
 /* A foot (mm, body frame) held above the stance height, y = -belly_y_mm (turn_rest_hover_mm). */
@@ -773,6 +774,10 @@ static void pose(const walkscript_t *ws, float s, float feet[4][3])
     if (a->who == WS_BODY) {
         body_pose(a, ws->start_feet_mm, ws->body_t_mm, s, feet);
         return;
+    }
+    const float h = ws->params.swing_hold_fraction;
+    if (h > 0.0f) {
+        s = fminf(s / (1.0f - h), 1.0f); /* the step is done by 1 - h; the foot then stands at its target */
     }
     copy_feet(feet, ws->start_feet_mm);
     const float *p0 = ws->start_feet_mm[a->who];

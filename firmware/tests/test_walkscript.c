@@ -392,6 +392,50 @@ static void test_turn_the_body_while_clear(void **state)
     assert_true(turning_steps >= 6 && still > 0 && moved > 0);
 }
 
+/* swing_hold_fraction: every leg step is done that fraction early; the feet then stand where the step
+ * ends, and the plan, action for action and at each action's end, is the one without the hold. */
+static void test_swing_hold_sets_the_foot_down_early(void **state)
+{
+    (void)state;
+    static walkscript_t plain;
+    ws_params_t p;
+    sweep_params(&p);
+    p.turn_sweep_merge_ends = 1;
+    ws_init(&plain, &p);
+    p.swing_hold_fraction = 0.1f;
+    ws_init(&ws, &p);
+    assert_int_equal(ws_add_turn(&plain, 1.0f), WS_OK);
+    assert_int_equal(ws_add_turn(&ws, 1.0f), WS_OK);
+    assert_int_equal(ws_add_walk_straight(&plain, 0.3f), WS_OK);
+    assert_int_equal(ws_add_walk_straight(&ws, 0.3f), WS_OK);
+    float held[4][3];
+    int holding = 0, moving = 0, last = -1;
+    while (!ws_idle(&ws)) {
+        ws_update(&plain, 0.02f);
+        ws_update(&ws, 0.02f);
+        assert_int_equal(ws.step_index, plain.step_index);
+        const int m = ws_moving(&ws);
+        if (ws.action_done || m == WS_IDLE) {
+            assert_feet_near((const float(*)[3])ws.feet_mm, (const float(*)[3])plain.feet_mm, 1e-4f);
+        }
+        if (m < 0 || m > 3 || ws.action_done) {
+            continue;
+        }
+        const float s = ws.time_s * p.speed_steps_per_s;
+        if (s >= 0.91f) {
+            if (last == ws.step_index) {
+                assert_feet_near((const float(*)[3])ws.feet_mm, (const float(*)[3])held, 1e-5f);
+                holding++;
+            }
+            memcpy(held, ws.feet_mm, sizeof held);
+            last = ws.step_index;
+        } else if (s > 0.1f && s < 0.85f) {
+            moving += fabsf(ws.feet_mm[m][1] - plain.feet_mm[m][1]) > 1e-3f;
+        }
+    }
+    assert_true(holding > 10 && moving > 10);
+}
+
 /* Found by the fuzzer: a distance far below a step rounded down to zero cycles and divided by zero. */
 static void test_tiny_amounts_stay_finite(void **state)
 {
@@ -427,6 +471,7 @@ int main(void)
         cmocka_unit_test(test_sweep_turn_rests_in_its_stagger_and_never_shifts),
         cmocka_unit_test(test_rest_on_the_last_tripod),
         cmocka_unit_test(test_turn_the_body_while_clear),
+        cmocka_unit_test(test_swing_hold_sets_the_foot_down_early),
         cmocka_unit_test(test_tiny_amounts_stay_finite),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
