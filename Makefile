@@ -48,6 +48,7 @@ COMPARE_ARGS := gaits/variants.yaml --gait turn --amount 360 --scenarios 20 --th
 CALIBRATED_ARGS := gaits/variants.yaml --gait turn --amount 360 --scenarios 20 --thresholds gaits/turn_pass.yaml --scenario-ranges gaits/scenarios_calibrated.yaml --out results/compare-turn-calibrated
 SERVO_ERRORS_ARGS := gaits/servo_errors_study.yaml --gait turn --amount 360 --scenarios 20 --thresholds gaits/turn_pass.yaml --scenario-ranges gaits/scenarios_servo_errors.yaml --out results/compare-turn-servo-errors
 TRIM_ARGS := gaits/trim_study.yaml --gait turn --amount 360 --scenarios 20 --thresholds gaits/turn_pass.yaml --trim-turn 360
+TOLERANCE_ARGS := gaits/tolerance_study.yaml --gait turn --amount 360 --scenarios 20 --thresholds gaits/turn_pass.yaml
 ROBUSTNESS_ARGS := gaits/robustness.yaml --gait turn --amount 360 --scenarios 20 --thresholds gaits/turn_pass.yaml --out results/robustness-turn
 results: report
 	$(BIN)/quadsim report straight --variant thesis --out results/straight-thesis
@@ -58,6 +59,9 @@ results: report
 	$(BIN)/quadsim compare $(TRIM_ARGS) --out results/compare-turn-trimmed
 	$(BIN)/quadsim compare $(TRIM_ARGS) --scenario-ranges gaits/scenarios_servo_errors.yaml --out results/compare-turn-servo-errors-trimmed
 	$(BIN)/quadsim compare $(TRIM_ARGS) --scenario-ranges gaits/scenarios_calibrated.yaml --out results/compare-turn-calibrated-trimmed
+	$(BIN)/quadsim compare $(TOLERANCE_ARGS) --scenario-ranges gaits/scenarios_servo_1deg.yaml --out results/compare-turn-1deg
+	$(BIN)/quadsim compare $(TOLERANCE_ARGS) --scenario-ranges gaits/scenarios_servo_2deg.yaml --out results/compare-turn-2deg
+	$(BIN)/quadsim compare $(TOLERANCE_ARGS) --scenario-ranges gaits/scenarios_servo_1deg.yaml --trim-turn 360 --out results/compare-turn-1deg-trimmed
 	$(BIN)/quadsim robustness $(ROBUSTNESS_ARGS)
 	$(BIN)/python benchmarks/timestep_study.py
 

@@ -95,3 +95,11 @@ variants:
       turn makes the nominal robot turn 355.5 deg at 1.001 and 349.0 at sweep_rest's 0.982
     base: sweep_rest
     params: {turn_body_while_clear: true, turn_scale: 1.002}
+  sweep_hold:
+    description: >-
+      sweep_rest with each leg step done one control tick early (swing_hold_fraction 0.014, 21 ms at
+      its 0.668 steps/s): the foot then stands at its target, so the servos, lagging about a tick, have
+      set it down before the next foot lifts, and the robot no longer rocks onto the diagonal of the
+      other two feet as one foot lands and the next lifts in the same tick
+    base: sweep_rest
+    params: {swing_hold_fraction: 0.014}

@@ -63,6 +63,19 @@ def test_committed_trimmed_comparisons_match_their_inputs(cli, folder, ranges):
     assert r.returncode == 0, r.stderr
 
 
+@pytest.mark.parametrize("folder,ranges,trim", [
+    ("compare-turn-1deg", "gaits/scenarios_servo_1deg.yaml", ()),
+    ("compare-turn-2deg", "gaits/scenarios_servo_2deg.yaml", ()),
+    ("compare-turn-1deg-trimmed", "gaits/scenarios_servo_1deg.yaml", ("--trim-turn", 360)),
+])
+def test_committed_tolerance_comparisons_match_their_inputs(cli, folder, ranges, trim):
+    """results/compare-turn-{1,2}deg*: the best two turns with servos calibrated to +-1 and +-2 deg."""
+    r = cli("compare", "gaits/tolerance_study.yaml", "--gait", "turn", "--amount", 360, "--scenarios", 20,
+            "--thresholds", "gaits/turn_pass.yaml", "--scenario-ranges", ranges, *trim,
+            "--out", ROOT / "results" / folder, "--check")
+    assert r.returncode == 0, r.stderr
+
+
 def test_committed_robustness_study_matches_its_inputs(cli):
     """results/robustness-turn: every group's episodes and the side-by-side summary are current."""
     r = cli("robustness", "gaits/robustness.yaml", "--gait", "turn", "--amount", 360, "--scenarios", 20,

@@ -66,6 +66,13 @@ def test_registered_sweep_clear_is_sweep_rest_turning_while_clear_and_retrimmed(
                                             "turn_scale": 1.002}
 
 
+def test_registered_sweep_hold_is_sweep_rest_holding_each_step_a_tick():
+    reg = load_variants()
+    assert reg["sweep_hold"]["params"] == {**reg["sweep_rest"]["params"], "swing_hold_fraction": 0.014}
+    # One control tick (0.02 s) of its step.
+    assert 0.014 * (1.0 / reg["sweep_hold"]["params"]["speed_steps_per_s"]) == pytest.approx(0.02, abs=0.001)
+
+
 @pytest.mark.parametrize("spec,field,problem", [
     ({"base": "nope"}, "variants.x.base", "unknown variant 'nope'"),
     ({"params_from": "gaits/nope.yaml"}, "variants.x.params_from", "no such gait file"),

@@ -345,6 +345,20 @@ static void test_rest_on_the_last_tripod(void **state)
     }
 }
 
+/* One tick of ``ws`` and of ``plain``, the same plan without one parameter: the same action at every
+ * tick, and the same feet wherever an action ends. Returns the leg ``ws`` moves. */
+static int update_beside(walkscript_t *plain)
+{
+    ws_update(plain, 0.02f);
+    ws_update(&ws, 0.02f);
+    assert_int_equal(ws.step_index, plain->step_index);
+    const int m = ws_moving(&ws);
+    if (ws.action_done || m == WS_IDLE) {
+        assert_feet_near((const float(*)[3])ws.feet_mm, (const float(*)[3])plain->feet_mm, 1e-4f);
+    }
+    return m;
+}
+
 /* turn_body_while_clear: a turning step's stance feet stand still while its foot rises and lowers
  * (the first and last swing_vertical_fraction of the step), and every action ends where it did. */
 static void test_turn_the_body_while_clear(void **state)
@@ -362,13 +376,7 @@ static void test_turn_the_body_while_clear(void **state)
     assert_int_equal(ws_add_turn(&ws, 1.0f), WS_OK);
     int still = 0, moved = 0, turning_steps = 0, last = -1;
     while (!ws_idle(&ws)) {
-        ws_update(&plain, 0.02f);
-        ws_update(&ws, 0.02f);
-        assert_int_equal(ws.step_index, plain.step_index);
-        const int m = ws_moving(&ws);
-        if (ws.action_done || m == WS_IDLE) {
-            assert_feet_near((const float(*)[3])ws.feet_mm, (const float(*)[3])plain.feet_mm, 1e-4f);
-        }
+        const int m = update_beside(&plain);
         if (m < 0 || m > 3 || ws.action.kind != WS_KIND_TURNING_STEP) {
             continue;
         }
@@ -411,13 +419,7 @@ static void test_swing_hold_sets_the_foot_down_early(void **state)
     float held[4][3];
     int holding = 0, moving = 0, last = -1;
     while (!ws_idle(&ws)) {
-        ws_update(&plain, 0.02f);
-        ws_update(&ws, 0.02f);
-        assert_int_equal(ws.step_index, plain.step_index);
-        const int m = ws_moving(&ws);
-        if (ws.action_done || m == WS_IDLE) {
-            assert_feet_near((const float(*)[3])ws.feet_mm, (const float(*)[3])plain.feet_mm, 1e-4f);
-        }
+        const int m = update_beside(&plain);
         if (m < 0 || m > 3 || ws.action_done) {
             continue;
         }
