@@ -164,11 +164,18 @@ _WALK_COMMENTS = {
 }
 
 
-def render_walk_header(params_file: str | Path = DEFAULT_GAIT_FILE) -> str:
-    """The text of ``firmware/include/walk_params.h`` from a gait parameter file (InputError if bad)."""
-    params = _load_gait(params_file)
+def render_walk_header(params_file: str | Path = DEFAULT_GAIT_FILE, variant: str | None = None) -> str:
+    """The text of ``firmware/include/walk_params.h`` from a gait parameter file, with a registered
+    variant's overrides on top when ``variant`` names one (InputError if either is bad)."""
+    if variant is None:
+        params, command, sources = _load_gait(params_file), "quadsim firmware regen", [params_file]
+    else:
+        from .variants import VARIANTS_FILE, resolve_params
+
+        params = resolve_params(variant, params_file)
+        command, sources = f"quadsim firmware regen --variant {variant}", [params_file, VARIANTS_FILE]
     g = _guard(WALK_HEADER)
-    out = [banner("quadsim firmware regen", [params_file]), f"#ifndef {g}\n#define {g}\n\n"]
+    out = [banner(command, sources), f"#ifndef {g}\n#define {g}\n\n"]
     d = []
     for fld in dataclasses.fields(params):
         value = getattr(params, fld.name)
@@ -182,9 +189,9 @@ def render_walk_header(params_file: str | Path = DEFAULT_GAIT_FILE) -> str:
     return "".join(out)
 
 
-def render_headers(robot_file=DEFAULT_ROBOT_FILE, params_file=DEFAULT_GAIT_FILE) -> dict[Path, str]:
+def render_headers(robot_file=DEFAULT_ROBOT_FILE, params_file=DEFAULT_GAIT_FILE, variant: str | None = None) -> dict[Path, str]:
     """Both headers, rendered fully before anything is written (so a bad input writes nothing)."""
-    return {ROBOT_HEADER: render_robot_header(robot_file), WALK_HEADER: render_walk_header(params_file)}
+    return {ROBOT_HEADER: render_robot_header(robot_file), WALK_HEADER: render_walk_header(params_file, variant)}
 
 
 # --------------------------------------------------------------------------- servo mapping reference

@@ -46,6 +46,30 @@ def test_check_detects_a_stale_header(cli, tmp_path):
     assert _snapshot() == before
 
 
+def test_a_registered_variant_goes_into_the_walk_header(cli):
+    text = firmware.render_walk_header(variant="sweep_hold")
+    assert "(`quadsim firmware regen --variant sweep_hold`)" in text
+    for source in ("gaits/default.yaml", "gaits/variants.yaml"):
+        digest = hashlib.sha256((REPO_ROOT / source).read_bytes()).hexdigest()
+        assert f"{source} sha256 {digest}" in text
+    assert "#define WALK_SWING_HOLD_FRACTION 0.0140000004f" in text
+    assert "#define WALK_TURN_REST_HOVER_MM 8.0f" in text
+    before = _snapshot()
+    r = cli("firmware", "regen", "--variant", "sweep_hold", "--check")
+    assert r.returncode == 1
+    assert "walk_params.h: stale; regenerate with `quadsim firmware regen --variant sweep_hold`" in r.stderr
+    assert _snapshot() == before
+
+
+def test_an_unknown_variant_exits_2_and_writes_nothing(cli):
+    before = _snapshot()
+    r = cli("firmware", "regen", "--variant", "nope")
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "variants.yaml" in lines[0] and "'nope'" in lines[0] and "Traceback" not in r.stderr
+    assert _snapshot() == before
+
+
 def _bad(params: dict, drop: str | None = None) -> dict:
     out = dict(params)
     if drop:

@@ -16,6 +16,8 @@ def register(sub) -> None:
     add_robot_arg(r)
     r.add_argument("--params", metavar="FILE", default=str(DEFAULT_GAIT_FILE),
                    help="gait parameter YAML (default: gaits/default.yaml)")
+    r.add_argument("--variant", metavar="NAME", default=None,
+                   help="a registered variant (gaits/variants.yaml), its overrides on top of --params")
     r.add_argument("--check", action="store_true", help="exit 1 if a committed header is stale; write nothing")
     r.set_defaults(func=run_regen)
     v = fsub.add_parser("vectors", help="generate the FK/IK/servo, sag-compensation and protocol test vectors of the C tests")
@@ -41,7 +43,8 @@ def _write_or_check(files: dict, check: bool, command: str) -> int:
 
 def run_regen(args) -> int:
     # Render everything first: a bad input raises InputError before any file is touched.
-    return _write_or_check(render_headers(args.robot, args.params), args.check, "quadsim firmware regen")
+    command = "quadsim firmware regen" + (f" --variant {args.variant}" if args.variant else "")
+    return _write_or_check(render_headers(args.robot, args.params, args.variant), args.check, command)
 
 
 def run_vectors(args) -> int:
