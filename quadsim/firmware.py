@@ -164,18 +164,22 @@ _WALK_COMMENTS = {
 }
 
 
+def regen_command(variant: str | None = None) -> str:
+    """The command that regenerates the headers (the banner's, and what --check tells to run)."""
+    return "quadsim firmware regen" + (f" --variant {variant}" if variant is not None else "")
+
+
 def render_walk_header(params_file: str | Path = DEFAULT_GAIT_FILE, variant: str | None = None) -> str:
     """The text of ``firmware/include/walk_params.h`` from a gait parameter file, with a registered
     variant's overrides on top when ``variant`` names one (InputError if either is bad)."""
     if variant is None:
-        params, command, sources = _load_gait(params_file), "quadsim firmware regen", [params_file]
+        params, sources = _load_gait(params_file), [params_file]
     else:
         from .variants import VARIANTS_FILE, resolve_params
 
-        params = resolve_params(variant, params_file)
-        command, sources = f"quadsim firmware regen --variant {variant}", [params_file, VARIANTS_FILE]
+        params, sources = resolve_params(variant, params_file), [params_file, VARIANTS_FILE]
     g = _guard(WALK_HEADER)
-    out = [banner(command, sources), f"#ifndef {g}\n#define {g}\n\n"]
+    out = [banner(regen_command(variant), sources), f"#ifndef {g}\n#define {g}\n\n"]
     d = []
     for fld in dataclasses.fields(params):
         value = getattr(params, fld.name)

@@ -5,7 +5,7 @@ import sys
 
 from ..fileio import is_stale, write_atomic
 from ..fileio import repo_relative
-from ..firmware import DEFAULT_GAIT_FILE, render_headers, render_vectors
+from ..firmware import DEFAULT_GAIT_FILE, regen_command, render_headers, render_vectors
 from .common import add_robot_arg
 
 
@@ -43,8 +43,8 @@ def _write_or_check(files: dict, check: bool, command: str) -> int:
 
 def run_regen(args) -> int:
     # Render everything first: a bad input raises InputError before any file is touched.
-    command = "quadsim firmware regen" + (f" --variant {args.variant}" if args.variant else "")
-    return _write_or_check(render_headers(args.robot, args.params, args.variant), args.check, command)
+    return _write_or_check(render_headers(args.robot, args.params, args.variant), args.check,
+                           regen_command(args.variant))
 
 
 def run_vectors(args) -> int:
