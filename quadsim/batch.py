@@ -24,8 +24,10 @@ import yaml
 
 from .errors import InputError
 from .fileio import is_stale, read_yaml, repo_relative, write_atomic
-from .gait import (DEFAULT_GAIT_FILE, GaitParams, check_amount, load_gait_params, params_from_mapping,
-                   trimmed_turn_scale)
+from .gait import (DEFAULT_GAIT_FILE, GaitParams, check_amount, load_gait_params, rest_stance,
+                   params_from_mapping, trimmed_turn_scale)
+from .leveling import check_level_resolution, level_scenario
+from .robot import default_robot, load_robot
 from .scenarios import describe, describe_ranges, draw_scenarios, load_ranges
 from .variants import VARIANTS_FILE, load_variants, params_from_file
 
@@ -145,14 +147,16 @@ def find_variant(variants_file: str | Path, name: str) -> Variant:
 def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, amount: float, seed: int,
                physics_hz: float | None = None, robot_file: str | None = None,
                thresholds: dict | None = None, contact_sampling: str | None = None,
-               trim_turn_deg: float | None = None) -> list[dict]:
+               trim_turn_deg: float | None = None, level_feet_mm: float | None = None) -> list[dict]:
     """One task per (variant, scenario), each with a key and a hash of everything that shapes it
     (``thresholds``: Thresholds fields as a dict, None for the report's defaults), the controller's
     whole plan included, so a code change that alters a plan makes its episodes stale.
     ``contact_sampling``: see :func:`quadsim.episode.run_episode`; None is the default. A task names
     its rule unless it is :data:`UNNAMED_CONTACT_SAMPLING`, so changing the default changes the hashes
     of the tasks that follow it, and no others. ``trim_turn_deg``: each robot's turn is first trimmed
-    by a calibration turn of that many degrees (see :func:`run_task`); None: no trim, and no key."""
+    by a calibration turn of that many degrees (see :func:`run_task`); None: no trim, and no key.
+    ``level_feet_mm``: each robot's feet are first leveled, their heights read to +-that many mm (see
+    :func:`run_task`); None: no leveling, and no key."""
     from .episode import commands_digest, contact_rule
 
     rule = contact_rule(contact_sampling, "--contact-sampling")
@@ -167,6 +171,8 @@ def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, am
                 t["contact_sampling"] = rule
             if trim_turn_deg is not None:
                 t["trim_turn_deg"] = float(trim_turn_deg)
+            if level_feet_mm is not None:
+                t["level_feet_mm"] = float(level_feet_mm)
             t["key"] = f"{v.name}#{s['index']}"
             t["hash"] = hashlib.sha256(json.dumps(t, sort_keys=True).encode()).hexdigest()[:16]
             tasks.append(t)
@@ -188,7 +194,10 @@ def run_task(task: dict, thresholds=None) -> dict:
     ``thresholds`` (a Thresholds) wins over the task's own ``thresholds`` dict. With the task's
     ``trim_turn_deg``, the same robot first makes a calibration turn of that many degrees, and the
     episode runs with the ``turn_scale`` its measured yaw asks for (:func:`quadsim.gait.trimmed_turn_scale`),
-    as a builder trims a real robot; the result's ``trim`` records both.
+    as a builder trims a real robot; the result's ``trim`` records both. With the task's
+    ``level_feet_mm``, the robot's feet are leveled before anything runs (:func:`quadsim.leveling.level_scenario`:
+    their heights measured to +-that many mm, the servo offsets corrected), as a builder levels a real
+    robot; the result's ``level`` records the heights and the correction.
     """
     from analysis.report import build_report
     from analysis.thresholds import Thresholds
@@ -200,14 +209,21 @@ def run_task(task: dict, thresholds=None) -> dict:
     try:
         params = params_from_mapping(task["params"], f"task {task['key']}")
         extra = {}
+        scenario = {k: v for k, v in task["scenario"].items() if k != "index"}
+        if task.get("level_feet_mm") is not None:
+            robot = default_robot() if task["robot_file"] is None else load_robot(task["robot_file"])
+            scenario, extra["level"] = level_scenario(robot, rest_stance(params), task["scenario"], task["seed"],
+                                                      task["level_feet_mm"])
+            scenario.pop("index")
         if task.get("trim_turn_deg") is not None:
-            calibration = build_report(_episode(task, params, task["trim_turn_deg"]), Thresholds())["summary"]
+            calibration = build_report(_episode(task, params, task["trim_turn_deg"], scenario),
+                                       Thresholds())["summary"]
             scale = trimmed_turn_scale(params.turn_scale, task["trim_turn_deg"], calibration["achieved"],
                                        f"task {task['key']} calibration turn")
             params = replace(params, turn_scale=scale)
             extra["trim"] = {"calibration_deg": task["trim_turn_deg"], "achieved_deg": calibration["achieved"],
                              "turn_scale": scale}
-        log = _episode(task, params, task["amount"])
+        log = _episode(task, params, task["amount"], scenario)
         log.meta["variant"] = task["variant"]
         report = build_report(log, thresholds or Thresholds())
         return {**head, "status": "ok", "summary": report["summary"], **extra}
@@ -215,11 +231,11 @@ def run_task(task: dict, thresholds=None) -> dict:
         return {**head, "status": "failed", "reason": f"{type(exc).__name__}: {exc}"[:500]}
 
 
-def _episode(task: dict, params, amount: float):
-    """The task's robot and scenario running ``params`` for ``amount`` (deg or dm)."""
+def _episode(task: dict, params, amount: float, scenario: dict):
+    """The task's robot on ``scenario`` (its own, or that leveled) running ``params`` for ``amount``
+    (deg or dm)."""
     from .episode import run_episode
 
-    scenario = {k: v for k, v in task["scenario"].items() if k != "index"}
     with tempfile.TemporaryDirectory(prefix="quadsim-task-") as tmp:
         # The runner takes a complete gait file; this one holds exactly these parameters.
         gait_file = Path(tmp) / "gait.yaml"
@@ -438,10 +454,11 @@ def summary_csv(rows: list[dict]) -> str:
 
 
 def report_command(gait: str, amount: float, seed: int, gait_args: str, thresholds_file=None, ranges: str | None = None,
-                   physics_hz=None, contact_sampling=None) -> str:
+                   physics_hz=None, contact_sampling=None, level_feet_mm=None) -> str:
     """The ``quadsim report`` command that reruns one episode (scenario K) of a comparison or a tune with
     its full report: the same task, so the same summary, bit for bit. ``gait_args`` picks the gait
-    (``--variants F --variant VARIANT``, ``--params F``); ``ranges`` is what follows --scenario-ranges."""
+    (``--variants F --variant VARIANT``, ``--params F``); ``ranges`` is what follows --scenario-ranges;
+    ``level_feet_mm`` the resolution of a foot leveling made first."""
     parts = ["quadsim report", gait, gait_args, "--scenario K", f"--amount {amount:g}", f"--seed {seed}"]
     if thresholds_file is not None:
         parts.append(f"--thresholds {repo_relative(thresholds_file)}")
@@ -451,6 +468,8 @@ def report_command(gait: str, amount: float, seed: int, gait_args: str, threshol
         parts.append(f"--physics-hz {physics_hz:g}")
     if contact_sampling is not None:
         parts.append(f"--contact-sampling {contact_sampling}")
+    if level_feet_mm is not None:
+        parts.append(f"--level-feet {level_feet_mm:g}")
     return " ".join(parts + ["--out DIR"])
 
 
@@ -496,26 +515,41 @@ def _scenario_table(rows: list[dict], scenarios: list[dict], results: list[dict]
     return lines
 
 
-def _trim_table(rows: list[dict], scenarios: list[dict], results: list[dict], trim_turn_deg: float) -> list[str]:
-    """Scenario x variant: the calibration turn's yaw (deg) and the turn_scale it trimmed the robot to."""
+def _per_robot_table(rows: list[dict], scenarios: list[dict], results: list[dict], title: str, intro: str,
+                     field: str, cell: Callable[[dict], str]) -> list[str]:
+    """Scenario x variant: ``cell`` of what each episode recorded under ``field`` ("-" if nothing)."""
     by = {(r["variant"], r["scenario"]): r for r in results}
-    lines = ["", "## Per-robot turn trim", "",
-             f"Each robot first turned {trim_turn_deg:g} deg as a calibration; its episode then ran with "
-             f"turn_scale x {trim_turn_deg:g} / (the yaw it made), as `quadsim trim-turn` trims a real robot. "
-             "Each cell: the calibration turn's yaw (deg) -> the trimmed turn_scale.", "",
+    lines = ["", f"## {title}", "", intro, "",
              "| scenario | " + " | ".join(f"`{r['variant']}`" for r in rows) + " |", "|---:|" + "---|" * len(rows)]
     for s in scenarios:
-        cells = []
-        for row in rows:
-            t = by.get((row["variant"], s["index"]), {}).get("trim")
-            cells.append(f"{t['achieved_deg']:.2f} -> {t['turn_scale']:.4f}" if t else "-")
-        lines.append(f"| {s['index']} | " + " | ".join(cells) + " |")
+        got = [by.get((row["variant"], s["index"]), {}).get(field) for row in rows]
+        lines.append(f"| {s['index']} | " + " | ".join(cell(g) if g else "-" for g in got) + " |")
     return lines
+
+
+def _trim_table(rows: list[dict], scenarios: list[dict], results: list[dict], trim_turn_deg: float) -> list[str]:
+    """Scenario x variant: the calibration turn's yaw (deg) and the turn_scale it trimmed the robot to."""
+    intro = (f"Each robot first turned {trim_turn_deg:g} deg as a calibration; its episode then ran with "
+             f"turn_scale x {trim_turn_deg:g} / (the yaw it made), as `quadsim trim-turn` trims a real robot. "
+             "Each cell: the calibration turn's yaw (deg) -> the trimmed turn_scale.")
+    return _per_robot_table(rows, scenarios, results, "Per-robot turn trim", intro, "trim",
+                            lambda t: f"{t['achieved_deg']:.2f} -> {t['turn_scale']:.4f}")
+
+
+def _level_table(rows: list[dict], scenarios: list[dict], results: list[dict], level_feet_mm: float) -> list[str]:
+    """Scenario x variant: the four foot heights the leveling measured (mm, RF RB LF LB)."""
+    intro = (f"Each robot's feet were first leveled: with the body on a block and the legs in the rest stance "
+             f"it powers up in, each foot's height above the table was read to +-{level_feet_mm:g} mm and the "
+             "servo offsets corrected to lower each foot by it, as `quadsim level` does for a real robot. Each "
+             "cell: the heights of RF, RB, LF and LB, mm.")
+    return _per_robot_table(rows, scenarios, results, "Per-robot foot leveling", intro, "level",
+                            lambda lv: " ".join(f"{h:+.2f}" for h in lv["heights_mm"]))
 
 
 def summary_md(rows: list[dict], variants: list[Variant], scenarios: list[dict], gait: str, amount: float,
                results: list[dict], source: str, thresholds_file=None, ranges_file=None,
-               reproduce: str | None = None, trim_turn_deg: float | None = None) -> str:
+               reproduce: str | None = None, trim_turn_deg: float | None = None,
+               level_feet_mm: float | None = None) -> str:
     unit = "deg" if gait == "turn" else "dm"
     crit = (f"pass criteria from `{Path(thresholds_file).name}`" if thresholds_file is not None
             else "the report's default pass criteria")
@@ -546,6 +580,8 @@ def summary_md(rows: list[dict], variants: list[Variant], scenarios: list[dict],
               "margin (min, mm), slip (worst per stance phase, mm), yaw (error, deg), belly (body on the floor), "
               "fell, tilt (deg), friction (cone use), position (mm).", ""]
     lines += _scenario_table(rows, scenarios, results)
+    if level_feet_mm is not None:
+        lines += _level_table(rows, scenarios, results, level_feet_mm)
     if trim_turn_deg is not None:
         lines += _trim_table(rows, scenarios, results, trim_turn_deg)
     if reproduce:
@@ -558,7 +594,7 @@ def summary_md(rows: list[dict], variants: list[Variant], scenarios: list[dict],
 
 
 def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, thresholds_file, ranges_file=None,
-             contact_sampling=None, trim_turn_deg=None):
+             contact_sampling=None, trim_turn_deg=None, level_feet_mm=None):
     variants = load_variants_file(variants_file)
     th = None
     if thresholds_file is not None:
@@ -573,25 +609,28 @@ def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, threshold
         trim_turn_deg = check_amount("turn", trim_turn_deg, "--trim-turn")
         if trim_turn_deg == 0.0:
             raise InputError("--trim-turn", "trim_turn", "a calibration turn of 0 deg measures nothing")
+    if level_feet_mm is not None:
+        level_feet_mm = check_level_resolution(level_feet_mm, "--level-feet")
     tasks = make_tasks(variants, scns, gait, float(amount), seed, physics_hz, thresholds=th,
-                       contact_sampling=contact_sampling, trim_turn_deg=trim_turn_deg)
+                       contact_sampling=contact_sampling, trim_turn_deg=trim_turn_deg, level_feet_mm=level_feet_mm)
     return variants, float(amount), scns, tasks
 
 
 def _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file,
-                   ranges_file=None, seed=0, physics_hz=None, contact_sampling=None, trim_turn_deg=None) -> dict:
+                   ranges_file=None, seed=0, physics_hz=None, contact_sampling=None, trim_turn_deg=None,
+                   level_feet_mm=None) -> dict:
     gait_args = f"--variants {repo_relative(variants_file)} --variant VARIANT"
     if trim_turn_deg is not None:
         gait_args = "--params TRIMMED.yaml"
     again = report_command(gait, amount, seed, gait_args, thresholds_file,
                            None if ranges_file is None else repo_relative(ranges_file), physics_hz,
-                           normal_contact_sampling(contact_sampling))
+                           normal_contact_sampling(contact_sampling), level_feet_mm)
     if trim_turn_deg is not None:
         again = (f"quadsim trim-turn --variants {repo_relative(variants_file)} --variant VARIANT --commanded-deg "
                  f"{trim_turn_deg:g} --measured-deg YAW --out TRIMMED.yaml` (YAW from the trim table), then `{again}")
     return {"summary.csv": summary_csv(rows),
             "summary.md": summary_md(rows, variants, scns, gait, amount, results, Path(variants_file).name,
-                                     thresholds_file, ranges_file, again, trim_turn_deg)}
+                                     thresholds_file, ranges_file, again, trim_turn_deg, level_feet_mm)}
 
 
 def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount: float | None = None,
@@ -599,20 +638,23 @@ def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount
             physics_hz: float | None = None, progress: bool = True, runner=run_task,
             thresholds_file: str | Path | None = None, ranges_file: str | Path | None = None,
             contact_sampling: str | None = None, reuse: Iterable[str | Path] = (),
-            trim_turn_deg: float | None = None) -> list[dict]:
+            trim_turn_deg: float | None = None, level_feet_mm: float | None = None) -> list[dict]:
     """The whole ``quadsim compare`` job; returns the ranked summary rows. ``ranges_file``: scenario
     ranges (see :func:`quadsim.scenarios.load_ranges`), None for issue 5's. ``contact_sampling``: see
     :func:`quadsim.episode.run_episode`. ``reuse``: other results folders whose episodes of the same
     task (key and hash) are copied in instead of run. ``trim_turn_deg``: trim each robot's turn by a
-    calibration turn of that many degrees first (:func:`run_task`)."""
+    calibration turn of that many degrees first; ``level_feet_mm``: level each robot's feet first, their
+    heights read to +-that many mm (:func:`run_task`)."""
     variants, amount, scns, tasks = _prepare(variants_file, gait, amount, scenarios, seed, physics_hz,
-                                             thresholds_file, ranges_file, contact_sampling, trim_turn_deg)
+                                             thresholds_file, ranges_file, contact_sampling, trim_turn_deg,
+                                             level_feet_mm)
     results = run_batch(tasks, out_dir, workers=workers, scheduler=scheduler, progress=progress, runner=runner,
                         reuse=reusable_results(reuse))
     rows = summarise(results, variants)
     out = Path(out_dir)
     for name, text in _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file,
-                                     ranges_file, seed, physics_hz, contact_sampling, trim_turn_deg).items():
+                                     ranges_file, seed, physics_hz, contact_sampling, trim_turn_deg,
+                                     level_feet_mm).items():
         write_atomic(out / name, text)
     return rows
 
@@ -620,22 +662,25 @@ def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount
 def stale_compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount: float | None = None,
                   scenarios: int = 1, seed: int = 0, physics_hz: float | None = None,
                   thresholds_file: str | Path | None = None, ranges_file: str | Path | None = None,
-                  contact_sampling: str | None = None, trim_turn_deg: float | None = None) -> list[str]:
+                  contact_sampling: str | None = None, trim_turn_deg: float | None = None,
+                  level_feet_mm: float | None = None) -> list[str]:
     """Why a committed comparison is stale, without running anything: episodes missing or made from
     other inputs (a variant, scenario, threshold or the code's task hash changed), or summaries that
     differ from the episodes'. Empty when current."""
     return check_compare(variants_file, gait, out_dir, amount=amount, scenarios=scenarios, seed=seed,
                          physics_hz=physics_hz, thresholds_file=thresholds_file, ranges_file=ranges_file,
-                         contact_sampling=contact_sampling, trim_turn_deg=trim_turn_deg)[0]
+                         contact_sampling=contact_sampling, trim_turn_deg=trim_turn_deg,
+                         level_feet_mm=level_feet_mm)[0]
 
 
 def check_compare(variants_file, gait, out_dir, *, amount=None, scenarios=1, seed=0, physics_hz=None,
                   thresholds_file=None, ranges_file=None, contact_sampling=None,
-                  trim_turn_deg=None) -> tuple[list[str], list[dict] | None]:
+                  trim_turn_deg=None, level_feet_mm=None) -> tuple[list[str], list[dict] | None]:
     """:func:`stale_compare`'s reasons, and the ranked summary rows of the committed episodes (None
     when some are missing or stale)."""
     variants, amount, scns, tasks = _prepare(variants_file, gait, amount, scenarios, seed, physics_hz,
-                                             thresholds_file, ranges_file, contact_sampling, trim_turn_deg)
+                                             thresholds_file, ranges_file, contact_sampling, trim_turn_deg,
+                                             level_feet_mm)
     out = Path(out_dir)
     done = read_results(out / EPISODES_FILE) if (out / EPISODES_FILE).exists() else {}
     why = [f"{out / EPISODES_FILE}: episode {t['key']} missing or made from other inputs"
@@ -645,5 +690,5 @@ def check_compare(variants_file, gait, out_dir, *, amount=None, scenarios=1, see
     results = [done[t["key"]] for t in tasks]
     rows = summarise(results, variants)
     files = _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file, ranges_file,
-                           seed, physics_hz, contact_sampling, trim_turn_deg)
+                           seed, physics_hz, contact_sampling, trim_turn_deg, level_feet_mm)
     return [f"{out / n}: differs from its episodes" for n, text in files.items() if is_stale(out / n, text)], rows

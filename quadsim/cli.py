@@ -20,6 +20,7 @@ COMMAND_MODULES = (
     "quadsim.commands.client_cmd",
     "quadsim.commands.serve_cmd",
     "quadsim.commands.trim_cmd",
+    "quadsim.commands.level_cmd",
 )
 
 

@@ -14,6 +14,9 @@ and a seeded numpy Generator for anything random.
     mass_scale             every link's mass and inertia times this
     com_offset_mm          (3,) base_link CoM shift, thesis frame (X right, Y up, Z forward), mm
     assembly_error_rad     (4, 3) true assembly error per servo: joint = commanded + error
+    offset_correction_rad  (4, 3) a calibration measured on that robot and added to the firmware's
+                           servo offsets (foot leveling, quadsim.leveling): joint = commanded +
+                           correction + error
     torque_scale           servo stall torque times this
     backlash_deg           servo backlash (overrides the robot file's)
     floor_bump_height_mm   > 0: a heightfield floor with smooth random bumps up to this height
@@ -55,8 +58,8 @@ MAX_ANG_VEL_RAD_S = 300.0
 MAX_JOINT_VEL_RAD_S = 300.0
 MAX_BASE_DIST_M = 50.0
 
-SCENARIO_KEYS = ("friction", "mass_scale", "com_offset_mm", "assembly_error_rad", "torque_scale", "backlash_deg",
-                 "floor_bump_height_mm", "floor_seed", "index")
+SCENARIO_KEYS = ("friction", "mass_scale", "com_offset_mm", "assembly_error_rad", "offset_correction_rad",
+                 "torque_scale", "backlash_deg", "floor_bump_height_mm", "floor_seed", "index")
 
 
 class EpisodeDiverged(RuntimeError):
@@ -336,7 +339,8 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
 
     cmd = controller_commands(robot, params, gait, amount, controller)
     plan, q_cmd, q_home, stand_z_m = cmd.plan, cmd.q_cmd_rad, cmd.q_home_rad, cmd.stand_z_m
-    bank = ServoBank.from_robot(robot, servo, _scenario_value(scn, "assembly_error_rad", None, shape=(4, 3)))
+    bank = ServoBank.from_robot(robot, servo, _scenario_value(scn, "assembly_error_rad", None, shape=(4, 3)),
+                                _scenario_value(scn, "offset_correction_rad", None, shape=(4, 3)))
 
     sim = Sim(robot, urdf_text=urdf_text, physics_hz=physics_hz, floor=floor, gui=gui, servo=servo,
               mass_scale=_scenario_value(scn, "mass_scale", 1.0, positive=True),

@@ -142,12 +142,16 @@ def scenario_at(index: int, seed: int = 0, ranges: dict | None = None) -> dict:
 
 
 def describe(s: dict) -> str:
-    """One line for tables: what is off in this scenario."""
+    """One line for tables: what is off in this scenario (and, once leveled, what corrects it)."""
+    leveled = ""
+    if s.get("offset_correction_rad") is not None:
+        fix = np.degrees(np.abs(np.asarray(s["offset_correction_rad"]))).max()
+        leveled = f"; feet leveled, offsets corrected <= {fix:.1f} deg"
     if s["index"] == 0:
-        return "nominal"
+        return "nominal" + leveled
     err = np.degrees(np.abs(np.asarray(s["assembly_error_rad"]))).max()
     return (f"mu {s['friction']:.2f}, mass x{s['mass_scale']:.2f}, CoM ({s['com_offset_mm'][0]:+.1f}, "
             f"{s['com_offset_mm'][2]:+.1f}) mm, servo err <= {err:.1f} deg, torque x{s['torque_scale']:.2f}, "
-            f"bumps {s['floor_bump_height_mm']:.1f} mm")
+            f"bumps {s['floor_bump_height_mm']:.1f} mm" + leveled)
 
 

@@ -10,7 +10,9 @@ Chain from the firmware's commanded servo angle ``q_cmd`` to the physical joint:
   servo's range (the firmware calibration of SPEC section 5, ``assembly`` in the robot file);
 - the horn is mounted so that the calibration undoes the mounting exactly, plus a residual
   ``true_error`` (a scenario's "true assembly error"): ``joint = dir * s - offset + true_error``.
-  So with the nominal calibration and no error, ``joint = q_cmd``.
+  So with the nominal calibration and no error, ``joint = q_cmd``;
+- a ``correction`` the builder measured afterwards (foot leveling, :mod:`quadsim.leveling`) is added
+  to the firmware's offsets but not to the mounting: ``s = dir * (q_cmd + offset + correction)``.
 """
 from __future__ import annotations
 
@@ -84,12 +86,15 @@ class ServoBank:
     """The twelve servos' state: the target each holds between 50 Hz updates.
 
     ``offset``/``direction``: the firmware calibration (4, 3); ``true_error``: residual assembly error
-    (4, 3) rad, added to the joint.
+    (4, 3) rad, added to the joint; ``correction``: (4, 3) rad the firmware adds to its offsets on top
+    of the mounting's (a later calibration, such as foot leveling).
     """
 
-    def __init__(self, params: ServoParams, offset=None, direction=None, true_error=None):
+    def __init__(self, params: ServoParams, offset=None, direction=None, true_error=None, correction=None):
         self.params = params
         self.offset = np.zeros((4, 3)) if offset is None else np.asarray(offset, dtype=float).reshape(4, 3)
+        self.correction = (np.zeros((4, 3)) if correction is None
+                           else np.asarray(correction, dtype=float).reshape(4, 3))
         self.direction = np.ones((4, 3)) if direction is None else np.asarray(direction, dtype=float).reshape(4, 3)
         self.true_error = np.zeros((4, 3)) if true_error is None else np.asarray(true_error, dtype=float).reshape(4, 3)
         self._lower = np.broadcast_to(np.asarray(params.lower, dtype=float), (4, 3))
@@ -98,14 +103,15 @@ class ServoBank:
         self.force = np.full((4, 3), params.stall_torque_nm)
 
     @classmethod
-    def from_robot(cls, robot: Robot, params: ServoParams, true_error=None) -> "ServoBank":
+    def from_robot(cls, robot: Robot, params: ServoParams, true_error=None, correction=None) -> "ServoBank":
         off = np.array([robot.assembly[n].offset for n in LEG_NAMES], dtype=float)
         dirs = np.array([robot.assembly[n].direction for n in LEG_NAMES], dtype=float)
-        return cls(params, off, dirs, true_error)
+        return cls(params, off, dirs, true_error, correction)
 
     def joint_from_command(self, q_cmd) -> np.ndarray:
         """Joint angle (4, 3) rad the servo would settle at for firmware angles ``q_cmd`` (4, 3)."""
-        s = np.clip(self.direction * (np.asarray(q_cmd, dtype=float) + self.offset), self._lower, self._upper)
+        fw_offset = self.offset + self.correction
+        s = np.clip(self.direction * (np.asarray(q_cmd, dtype=float) + fw_offset), self._lower, self._upper)
         return self.direction * s - self.offset + self.true_error
 
     def reset(self, q_cmd) -> np.ndarray:

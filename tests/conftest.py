@@ -39,3 +39,18 @@ def run_cli(*args, cwd=ROOT, timeout=600):
 @pytest.fixture
 def cli():
     return run_cli
+
+
+def compare_runs(folder: Path, variants: dict, amount: float, runs: dict) -> tuple:
+    """A small 2-scenario turn comparison of ``variants`` (a variants-file mapping) through the real CLI,
+    once per ``runs`` entry ({name: extra args}), each into ``folder / name``. Returns (the variants
+    file, the common arguments, and each run's folder in ``runs``' order)."""
+    import yaml
+
+    f = folder / "small.yaml"
+    f.write_text(yaml.safe_dump(variants))
+    common = ("compare", f, "--gait", "turn", "--amount", amount, "--scenarios", 2, "--no-progress")
+    for name, extra in runs.items():
+        r = run_cli(*common, "--out", folder / name, *extra)
+        assert r.returncode == 0, r.stderr
+    return (f, common, *(folder / name for name in runs))

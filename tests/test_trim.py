@@ -9,7 +9,7 @@ from quadsim.firmware import render_walk_header
 from quadsim.gait import load_gait_params, trimmed_turn_scale
 from quadsim.variants import resolve_params
 
-from .conftest import ROOT, run_cli
+from .conftest import ROOT, compare_runs, run_cli
 
 AMOUNT = 30.0  # two sweep cycles (20 deg at most each) either side of the trim, a few seconds an episode
 SMALL = {"include": ["sweep_rest"]}
@@ -44,14 +44,8 @@ def test_a_bad_measurement_is_one_line_exit_2_and_writes_nothing(tmp_path, measu
 @pytest.fixture(scope="module")
 def trimmed_and_not(tmp_path_factory):
     """sweep_rest on 2 scenarios, without and with the trim, through the real CLI."""
-    d = tmp_path_factory.mktemp("trim")
-    f = d / "small.yaml"
-    f.write_text(yaml.safe_dump(SMALL))
-    common = ("compare", f, "--gait", "turn", "--amount", AMOUNT, "--scenarios", 2, "--no-progress")
-    for name, extra in (("plain", ()), ("trimmed", ("--trim-turn", AMOUNT))):
-        r = run_cli(*common, "--out", d / name, *extra)
-        assert r.returncode == 0, r.stderr
-    return f, common, d / "plain", d / "trimmed"
+    return compare_runs(tmp_path_factory.mktemp("trim"), SMALL, AMOUNT,
+                        {"plain": (), "trimmed": ("--trim-turn", AMOUNT)})
 
 
 def test_compare_trims_each_robot_from_its_own_calibration_turn(trimmed_and_not):

@@ -254,3 +254,30 @@ def test_the_command_line_warns_of_an_inert_search_and_searches_on(cli, tmp_path
             "(a parameter of another kind of gait?); searched anyway") in r.stderr
     assert "leg_lift_mm:" not in r.stderr
     assert yaml.safe_load((tmp_path / "t" / "tuned.yaml").read_text())["evaluations"] == 5
+
+
+def test_a_leveled_tune_levels_every_robot_and_says_so(monkeypatch, tmp_path):
+    """--level-feet reaches every candidate's episodes, the record, report.md and its rerun commands."""
+    import scipy.optimize
+
+    from quadsim import tune as tune_mod
+
+    class Result:
+        pass
+
+    def fake_search(objective, bounds, x0=None, **kw):
+        res = Result()
+        res.x = x0
+        return res
+
+    monkeypatch.setattr(scipy.optimize, "differential_evolution", fake_search)
+    kw = dict(amount=5.0, budget=1, scenarios=2, workers=1, progress=False, variant="sweep_hold")
+    plain = tune_mod.tune(tmp_path / "plain", **kw)
+    leveled = tune_mod.tune(tmp_path / "leveled", level_feet_mm=0.1, **kw)
+    assert leveled["level_feet_mm"] == 0.1 and "level_feet_mm" not in plain
+    drawn = [e for e in leveled["after"]["episodes"] if e["scenario"] == 1]
+    assert drawn != [e for e in plain["after"]["episodes"] if e["scenario"] == 1]
+    md = (tmp_path / "leveled" / "report.md").read_text()
+    assert "feet leveled first, their heights read to +-0.1 mm" in md and "--level-feet 0.1 --out DIR" in md
+    with pytest.raises(Exception, match="--level-feet: level_feet: must be in"):
+        tune_mod.tune(tmp_path / "bad", level_feet_mm=-1.0, **kw)

@@ -81,6 +81,9 @@ def add_episode_source_args(p) -> None:
                         "with compare's variants file, --amount, --seed and --thresholds this is its episode VARIANT#K")
     p.add_argument("--scenario-ranges", metavar="FILE", default=None, dest="scenario_ranges",
                    help="ranges of that draw, as compare's --scenario-ranges (default: issue 5's)")
+    p.add_argument("--level-feet", metavar="MM", type=float, default=None, dest="level_feet",
+                   help="level the robot's feet first, each foot's height read to +-MM, as compare's --level-feet "
+                        "(with --scenario K, its episode VARIANT#K)")
 
 
 def refuse_params_with_variants(args) -> None:
@@ -110,4 +113,20 @@ def episode_source(args) -> dict:
         if args.scenario < 0:
             raise InputError("--scenario", "scenario", f"must be >= 0 (0 is the nominal robot), got {args.scenario}")
         out["scenario"] = scenario_at(args.scenario, args.seed, load_ranges(args.scenario_ranges))
+    if getattr(args, "level_feet", None) is not None:
+        out["scenario"] = _leveled(args, out)
     return out
+
+
+def _leveled(args, source: dict) -> dict:
+    """The episode's scenario (the nominal robot without --scenario) with its feet leveled, as compare's
+    --level-feet levels it."""
+    from ..gait import rest_stance
+    from ..leveling import check_level_resolution, level_scenario
+    from ..robot import default_robot, load_robot
+    from ..variants import resolve_params
+
+    resolution = check_level_resolution(args.level_feet, "--level-feet")
+    params = source["params"] or resolve_params(source["variant"], source["params_file"])
+    robot = default_robot() if args.robot is None else load_robot(args.robot)
+    return level_scenario(robot, rest_stance(params), source["scenario"] or {"index": 0}, args.seed, resolution)[0]

@@ -47,7 +47,7 @@ def _episode(args):
     from ..episode_log import EpisodeLog
 
     if args.from_log:
-        for name in ("variants", "scenario", "scenario_ranges"):
+        for name in ("variants", "scenario", "scenario_ranges", "level_feet"):
             if getattr(args, name) is not None:
                 raise InputError(f"--{name.replace('_', '-')}", name, "cannot be combined with --from-log "
                                  "(the saved log is the episode)")

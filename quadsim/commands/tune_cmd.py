@@ -28,6 +28,8 @@ def register(sub) -> None:
     add_contact_sampling_arg(p)
     p.add_argument("--scenario-ranges", metavar="FILE", default=None,
                    help="YAML of factor: [low, high] for the scenario draw (default: issue 5's ranges)")
+    p.add_argument("--level-feet", metavar="MM", type=float, default=None, dest="level_feet",
+                   help="level each robot's feet first, each foot's height read to +-MM, as compare's --level-feet")
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--check", action="store_true",
                    help="run nothing; exit 1 if DIR/report.md or tuned.yaml differ from a rendering of DIR/tuned.yaml")
@@ -54,6 +56,10 @@ def run(args) -> int:
     from ..variants import resolve_params
 
     load_ranges(args.scenario_ranges)  # refuse a bad file before the search starts
+    if args.level_feet is not None:
+        from ..leveling import check_level_resolution
+
+        check_level_resolution(args.level_feet, "--level-feet")
     start = resolve_params(args.variant, args.params)  # and a bad starting gait
     search = parse_search(args.search) if args.search is not None else dict(SEARCH_BOUNDS)
     amount = args.amount if args.amount is not None else (360.0 if args.gait == "turn" else 1.0)
@@ -68,7 +74,7 @@ def run(args) -> int:
     rec = tune(args.out, gait=args.gait, amount=amount, budget=args.budget, scenarios=args.scenarios, seed=args.seed,
                workers=args.workers, physics_hz=args.physics_hz, params_file=args.params, variant=args.variant,
                progress=not args.no_progress, ranges_file=args.scenario_ranges, search=search,
-               contact_sampling=args.contact_sampling)
+               contact_sampling=args.contact_sampling, level_feet_mm=args.level_feet)
     b, a = rec["before"], rec["after"]
     print(f"{b['label']}: passes {b['passed']}/{rec['scenarios']} scenarios, score {b['score']:.3f}")
     print(f"tuned:  passes {a['passed']}/{rec['scenarios']} scenarios, score {a['score']:.3f}")
