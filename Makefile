@@ -49,6 +49,7 @@ CALIBRATED_ARGS := gaits/variants.yaml --gait turn --amount 360 --scenarios 20 -
 SERVO_ERRORS_ARGS := gaits/servo_errors_study.yaml --gait turn --amount 360 --scenarios 20 --thresholds gaits/turn_pass.yaml --scenario-ranges gaits/scenarios_servo_errors.yaml --out results/compare-turn-servo-errors
 TRIM_ARGS := gaits/trim_study.yaml --gait turn --amount 360 --scenarios 20 --thresholds gaits/turn_pass.yaml --trim-turn 360
 TOLERANCE_ARGS := gaits/tolerance_study.yaml --gait turn --amount 360 --scenarios 20 --thresholds gaits/turn_pass.yaml
+LEVEL_ARGS := gaits/leveling_study.yaml --gait turn --amount 360 --scenarios 20 --thresholds gaits/turn_pass.yaml
 ROBUSTNESS_ARGS := gaits/robustness.yaml --gait turn --amount 360 --scenarios 20 --thresholds gaits/turn_pass.yaml --out results/robustness-turn
 results: report
 	$(BIN)/quadsim report straight --variant thesis --out results/straight-thesis
@@ -62,6 +63,9 @@ results: report
 	$(BIN)/quadsim compare $(TOLERANCE_ARGS) --scenario-ranges gaits/scenarios_servo_1deg.yaml --out results/compare-turn-1deg
 	$(BIN)/quadsim compare $(TOLERANCE_ARGS) --scenario-ranges gaits/scenarios_servo_2deg.yaml --out results/compare-turn-2deg
 	$(BIN)/quadsim compare $(TOLERANCE_ARGS) --scenario-ranges gaits/scenarios_servo_1deg.yaml --trim-turn 360 --out results/compare-turn-1deg-trimmed
+	$(BIN)/quadsim compare $(LEVEL_ARGS) --level-feet 0.1 --out results/compare-turn-leveled
+	$(BIN)/quadsim compare $(LEVEL_ARGS) --level-feet 0.1 --trim-turn 360 --out results/compare-turn-leveled-trimmed
+	$(BIN)/quadsim compare $(LEVEL_ARGS) --level-feet 0.3 --trim-turn 360 --out results/compare-turn-leveled-0.3mm-trimmed
 	$(BIN)/quadsim robustness $(ROBUSTNESS_ARGS)
 	$(BIN)/python benchmarks/timestep_study.py
 

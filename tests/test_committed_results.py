@@ -76,6 +76,36 @@ def test_committed_tolerance_comparisons_match_their_inputs(cli, folder, ranges,
     assert r.returncode == 0, r.stderr
 
 
+@pytest.mark.parametrize("folder,args", [
+    ("compare-turn-leveled", ("--level-feet", 0.1)),
+    ("compare-turn-leveled-trimmed", ("--level-feet", 0.1, "--trim-turn", 360)),
+    ("compare-turn-leveled-0.3mm-trimmed", ("--level-feet", 0.3, "--trim-turn", 360)),
+])
+def test_committed_leveled_comparisons_match_their_inputs(cli, folder, args):
+    """results/compare-turn-leveled*: the best three turns on issue 5's draw with each robot's feet leveled."""
+    r = cli("compare", "gaits/leveling_study.yaml", "--gait", "turn", "--amount", 360, "--scenarios", 20,
+            "--thresholds", "gaits/turn_pass.yaml", *args, "--out", ROOT / "results" / folder, "--check")
+    assert r.returncode == 0, r.stderr
+
+
+def test_the_leveled_and_trimmed_turn_passes_90_percent_of_issue_5s_draw():
+    """Issue 5's bar, on its own draw (+-3 deg servo errors and the rest), for robots leveled and trimmed."""
+    import json
+
+    rows = (ROOT / "results" / "compare-turn-leveled-trimmed" / "summary.csv").read_text().splitlines()
+    assert rows[1].split(",")[1] == "sweep_hold"
+    episodes = [json.loads(x) for x in (ROOT / "results" / "compare-turn-leveled-trimmed" / "episodes.jsonl")
+                .read_text().splitlines()]
+    hold = {e["scenario"]: e["summary"] for e in episodes if e["variant"] == "sweep_hold"}
+    assert len(hold) == 20 and sum(s["verdict"] == "pass" for s in hold.values()) >= 18
+    # And on the nominal robot as it is, neither leveled nor trimmed (results/compare-turn's scenario 0).
+    raw = [json.loads(x) for x in (ROOT / "results" / "compare-turn" / "episodes.jsonl").read_text().splitlines()]
+    for nominal in (hold[0], next(e["summary"] for e in raw if e["key"] == "sweep_hold#0")):
+        assert nominal["verdict"] == "pass" and nominal["commanded"] == 360.0
+        assert nominal["min_stability_margin_mm"] >= 15.0 and nominal["max_slip_mm_per_stance_phase"] <= 1.0
+        assert abs(nominal["yaw_error_deg"]) <= 5.0 and not nominal["belly_contact"]
+
+
 def test_committed_robustness_study_matches_its_inputs(cli):
     """results/robustness-turn: every group's episodes and the side-by-side summary are current."""
     r = cli("robustness", "gaits/robustness.yaml", "--gait", "turn", "--amount", 360, "--scenarios", 20,
