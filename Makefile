@@ -66,6 +66,7 @@ results: report
 	$(BIN)/quadsim compare $(LEVEL_ARGS) --level-feet 0.1 --out results/compare-turn-leveled
 	$(BIN)/quadsim compare $(LEVEL_ARGS) --level-feet 0.1 --trim-turn 360 --out results/compare-turn-leveled-trimmed
 	$(BIN)/quadsim compare $(LEVEL_ARGS) --level-feet 0.3 --trim-turn 360 --out results/compare-turn-leveled-0.3mm-trimmed
+	$(BIN)/quadsim compare $(LEVEL_ARGS) --level-feet 0.1 --trim-turn 360 --scenario-ranges gaits/scenarios_servo_errors.yaml --out results/compare-turn-servo-errors-leveled-trimmed
 	$(BIN)/quadsim robustness $(ROBUSTNESS_ARGS)
 	$(BIN)/python benchmarks/timestep_study.py
 

@@ -80,6 +80,8 @@ def test_committed_tolerance_comparisons_match_their_inputs(cli, folder, ranges,
     ("compare-turn-leveled", ("--level-feet", 0.1)),
     ("compare-turn-leveled-trimmed", ("--level-feet", 0.1, "--trim-turn", 360)),
     ("compare-turn-leveled-0.3mm-trimmed", ("--level-feet", 0.3, "--trim-turn", 360)),
+    ("compare-turn-servo-errors-leveled-trimmed",
+     ("--level-feet", 0.1, "--trim-turn", 360, "--scenario-ranges", "gaits/scenarios_servo_errors.yaml")),
 ])
 def test_committed_leveled_comparisons_match_their_inputs(cli, folder, args):
     """results/compare-turn-leveled*: the best three turns on issue 5's draw with each robot's feet leveled."""

@@ -97,3 +97,17 @@ def test_a_run_from_a_params_file_is_named_after_it(tmp_path):
     assert log.meta["variant"] == str(gait.resolve())
     log = run_episode(gait="turn", amount=10.0, variant="small_turn", params_file=gait)
     assert log.meta["variant"] == f"small_turn over {gait.resolve()}"
+
+
+def test_a_leveled_robot_runs_the_same_under_the_c_firmware(cli, tmp_path):
+    """The leveling's offsets reach the servos whichever controller commands them: same summary, figure for figure."""
+    import json
+
+    summaries = []
+    for controller in ("python", "firmware"):
+        out = tmp_path / controller
+        r = cli("report", "turn", "--variant", "sweep_hold", "--scenario", 1, "--level-feet", 0.1, "--amount", 30,
+                "--controller", controller, "--out", out)
+        assert r.returncode == 0, r.stderr
+        summaries.append(json.loads((out / "report.json").read_text())["summary"])
+    assert summaries[0] == summaries[1]
