@@ -209,12 +209,12 @@ def run_task(task: dict, thresholds=None) -> dict:
     try:
         params = params_from_mapping(task["params"], f"task {task['key']}")
         extra = {}
-        scenario = {k: v for k, v in task["scenario"].items() if k != "index"}
+        scenario = task["scenario"]
         if task.get("level_feet_mm") is not None:
             robot = default_robot() if task["robot_file"] is None else load_robot(task["robot_file"])
-            scenario, extra["level"] = level_scenario(robot, rest_stance(params), task["scenario"], task["seed"],
+            scenario, extra["level"] = level_scenario(robot, rest_stance(params), scenario, task["seed"],
                                                       task["level_feet_mm"])
-            scenario.pop("index")
+        scenario = {k: v for k, v in scenario.items() if k != "index"}
         if task.get("trim_turn_deg") is not None:
             calibration = build_report(_episode(task, params, task["trim_turn_deg"], scenario),
                                        Thresholds())["summary"]

@@ -5,7 +5,7 @@ robot's weight goes wherever the errors put it, not where the gait planned it, a
 moves slides. Only the feet's heights decide that, and a builder can measure them to a tenth of a mm:
 
 - put the body on a block ``belly_y_mm`` tall (the stance height) on a flat table, legs hanging free,
-  and command the home stance (the gait's square, :func:`quadsim.gait.home_stance`);
+  in the rest stance the robot powers up in (:func:`quadsim.gait.rest_stance`);
 - each foot that is perfectly assembled just touches the table; measure each foot's height above it
   (feeler gauges, or a block a few mm taller and a depth gauge), mm, +up (thesis Y).
 
@@ -29,7 +29,7 @@ from . import kinematics
 from .errors import InputError
 from .robot import LEG_NAMES, Robot
 
-# Newton on each leg's three joints: the correction is a few degrees, so 4 steps reach 1e-9 mm.
+# Newton on each leg's three joints: the correction is a few degrees, so 4 steps reach 1e-9 mm; 2 spare.
 NEWTON_STEPS = 6
 # A measured height this large is no assembly error a correction should chase: the robot is broken.
 MAX_HEIGHT_MM = 15.0
@@ -106,7 +106,7 @@ def measurement_noise_mm(resolution_mm: float, seed: int, index: int) -> np.ndar
 def level_scenario(robot: Robot, stance_mm, scenario: dict, seed: int, resolution_mm: float) -> tuple[dict, dict]:
     """A drawn robot leveled as its builder would level it: ``scenario`` (the keys of
     :func:`quadsim.episode.run_episode`) with ``offset_correction_rad`` set from its feet's heights in
-    ``stance_mm`` (the gait's home stance), each read to +-``resolution_mm`` (seeded by ``seed`` and
+    ``stance_mm`` (the gait's rest stance), each read to +-``resolution_mm`` (seeded by ``seed`` and
     the scenario's ``index``) and written down to 0.01 mm, and what was measured: ``heights_mm``, the
     ``offset_correction_deg`` and the ``resolution_mm``. ``quadsim level --heights`` with those heights
     gives the same correction."""
@@ -119,6 +119,11 @@ def level_scenario(robot: Robot, stance_mm, scenario: dict, seed: int, resolutio
     info = {"resolution_mm": float(resolution_mm), "heights_mm": [float(h) for h in heights],
             "offset_correction_deg": [[round(float(v), 4) for v in row] for row in np.degrees(correction)]}
     return out, info
+
+
+def format_deg(values, sign: str = "") -> str:
+    """Angles (deg) as the robot file and ``quadsim level`` write them: "a, b, c" to 0.001 deg, never "-0.000"."""
+    return ", ".join(f"{round(float(v), 3) + 0.0:{sign}.3f}" for v in values)  # + 0.0 turns -0.0 into 0.0
 
 
 _OFFSET_LINE = re.compile(r"^(\s+)(rf|rb|lf|lb)(\s*:\s*\{.*?offset_deg\s*:\s*)\[[^\]]*\](.*)$")
@@ -140,8 +145,7 @@ def robot_text_with_offsets(text: str, source: str, offsets_deg) -> str:
             break  # the next top-level key
         m = _OFFSET_LINE.match(lines[i].rstrip("\n"))
         if m and m.group(2) not in done:
-            row = offsets[LEG_NAMES.index(m.group(2))]
-            values = ", ".join(f"{round(float(v), 3) + 0.0:.3f}" for v in row)  # + 0.0: no "-0.000"
+            values = format_deg(offsets[LEG_NAMES.index(m.group(2))])
             end = "\n" if lines[i].endswith("\n") else ""
             lines[i] = f"{m.group(1)}{m.group(2)}{m.group(3)}[{values}]{m.group(4)}{end}"
             done.add(m.group(2))

@@ -95,6 +95,19 @@ def refuse_params_with_variants(args) -> None:
                                                 "gaits/default.yaml, as in compare)")
 
 
+def gait_params(args):
+    """The GaitParams of --variant over --params, or of --variant in --variants (trim-turn, level); a bad
+    combination, file or name is an InputError (exit 2)."""
+    refuse_params_with_variants(args)
+    if args.variants is not None:
+        from ..batch import find_variant
+
+        return find_variant(args.variants, args.variant).params
+    from ..variants import resolve_params
+
+    return resolve_params(args.variant, args.params)
+
+
 def episode_source(args) -> dict:
     """run_episode keyword arguments (variant, params_file, params, scenario) for the arguments of
     :func:`add_episode_source_args`; a bad combination or file is an InputError (exit 2)."""

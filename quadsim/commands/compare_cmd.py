@@ -14,7 +14,7 @@ def register(sub) -> None:
                         "episode with turn_scale x DEG / its measured yaw (see `quadsim trim-turn`)")
     p.add_argument("--level-feet", metavar="MM", type=float, default=None, dest="level_feet",
                    help="level each robot's feet first, as a builder does: each foot's height read to +-MM "
-                        "(body on a block, legs in the home stance), then the servo offsets corrected (see "
+                        "(body on a block, legs in the rest stance), then the servo offsets corrected (see "
                         "`quadsim level`); before --trim-turn's calibration turn")
     p.set_defaults(func=run)
 

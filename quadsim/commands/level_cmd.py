@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import sys
 
-from .common import refuse_params_with_variants
+from .common import gait_params
 
 
 def register(sub) -> None:
@@ -29,31 +29,21 @@ def run(args) -> int:
 
     from ..fileio import write_atomic
     from ..gait import rest_stance
-    from ..leveling import check_heights, level_offsets_rad, robot_text_with_offsets
+    from ..leveling import check_heights, format_deg, level_offsets_rad, robot_text_with_offsets
     from ..robot import DEFAULT_ROBOT_FILE, LEG_NAMES, load_robot
-    from ..variants import resolve_params
 
-    refuse_params_with_variants(args)
     heights = check_heights(args.heights, "--heights")
+    params = gait_params(args)
     robot_file = args.robot or DEFAULT_ROBOT_FILE
     robot = load_robot(robot_file)
-    if args.variants is not None:
-        from ..batch import find_variant
-
-        params = find_variant(args.variants, args.variant).params
-    else:
-        params = resolve_params(args.variant, args.params)
     correction_deg = np.degrees(level_offsets_rad(robot, rest_stance(params), heights))
     old_deg = np.degrees([robot.assembly[n].offset for n in LEG_NAMES])
     with open(robot_file, encoding="utf-8") as f:
         text = robot_text_with_offsets(f.read(), str(robot_file), old_deg + correction_deg)
     write_atomic(args.out, text)
     written = load_robot(args.out)  # what was written reads back as a robot file
-    def deg(values, sign=""):
-        return ", ".join(f"{round(float(v), 3) + 0.0:{sign}.3f}" for v in values)  # + 0.0: no "-0.000"
-
     for name, h, c, new in zip(LEG_NAMES, heights, correction_deg, old_deg + correction_deg):
-        print(f"{name.upper()}: foot {h:+.2f} mm -> offsets {deg(c, '+')} deg (now {deg(new)})")
+        print(f"{name.upper()}: foot {h:+.2f} mm -> offsets {format_deg(c, '+')} deg (now {format_deg(new)})")
     rad = " ".join(f"{round(float(v), 6) + 0.0:g}" for n in LEG_NAMES for v in written.assembly[n].offset)
     print(f"wrote {args.out}; next: `quadsim firmware regen --robot {args.out}`, or to try it on the running "
           f"firmware first: `quadsim client --port PORT set offsets {rad}`", file=sys.stderr)

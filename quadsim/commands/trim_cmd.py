@@ -5,7 +5,7 @@ import sys
 
 import yaml
 
-from .common import refuse_params_with_variants
+from .common import gait_params
 
 
 def register(sub) -> None:
@@ -23,17 +23,6 @@ def register(sub) -> None:
     p.add_argument("--out", metavar="FILE", required=True,
                    help="trimmed gait file to write, for `quadsim firmware regen --params FILE`")
     p.set_defaults(func=run)
-
-
-def _params(args):
-    refuse_params_with_variants(args)
-    if args.variants is not None:
-        from ..batch import find_variant
-
-        return find_variant(args.variants, args.variant).params
-    from ..variants import resolve_params
-
-    return resolve_params(args.variant, args.params)
 
 
 def render(params, source: str, commanded_deg: float, measured_deg: float) -> tuple[str, float]:
@@ -57,7 +46,7 @@ def run(args) -> int:
     from ..variants import variant_label
 
     source = variant_label(args.variant, args.params) if args.variants is None else f"{args.variant} of {args.variants}"
-    text, scale = render(_params(args), source, args.commanded_deg, args.measured_deg)
+    text, scale = render(gait_params(args), source, args.commanded_deg, args.measured_deg)
     write_atomic(args.out, text)
     print(f"wrote {args.out}: turn_scale {scale:g}", file=sys.stderr)
     return 0
