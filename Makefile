@@ -3,6 +3,7 @@ SHELL := /bin/bash
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
+CORE_STAMP := $(VENV)/.stamp-core
 STAMP := $(VENV)/.stamp-install
 SYSSTAMP := .venv/.stamp-sysdeps
 # Debian packages: check_urdf (URDF test), cmocka (C tests), clang (fuzzing), the Cortex-M4F toolchain.
@@ -18,7 +19,12 @@ $(BIN)/python:
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
 
-$(STAMP): $(BIN)/python setup.cfg pyproject.toml
+# The report needs the package alone (pip); the test extras and the C toolchains come with `make test`.
+$(CORE_STAMP): $(BIN)/python setup.cfg pyproject.toml
+	$(BIN)/pip install -q -e .
+	touch $@
+
+$(STAMP): $(CORE_STAMP)
 	$(BIN)/pip install -q -e '.[test,cluster,panel]'
 	touch $@
 
@@ -43,11 +49,11 @@ browser:
 
 sysdeps: $(SYSSTAMP)
 
-urdf: setup
+urdf: $(CORE_STAMP)
 	$(BIN)/quadsim urdf
 
 # The main job: the turn-gait report of the `thesis` variant (committed in results/turn-thesis/).
-report: setup
+report: $(CORE_STAMP)
 	$(BIN)/quadsim report turn --variant thesis --out results/turn-thesis
 	@echo "report: results/turn-thesis/report.md (plots and report.json beside it)"
 
@@ -60,7 +66,7 @@ TRIM_ARGS := gaits/trim_study.yaml --gait turn --amount 360 --scenarios 20 --thr
 TOLERANCE_ARGS := gaits/tolerance_study.yaml --gait turn --amount 360 --scenarios 20 --thresholds gaits/turn_pass.yaml
 LEVEL_ARGS := gaits/leveling_study.yaml --gait turn --amount 360 --scenarios 20 --thresholds gaits/turn_pass.yaml
 ROBUSTNESS_ARGS := gaits/robustness.yaml --gait turn --amount 360 --scenarios 20 --thresholds gaits/turn_pass.yaml --out results/robustness-turn
-results: report
+results: setup report
 	$(BIN)/quadsim report straight --variant thesis --out results/straight-thesis
 	$(BIN)/quadsim report turn --variant sweep_hold --amount 90 --thresholds gaits/turn_pass.yaml --out results/turn-sweep-hold
 	$(BIN)/python benchmarks/readme_figure.py

@@ -21,9 +21,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from quadsim import kinematics
+from quadsim.model import kinematics
 
-from .slip import runs
+from analysis.slip import runs
 
 
 def rigid_residuals_mm(prev_xz: np.ndarray, cur_xz: np.ndarray) -> np.ndarray:

@@ -21,14 +21,14 @@ from pathlib import Path
 
 import numpy as np
 
-from quadsim.fileio import write_atomic
+from quadsim.common.fileio import write_atomic
 
-from . import slip as slip_mod
-from . import tipping
-from .stability import nesm_mm, static_margin_mm
-from .support import (LEG_LABELS, ground_xy_mm, measured_support, planned_support, polygon_kind, support_feet,
+from analysis import slip as slip_mod
+from analysis import tipping
+from analysis.stability import nesm_mm, static_margin_mm
+from analysis.support import (LEG_LABELS, ground_xy_mm, measured_support, planned_support, polygon_kind, support_feet,
                       unpad)
-from .thresholds import Thresholds
+from analysis.thresholds import Thresholds
 
 # The spawn drop is over once the body moves up or down slower than this (mm/s); standing, under 2.
 LANDED_VZ_MM_S = 5.0
@@ -391,7 +391,7 @@ def _failures(s: dict, th: Thresholds, goal: dict, gait: str) -> list[str]:
 
 
 def build_report(log, thresholds: Thresholds | None = None) -> dict:
-    """The content of report.json for an :class:`~quadsim.episode_log.EpisodeLog`; see the module
+    """The content of report.json for an :class:`~quadsim.sim.log.EpisodeLog`; see the module
     docstring for units and frames. Deterministic: identical logs give identical dicts."""
     th = thresholds or Thresholds()
     a = _analyse(log, th)
@@ -711,7 +711,7 @@ def _scenario_line(scenario) -> str:
     """' Scenario K of the draw: ...' for a report of one compare scenario, else ''."""
     if not scenario or "index" not in scenario:
         return ""
-    from quadsim.scenarios import describe
+    from quadsim.model.scenarios import describe
 
     return f" Scenario {scenario['index']} of the seed's draw: {describe(scenario)}."
 
@@ -947,7 +947,7 @@ def report_files(report: dict, log) -> dict:
 
 def stale_report_files(report: dict, log, out_dir) -> list[Path]:
     """The files of ``out_dir`` that differ from (or are missing in) a fresh rendering of ``report``."""
-    from quadsim.fileio import is_stale
+    from quadsim.common.fileio import is_stale
 
     out = Path(out_dir)
     return [out / name for name, data in report_files(report, log).items() if is_stale(out / name, data)]
@@ -955,10 +955,10 @@ def stale_report_files(report: dict, log, out_dir) -> list[Path]:
 
 def write_report(report: dict, log, out_dir, save_log: bool = False) -> list[Path]:
     """Write report.json, report.md and the plots (and the episode log, episode.npz, with ``save_log``)
-    as ``out_dir``'s whole contents, all at once (:func:`quadsim.fileio.write_folder_atomic`): killed at
+    as ``out_dir``'s whole contents, all at once (:func:`quadsim.common.fileio.write_folder_atomic`): killed at
     any moment, the folder holds the old report or the new one, never a mix. A folder holding other
     files is refused and left alone. Returns the paths written."""
-    from quadsim.fileio import write_folder_atomic
+    from quadsim.common.fileio import write_folder_atomic
 
     files = report_files(report, log)
     if save_log:
@@ -976,6 +976,6 @@ def _report_file(name: str) -> bool:
 
 def check_report_folder(out_dir) -> None:
     """InputError (before any simulation) when ``out_dir`` holds anything a report would not replace."""
-    from quadsim.fileio import check_replaceable_folder
+    from quadsim.common.fileio import check_replaceable_folder
 
     check_replaceable_folder(out_dir, _report_file)

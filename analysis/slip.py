@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .support import ground_xy_mm
+from analysis.support import ground_xy_mm
 
 DEFAULT_NOISE_FLOOR_MM = 0.05
 DEFAULT_MIN_NORMAL_FORCE_N = 0.02
@@ -159,7 +159,7 @@ class SlipAnalysis:
 
 def analyse_slip(log, mu: float, noise_floor_mm: float = DEFAULT_NOISE_FLOOR_MM,
                  min_normal_force_n: float = DEFAULT_MIN_NORMAL_FORCE_N) -> SlipAnalysis:
-    """Slip and friction use of an :class:`~quadsim.episode_log.EpisodeLog` with floor friction ``mu``.
+    """Slip and friction use of an :class:`~quadsim.sim.log.EpisodeLog` with floor friction ``mu``.
 
     A foot slides while it touches the floor: ``foot_touched`` and ``foot_touch_point_m`` when the log
     has them (with "interval" contact sampling they include the feet that touched during the tick but

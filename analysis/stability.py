@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .support import pad_polygons
+from analysis.support import pad_polygons
 
 
 def _as_series(com_xy_mm, verts, counts):

@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from quadsim.episode_log import EpisodeLog
+from quadsim.sim.log import EpisodeLog
 
-from .support import LEG_LABELS
+from analysis.support import LEG_LABELS
 
 G_M_S2 = 9.81
 FOOT_RADIUS_MM = 4.0

@@ -12,9 +12,9 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, Mapping
 
-from quadsim.errors import InputError
-from quadsim.fileio import read_yaml
-from quadsim.yamlio import number_problem, shown
+from quadsim.common.errors import InputError
+from quadsim.common.fileio import read_yaml
+from quadsim.common.yamlio import number_problem, shown
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .slip import runs
+from analysis.slip import runs
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from quadsim.batch import compare  # noqa: E402
+from quadsim.studies.batch import compare  # noqa: E402
 
 VARIANTS = """variants:
   thesis: {base: thesis, params: {}}

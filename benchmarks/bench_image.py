@@ -11,8 +11,8 @@ import argparse
 import math
 import time
 
-from quadsim import protocol
-from quadsim.image_loop import ImageController, default_image
+from quadsim.firmware import protocol
+from quadsim.firmware.image import ImageController, default_image
 
 
 def one_run() -> tuple[int, float, dict]:

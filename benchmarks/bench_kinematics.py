@@ -8,8 +8,8 @@ import time
 
 import numpy as np
 
-from quadsim import kinematics as k
-from quadsim.robot import default_robot
+from quadsim.model import kinematics as k
+from quadsim.model.robot import default_robot
 
 
 def best_of(fn, repeat):

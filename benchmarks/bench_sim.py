@@ -1,6 +1,6 @@
 """Testbed overhead: the full episode against raw pybullet stepping of the same world.
 
-(a) raw: the same URDF and floor (built by quadsim.sim.Sim), driven directly with pybullet: each 50 Hz
+(a) raw: the same URDF and floor (built by quadsim.sim.pybullet_engine.Sim), driven directly with pybullet: each 50 Hz
     physics step, the same joint read and torque call with the bare servo law inline (replaying the
     testbed's commanded servo angles), then the step. (b) the testbed: run_episode (controller, IK, servo model, state queries,
     contacts, CoM, logging) over the same simulated time. Prints physics steps/s for both and the
@@ -20,11 +20,11 @@ import pybullet as pb  # the raw baseline talks to pybullet itself, on purpose
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from quadsim import kinematics  # noqa: E402
-from quadsim.episode import run_episode, steps_in_tick  # noqa: E402
-from quadsim.robot import default_robot  # noqa: E402
-from quadsim.servo import proportional_band_rad  # noqa: E402
-from quadsim.sim import DEFAULT_PHYSICS_HZ, Sim  # noqa: E402
+from quadsim.model import kinematics  # noqa: E402
+from quadsim.sim.episode import run_episode, steps_in_tick  # noqa: E402
+from quadsim.model.robot import default_robot  # noqa: E402
+from quadsim.model.servo import proportional_band_rad  # noqa: E402
+from quadsim.sim.pybullet_engine import DEFAULT_PHYSICS_HZ, Sim  # noqa: E402
 
 REPEATS = 5
 

@@ -1,7 +1,7 @@
 """The strict YAML reader: how fast it reads the committed input files and how fast it refuses an alias bomb.
 
 Reads urdf/robot.yaml, gaits/default.yaml and gaits/variants.yaml ``--repeat`` times each with the
-strict reader (quadsim.yamlio) and with plain yaml.CSafeLoader (what the project used before), and
+strict reader (quadsim.common.yamlio) and with plain yaml.CSafeLoader (what the project used before), and
 times the refusal of a 9-level alias bomb (9**9 = 387 million strings from 486 bytes of text) and its peak
 memory (tracemalloc). Goal: the bomb refused in well under a second. Last line
 ``alias_bomb_refusal_ms: T``.
@@ -22,8 +22,8 @@ sys.path.insert(0, str(ROOT))
 
 import yaml  # noqa: E402
 
-from quadsim.errors import InputError  # noqa: E402
-from quadsim.yamlio import load_yaml_text  # noqa: E402
+from quadsim.common.errors import InputError  # noqa: E402
+from quadsim.common.yamlio import load_yaml_text  # noqa: E402
 
 FILES = ("urdf/robot.yaml", "gaits/default.yaml", "gaits/variants.yaml")
 

@@ -24,10 +24,10 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from analysis.consistency import kinematic_slip_mm  # noqa: E402
-from quadsim.batch import VARIANTS_FILE, load_variants_file  # noqa: E402
-from quadsim.gait import plan_command  # noqa: E402
-from quadsim.robot import default_robot  # noqa: E402
-from quadsim.scenarios import RANGES, draw_scenarios  # noqa: E402
+from quadsim.studies.batch import VARIANTS_FILE, load_variants_file  # noqa: E402
+from quadsim.gait.walk import plan_command  # noqa: E402
+from quadsim.model.robot import default_robot  # noqa: E402
+from quadsim.model.scenarios import RANGES, draw_scenarios  # noqa: E402
 
 CRITERION_MM = 1.0  # gaits/turn_pass.yaml max_slip_mm_per_stance_phase
 

@@ -45,10 +45,10 @@ from analysis.consistency import kinematic_slip_mm  # noqa: E402
 from analysis.slip import runs  # noqa: E402
 from analysis.stability import margin_of_point_mm  # noqa: E402
 from analysis.support import support_polygon  # noqa: E402
-from quadsim import gait as g  # noqa: E402
-from quadsim.kinematics import UnreachableError  # noqa: E402
-from quadsim.robot import default_robot  # noqa: E402
-from quadsim.scenarios import RANGES, draw_scenarios  # noqa: E402
+from quadsim.gait import walk as g  # noqa: E402
+from quadsim.model.kinematics import UnreachableError  # noqa: E402
+from quadsim.model.robot import default_robot  # noqa: E402
+from quadsim.model.scenarios import RANGES, draw_scenarios  # noqa: E402
 
 # (name, low, high): the searched space; the last three are choices (rounded).
 SPACE = [

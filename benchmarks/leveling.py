@@ -2,7 +2,7 @@
 
 The plan of `sweep_hold`'s 360 deg turn and the 19 drawn error sets of the default draw's scenarios 1-19 (seed 0,
 each servo within +-3 deg): at every tick with all four feet at the stance height, how far the feet of rigid legs
-with those errors are off one plane (quadsim.leveling.non_planarity_mm), as drawn and once leveled the
+with those errors are off one plane (quadsim.model.leveling.non_planarity_mm), as drawn and once leveled the
 way `quadsim compare --level-feet` levels them (heights read in the rest stance to +-0.1 and +-0.3 mm).
 The leveling is measured in one pose and the feet stand in others, so some is left; what is left is
 what the simulated turn has to share out on four feet. Last line ``median_non_planarity_leveled_mm: X`` (at +-0.1 mm).
@@ -21,12 +21,12 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from quadsim import kinematics  # noqa: E402
-from quadsim.gait import plan_command, rest_stance  # noqa: E402
-from quadsim.leveling import level_scenario, non_planarity_mm  # noqa: E402
-from quadsim.robot import default_robot  # noqa: E402
-from quadsim.scenarios import draw_scenarios  # noqa: E402
-from quadsim.variants import resolve_params  # noqa: E402
+from quadsim.model import kinematics  # noqa: E402
+from quadsim.gait.walk import plan_command, rest_stance  # noqa: E402
+from quadsim.model.leveling import level_scenario, non_planarity_mm  # noqa: E402
+from quadsim.model.robot import default_robot  # noqa: E402
+from quadsim.model.scenarios import draw_scenarios  # noqa: E402
+from quadsim.gait.variants import resolve_params  # noqa: E402
 
 
 def main() -> int:

@@ -31,9 +31,9 @@ sys.path.insert(0, str(ROOT))
 
 from analysis.report import build_report  # noqa: E402
 from analysis.thresholds import load_thresholds  # noqa: E402
-from quadsim.episode import run_episode  # noqa: E402
-from quadsim.robustness import group_ranges  # noqa: E402
-from quadsim.scenarios import RANGES, draw_scenarios  # noqa: E402
+from quadsim.sim.episode import run_episode  # noqa: E402
+from quadsim.studies.robustness import group_ranges  # noqa: E402
+from quadsim.model.scenarios import RANGES, draw_scenarios  # noqa: E402
 
 TH = load_thresholds(ROOT / "gaits" / "turn_pass.yaml")
 

@@ -23,7 +23,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from quadsim.fileio import is_stale, write_atomic  # noqa: E402
+from quadsim.common.fileio import is_stale, write_atomic  # noqa: E402
 
 OUT = ROOT / "docs" / "turn.png"
 REPORTS = (("thesis", ROOT / "results" / "turn-thesis" / "report.json"),

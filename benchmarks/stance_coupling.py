@@ -4,7 +4,7 @@ No physics. An SG-90 yields under load, and for most stances a leg's give is not
 the registered stance a foot moves about 1.9 mm sideways per newton it carries. Four legs giving
 sideways cannot all follow one rigid body, so the floor holds the difference as sideways force. That
 is the standing friction use of the reports, and a load change (a leg lifting or landing) releases
-it as slip on a slippery floor. This prints ``quadsim.sag.horizontal_sag_mm_per_n`` for each
+it as slip on a slippery floor. This prints ``quadsim.model.sag.horizontal_sag_mm_per_n`` for each
 registered turn variant (at its home stance, and the median over the stance feet of its 360 deg
 turn) next to the sideways/normal force ratio the simulator measured standing still on the committed
 robustness study's friction draws (standing friction use x mu, over the draws it did not saturate;
@@ -26,11 +26,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from quadsim import kinematics, sag  # noqa: E402
-from quadsim.batch import VARIANTS_FILE, load_variants_file  # noqa: E402
-from quadsim.gait import GaitParams, home_stance, plan_command  # noqa: E402
-from quadsim.robot import default_robot  # noqa: E402
-from quadsim.scenarios import draw_scenarios, load_ranges  # noqa: E402
+from quadsim.model import kinematics, sag  # noqa: E402
+from quadsim.studies.batch import VARIANTS_FILE, load_variants_file  # noqa: E402
+from quadsim.gait.walk import GaitParams, home_stance, plan_command  # noqa: E402
+from quadsim.model.robot import default_robot  # noqa: E402
+from quadsim.model.scenarios import draw_scenarios, load_ranges  # noqa: E402
 
 FRICTION_GROUP = ROOT / "results" / "robustness-turn" / "friction"
 SATURATED = 0.99  # a friction use this close to 1 is a foot at the cone's edge, not a ratio

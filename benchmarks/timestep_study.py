@@ -1,7 +1,7 @@
 """Physics-rate study: the default turn at several physics rates; picks the default rate.
 
 For each rate and each contact sampling (a tick's contacts at its last physics step, the default, or
-over its whole control interval, `quadsim.sim.Sim` ``contact_sampling``): achieved yaw (deg), total
+over its whole control interval, `quadsim.sim.pybullet_engine.Sim` ``contact_sampling``): achieved yaw (deg), total
 foot slip (mm: over every foot, the motion of its contact point between consecutive control ticks in
 which it stays in contact), the report's total slip and worst stance phase (mm), and peak joint torque
 (N m). For each sampling, the rule picks the lowest rate whose yaw, foot slip and p99.5 torque are all
@@ -28,10 +28,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from quadsim.episode import EpisodeDiverged, run_episode, summarize_episode  # noqa: E402
-from quadsim.fileio import is_stale, write_atomic  # noqa: E402
+from quadsim.sim.episode import EpisodeDiverged, run_episode, summarize_episode  # noqa: E402
+from quadsim.common.fileio import is_stale, write_atomic  # noqa: E402
 from analysis.report import build_report  # noqa: E402
-from quadsim.sim import CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING, DEFAULT_PHYSICS_HZ  # noqa: E402
+from quadsim.sim.pybullet_engine import CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING, DEFAULT_PHYSICS_HZ  # noqa: E402
 
 TOLERANCE = 0.05
 # 500 Hz is in the study to show why it is not supported: the explicit servo law needs <= 1 ms steps.
@@ -118,7 +118,7 @@ def main(argv: list[str] | None = None) -> int:
         lines += ["", f"With `{s}` contacts the rule picks **{chosen[s]:.0f} Hz**."]
     c = chosen[DEFAULT_CONTACT_SAMPLING]
     same = "the same" if c == DEFAULT_PHYSICS_HZ else "not the same: see docs/physics.md"
-    lines += ["", f"The default in use, `quadsim.sim.DEFAULT_PHYSICS_HZ`, is {DEFAULT_PHYSICS_HZ:.0f} Hz with "
+    lines += ["", f"The default in use, `quadsim.sim.pybullet_engine.DEFAULT_PHYSICS_HZ`, is {DEFAULT_PHYSICS_HZ:.0f} Hz with "
               f"`{DEFAULT_CONTACT_SAMPLING}` contacts ({same}).", ""]
     text = "\n".join(lines)
     status = 0

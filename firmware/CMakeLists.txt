@@ -38,7 +38,7 @@ if(MATH_LIBRARY)
   target_link_libraries(quadsim_core PUBLIC ${MATH_LIBRARY})
 endif()
 
-# Shared library for the Python binding (quadsim/firmware_loop.py, loaded with cffi).
+# Shared library for the Python binding (quadsim/firmware/binding.py, loaded with cffi).
 add_library(quadsim_fw SHARED $<TARGET_OBJECTS:quadsim_core_obj> src/fw_api.c)
 target_include_directories(quadsim_fw PRIVATE include)
 target_compile_options(quadsim_fw PRIVATE ${QUADSIM_WARNINGS})

@@ -1,7 +1,7 @@
 # Registered gait variants: parameter overrides over gaits/default.yaml (docs/spec.md, Gaits).
 # `quadsim run/report --variant NAME` picks one; `quadsim compare gaits/variants.yaml` ranks them all.
 # A variants file for `quadsim compare` has this shape and may also `include:` registered variants
-# by name and define `grids:` (see quadsim/batch.py).
+# by name and define `grids:` (see quadsim/studies/batch.py).
 # A variant may start from one registered above it (`base: NAME`) and give only what it changes.
 variants:
   thesis:
@@ -22,7 +22,7 @@ variants:
     description: at most 22.5 deg per turn cycle instead of 45
     params: {max_turn_at_once_deg: 22.5}
   sag_compensated:
-    description: the thesis' gait with each stance leg commanded past its planned sag (quadsim/sag.py)
+    description: the thesis' gait with each stance leg commanded past its planned sag (quadsim/model/sag.py)
     params: {sag_compensation: 1.0}
   tuned:
     description: found by `quadsim tune turn` (body shift, sag compensation, slower and smaller steps)

@@ -22,7 +22,7 @@ def pytest_configure(config):
     # build directory at the same time (make test has built it already; then this is a no-op).
     if hasattr(config, "workerinput") or not getattr(config.option, "numprocesses", None):
         return
-    from quadsim.firmware_loop import build_library
+    from quadsim.firmware.binding import build_library
 
     try:
         build_library()

@@ -6,8 +6,8 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from analysis.consistency import kinematic_slip_mm, rigid_residuals_batch_mm, rigid_residuals_mm
-from quadsim.gait import load_gait_params, plan_command
-from quadsim.robot import default_robot
+from quadsim.gait.walk import load_gait_params, plan_command
+from quadsim.model.robot import default_robot
 
 ROBOT = default_robot()
 PARAMS = load_gait_params()

@@ -254,7 +254,7 @@ def test_report_json_is_byte_identical_for_identical_input(tmp_path):
     assert a == b
     log = thesis_like_turn_log()
     log.save(tmp_path / "ep.npz")
-    from quadsim.episode_log import EpisodeLog
+    from quadsim.sim.log import EpisodeLog
     assert report_json(build_report(EpisodeLog.load(tmp_path / "ep.npz"))) == a
     json.loads(a)  # valid JSON, no NaN
 

@@ -4,7 +4,7 @@ import dataclasses
 import pytest
 
 from analysis.thresholds import Thresholds, load_thresholds, parse_assignments, with_overrides
-from quadsim.errors import InputError
+from quadsim.common.errors import InputError
 
 
 def test_defaults_are_frozen():

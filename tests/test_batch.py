@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 import yaml
 
-from quadsim import batch
-from quadsim.batch import EPISODES_FILE, compare, load_variants_file, read_results
-from quadsim.errors import InputError
-from quadsim.scenarios import draw_scenarios, nominal_scenario
+from quadsim.studies import batch
+from quadsim.studies.batch import EPISODES_FILE, compare, load_variants_file, read_results
+from quadsim.common.errors import InputError
+from quadsim.model.scenarios import draw_scenarios, nominal_scenario
 
 from .conftest import ROOT
 
@@ -174,7 +174,7 @@ def test_torn_last_line_is_dropped(tmp_path):
 
 
 def test_diverged_or_raising_episode_is_recorded_and_batch_goes_on(small_file, tmp_path, monkeypatch):
-    import quadsim.episode as episode
+    import quadsim.sim.episode as episode
 
     real = episode.run_episode
 
@@ -201,7 +201,7 @@ def test_diverged_or_raising_episode_is_recorded_and_batch_goes_on(small_file, t
 def test_a_plan_that_raises_is_a_failed_episode_not_a_failed_batch(small_file, tmp_path, monkeypatch):
     """The task hash digests each variant's plan before anything runs; a controller that raises there
     must still end as that variant's failed episodes, with the reason, and the batch goes on."""
-    import quadsim.episode as episode
+    import quadsim.sim.episode as episode
 
     real = episode.controller_commands
 
@@ -278,7 +278,7 @@ def test_scenarios_seeded_and_nominal_first():
 
 
 def test_scenario_ranges_file_rescales_the_same_draw():
-    from quadsim.scenarios import RANGES, load_ranges
+    from quadsim.model.scenarios import RANGES, load_ranges
 
     assert load_ranges(None) == RANGES
     cal = load_ranges(ROOT / "gaits" / "scenarios_calibrated.yaml")
@@ -357,7 +357,7 @@ def test_a_change_to_a_plan_makes_only_that_variants_episodes_stale(monkeypatch)
     """The task hash covers the controller's plan: with the sag model's load floor removed, the
     `sag_compensated` turn plans differently (the thesis' square stance puts the centre on a diagonal)
     and its hashes change; `thesis` (no sag compensation) and `wave_turn` plan as before."""
-    from quadsim import sag
+    from quadsim.model import sag
 
     scns = draw_scenarios(2, seed=0)
     vs = [v for v in load_variants_file(batch.VARIANTS_FILE) if v.name in ("thesis", "sag_compensated", "wave_turn")]
@@ -371,9 +371,9 @@ def test_plan_digest_ignores_last_bit_noise_and_sees_real_changes(monkeypatch):
     """The plan digest is the same when every float of the plan moves by an ulp, as numpy's BLAS
     kernels move it from one processor to the next (the committed episodes were made on one with
     AVX-512, whose kernels round differently), and it changes when a servo command moves by 1e-5 rad."""
-    from quadsim import episode
-    from quadsim.robot import default_robot
-    from quadsim.variants import resolve_params
+    from quadsim.sim import episode
+    from quadsim.model.robot import default_robot
+    from quadsim.gait.variants import resolve_params
 
     real = episode.controller_commands
     params = resolve_params("sag_compensated")
@@ -404,7 +404,7 @@ def test_a_task_names_its_contact_rule_unless_it_is_the_rule_of_the_episodes_bef
     """None and the named default are the same tasks; the tick-end rule (every episode's before there
     was a choice) leaves the rule out, so those hashes stay; the other rule names itself and hashes
     apart; an unknown rule is refused."""
-    from quadsim.sim import CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING
+    from quadsim.sim.pybullet_engine import CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING
 
     scns = draw_scenarios(1, seed=0)
     vs = load_variants_file(batch.VARIANTS_FILE)[:1]

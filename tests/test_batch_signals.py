@@ -18,9 +18,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from quadsim import batch
-from quadsim.batch import EPISODES_FILE, read_results
-from quadsim.errors import InputError
+from quadsim.studies import batch
+from quadsim.studies.batch import EPISODES_FILE, read_results
+from quadsim.common.errors import InputError
 
 from .conftest import ROOT
 
@@ -212,7 +212,7 @@ def test_a_second_compare_into_the_same_folder_is_refused_with_one_line(small_fi
     assert sorted(p.name for p in out.iterdir()) == [EPISODES_FILE, "summary.csv", "summary.md"]  # no lock file
 
 
-HOLD = ("import sys, time; from quadsim.batch import folder_lock\n"
+HOLD = ("import sys, time; from quadsim.studies.batch import folder_lock\n"
         "with folder_lock(sys.argv[1]):\n    print('locked', flush=True); time.sleep(60)\n")
 
 

@@ -7,8 +7,8 @@ import shlex
 import pytest
 import yaml
 
-from quadsim.batch import EPISODES_FILE, read_results
-from quadsim.scenarios import draw_scenarios, scenario_at
+from quadsim.studies.batch import EPISODES_FILE, read_results
+from quadsim.model.scenarios import draw_scenarios, scenario_at
 
 from .conftest import ROOT
 
@@ -160,7 +160,7 @@ def test_the_per_scenario_table_says_what_each_episode_failed(comparison):
 
 
 def test_failed_on_names_each_criterion_once_with_its_figure():
-    from quadsim.batch import _failed_on
+    from quadsim.studies.batch import _failed_on
 
     s = {"min_stability_margin_mm": 12.345, "max_slip_mm_per_stance_phase": 2.0, "max_slip_mm_per_step": 1.5,
          "total_slip_mm": 9.0, "max_friction_use": 1.0, "max_tilt_deg": 1.0, "yaw_error_deg": -6.04,
@@ -189,7 +189,7 @@ def test_tune_refuses_an_unknown_starting_variant_before_searching(cli, tmp_path
 def test_a_comparison_under_the_other_contact_rule_runs_and_reruns_under_it(cli, tmp_path):
     """compare --contact-sampling reaches every episode, and the printed command carries it: the rerun
     reports that rule and the same summary, bit for bit."""
-    from quadsim.sim import CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING
+    from quadsim.sim.pybullet_engine import CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING
 
     other = next(r for r in CONTACT_SAMPLING if r != DEFAULT_CONTACT_SAMPLING)
     f, out = tmp_path / "v.yaml", tmp_path / "out"

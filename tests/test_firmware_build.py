@@ -6,7 +6,7 @@ import subprocess
 
 import pytest
 
-from quadsim.robot import REPO_ROOT
+from quadsim.common.resources import REPO_ROOT
 
 # The core library's own ceiling against bloat (the image's budget is the board's, below).
 CORE_FLASH_BUDGET_BYTES = 20 * 1024

@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 import yaml
 
-from quadsim import kinematics
-from quadsim.episode import run_episode, summarize_episode
-from quadsim.errors import InputError
-from quadsim.gait import GaitParams, load_gait_params
-from quadsim.firmware_loop import FirmwareWalkScript, check_geometry, make_controller
-from quadsim.robot import DEFAULT_ROBOT_FILE, default_robot, load_robot
-from quadsim.variants import resolve_params
+from quadsim.model import kinematics
+from quadsim.sim.episode import run_episode, summarize_episode
+from quadsim.common.errors import InputError
+from quadsim.gait.walk import GaitParams, load_gait_params
+from quadsim.firmware.binding import FirmwareWalkScript, check_geometry, make_controller
+from quadsim.model.robot import DEFAULT_ROBOT_FILE, default_robot, load_robot
+from quadsim.gait.variants import resolve_params
 
 TOL_RAD = 1e-3
 # float32 vs float64 commands (~1e-6 rad) must not change what the physics does by more than this.

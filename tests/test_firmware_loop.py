@@ -6,11 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from quadsim import kinematics, sag
-from quadsim.firmware_loop import FirmwareWalkScript
-from quadsim.gait import LF, LB, RB, RF, REACH_MARGIN_MM, GaitParams, WalkScript, load_gait_params
-from quadsim.robot import REPO_ROOT, default_robot
-from quadsim.variants import resolve_params
+from quadsim.model import kinematics, sag
+from quadsim.firmware.binding import FirmwareWalkScript
+from quadsim.gait.walk import LF, LB, RB, RF, REACH_MARGIN_MM, GaitParams, WalkScript, load_gait_params
+from quadsim.common.resources import REPO_ROOT
+from quadsim.model.robot import default_robot
+from quadsim.gait.variants import resolve_params
 
 DT_S = 0.02
 TOL_RAD = 1e-3

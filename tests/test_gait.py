@@ -8,10 +8,12 @@ import pytest
 import yaml
 from hypothesis import example, given, settings, strategies as st
 
-from quadsim import gait as g, kinematics
-from quadsim.errors import InputError
-from quadsim.gait import BODY, IDLE, GaitParams, WalkScript, home_stance, load_gait_params
-from quadsim.robot import default_robot
+from quadsim.gait import walk as g
+
+from quadsim.model import kinematics
+from quadsim.common.errors import InputError
+from quadsim.gait.walk import BODY, IDLE, GaitParams, WalkScript, home_stance, load_gait_params
+from quadsim.model.robot import default_robot
 
 DT = 0.02
 

@@ -7,10 +7,10 @@ import re
 
 import numpy as np
 
-from quadsim import firmware
-from quadsim.firmware_loop import INCLUDE_DIR, _ffi, library, params_struct
-from quadsim.gait import BOOL_KEYS, OPTIONAL_PARAMS, PARAM_BOUNDS, GaitParams
-from quadsim.variants import resolve_params
+from quadsim.firmware import codegen as firmware
+from quadsim.firmware.binding import INCLUDE_DIR, _ffi, library, params_struct
+from quadsim.gait.walk import BOOL_KEYS, OPTIONAL_PARAMS, PARAM_BOUNDS, GaitParams
+from quadsim.gait.variants import resolve_params
 
 WALKSCRIPT_H = INCLUDE_DIR / "walkscript.h"
 

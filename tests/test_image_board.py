@@ -11,11 +11,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from quadsim import protocol
-from quadsim.board import load_board
-from quadsim.firmware import servo_pulse_us
-from quadsim.image_loop import ImageBoard, default_image
-from quadsim.robot import REPO_ROOT, default_robot
+from quadsim.firmware import protocol
+from quadsim.firmware.board import load_board
+from quadsim.firmware.codegen import servo_pulse_us
+from quadsim.firmware.image import ImageBoard, default_image
+from quadsim.common.resources import REPO_ROOT
+from quadsim.model.robot import default_robot
 from stm32emu import Machine
 from stm32emu.pinmux import pin_signal
 

@@ -14,9 +14,9 @@ import time
 import numpy as np
 import pytest
 
-from quadsim.episode import run_episode, summarize_episode
-from quadsim.image_loop import default_image
-from quadsim.serial_client import Client
+from quadsim.sim.episode import run_episode, summarize_episode
+from quadsim.firmware.image import default_image
+from quadsim.link.client import Client
 
 from .conftest import ROOT
 
@@ -130,7 +130,7 @@ def test_serve_bad_image_is_one_line(tmp_path, image, problem):
 
 
 def test_a_faulting_image_is_one_message_with_its_function_and_registers(elf):
-    from quadsim.serve import PtyLink, Server
+    from quadsim.link.server import PtyLink, Server
     from stm32emu import EmulationError
 
     server = Server(PtyLink(), image=elf)
@@ -158,9 +158,9 @@ def test_image_pwm_commands_are_the_pulses_and_stay_near_the_float_commands(elf)
 
 @pytest.mark.parametrize("variant", ["thesis", "sweep_hold"])
 def test_variant_images_get_the_walk_header_regen_writes(variant):
-    from quadsim.firmware import render_walk_header
-    from quadsim.image_loop import walk_header_for
-    from quadsim.variants import resolve_params
+    from quadsim.firmware.codegen import render_walk_header
+    from quadsim.firmware.image import walk_header_for
+    from quadsim.gait.variants import resolve_params
 
     def body(text):  # past the DO-NOT-EDIT banner, which names the generator
         return text[text.index("#ifndef"):]

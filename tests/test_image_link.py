@@ -9,9 +9,9 @@ import struct
 import numpy as np
 import pytest
 
-from quadsim import protocol
-from quadsim.firmware_loop import FirmwareWalkScript
-from quadsim.image_loop import ImageBoard, ImageController, default_image
+from quadsim.firmware import protocol
+from quadsim.firmware.binding import FirmwareWalkScript
+from quadsim.firmware.image import ImageBoard, ImageController, default_image
 
 @pytest.fixture(scope="module")
 def elf():

@@ -6,8 +6,8 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from quadsim import kinematics as k
-from quadsim.robot import LEG_NAMES, default_robot
+from quadsim.model import kinematics as k
+from quadsim.model.robot import LEG_NAMES, default_robot
 
 ROBOT = default_robot()
 LEGS = [ROBOT.leg(n) for n in LEG_NAMES]

@@ -1,4 +1,4 @@
-"""Foot leveling: the law of quadsim.leveling, `quadsim level`, and `compare/report --level-feet` on real pybullet."""
+"""Foot leveling: the law of quadsim.model.leveling, `quadsim level`, and `compare/report --level-feet` on real pybullet."""
 import json
 
 import numpy as np
@@ -8,15 +8,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from quadsim import kinematics
-from quadsim.batch import EPISODES_FILE, read_results
-from quadsim.firmware import render_robot_header
-from quadsim.gait import rest_stance
-from quadsim.leveling import (foot_heights_mm, level_offsets_rad, level_scenario, measurement_noise_mm,
+from quadsim.model import kinematics
+from quadsim.studies.batch import EPISODES_FILE, read_results
+from quadsim.firmware.codegen import render_robot_header
+from quadsim.gait.walk import rest_stance
+from quadsim.model.leveling import (foot_heights_mm, level_offsets_rad, level_scenario, measurement_noise_mm,
                               non_planarity_mm, robot_text_with_offsets)
-from quadsim.robot import DEFAULT_ROBOT_FILE, LEG_NAMES, default_robot, load_robot
-from quadsim.servo import ServoBank, ServoParams
-from quadsim.variants import resolve_params
+from quadsim.model.robot import DEFAULT_ROBOT_FILE, LEG_NAMES, default_robot, load_robot
+from quadsim.model.servo import ServoBank, ServoParams
+from quadsim.gait.variants import resolve_params
 
 from .conftest import compare_runs, run_cli
 

@@ -18,10 +18,10 @@ import tty
 
 import pytest
 
-from quadsim import protocol as p
-from quadsim.firmware_loop import make_controller
-from quadsim.robot import default_robot
-from quadsim.variants import resolve_params
+from quadsim.firmware import protocol as p
+from quadsim.firmware.binding import make_controller
+from quadsim.model.robot import default_robot
+from quadsim.gait.variants import resolve_params
 
 from .conftest import ROOT
 

@@ -54,7 +54,7 @@ def _stop_serve(proc) -> None:
 
 @pytest.fixture(scope="module")
 def serve():
-    from quadsim.errors import InputError
+    from quadsim.common.errors import InputError
 
     try:
         chromium_path()
@@ -269,7 +269,7 @@ def test_the_leveling_fields_give_the_offsets_of_quadsim_level(page, panel, tmp_
     assert str(panel_out) in panel.message.content
     assert panel_out.read_bytes() == cli_out.read_bytes()
     # The offsets shown are the ones written, and "try on the robot" sets them on the running firmware.
-    from quadsim.robot import LEG_NAMES, load_robot
+    from quadsim.model.robot import LEG_NAMES, load_robot
 
     written_deg = np.degrees([load_robot(cli_out).assembly[n].offset for n in LEG_NAMES])
     says(page, panel, ", ".join(f"{v:.3f}" for v in written_deg[0]))

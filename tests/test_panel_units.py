@@ -10,14 +10,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from quadsim.episode_log import ARRAY_FIELDS, EpisodeLog
-from quadsim.errors import InputError
-from quadsim.gait import home_stance
+from quadsim.sim.log import ARRAY_FIELDS, EpisodeLog
+from quadsim.common.errors import InputError
+from quadsim.gait.walk import home_stance
 from quadsim.panel import checks
 from quadsim.panel.calibrate import leveling, turn_trim
 from quadsim.panel.replay import load_replay
-from quadsim.robot import default_robot
-from quadsim.variants import resolve_params
+from quadsim.model.robot import default_robot
+from quadsim.gait.variants import resolve_params
 
 from .conftest import ROOT, run_cli
 
@@ -126,7 +126,7 @@ def test_the_committed_episode_log_is_what_quadsim_run_makes(tmp_path):
 
 def test_the_link_to_an_in_process_robot_and_to_a_port_that_cannot_open():
     from quadsim.panel.link import RobotLink
-    from quadsim.serial_client import LinkError
+    from quadsim.link.client import LinkError
 
     link = RobotLink()
     with pytest.raises(LinkError, match="/dev/quadsim-no-such-port"):

@@ -60,7 +60,7 @@ def test_the_robot_command_refuses_them_too(cli, tmp_path):
 
 
 def test_the_committed_robot_lies_inside_every_bound():
-    from quadsim.robot import BOUNDS, default_robot
+    from quadsim.model.robot import BOUNDS, default_robot
 
     assert default_robot().name == "thesis_quadruped_2018"
     assert all(lo <= hi for lo, hi in BOUNDS.values())

@@ -3,7 +3,7 @@ import pytest
 
 from analysis.report import PLOT_FILES, build_report
 
-episode = pytest.importorskip("quadsim.episode")
+episode = pytest.importorskip("quadsim.sim.episode")
 
 
 @pytest.fixture(scope="module")

@@ -4,8 +4,8 @@ import json
 import pytest
 import yaml
 
-from quadsim.errors import InputError
-from quadsim.robot import DEFAULT_ROBOT_FILE, load_robot, parse_robot
+from quadsim.common.errors import InputError
+from quadsim.model.robot import DEFAULT_ROBOT_FILE, load_robot, parse_robot
 
 BASE = yaml.safe_load(DEFAULT_ROBOT_FILE.read_text())
 

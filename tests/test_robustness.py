@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 import yaml
 
-from quadsim.robustness import GROUPS, group_ranges, nominal_ranges
-from quadsim.scenarios import RANGES, draw_scenarios
+from quadsim.studies.robustness import GROUPS, group_ranges, nominal_ranges
+from quadsim.model.scenarios import RANGES, draw_scenarios
 
 from .conftest import ROOT
 
@@ -112,7 +112,7 @@ def test_bad_input_is_one_line_and_exit_2(study, tmp_path):
 def test_the_contact_rule_is_an_input_of_the_study(study):
     """Checked under the other contact rule, the study made under the default is stale: its episodes
     read contacts another way (nothing runs)."""
-    from quadsim.sim import CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING
+    from quadsim.sim.pybullet_engine import CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING
 
     vf, out, run = study
     other = next(r for r in CONTACT_SAMPLING if r != DEFAULT_CONTACT_SAMPLING)

@@ -1,12 +1,12 @@
-"""quadsim.sag: the planned loads where the centre lies on a support diagonal."""
+"""quadsim.model.sag: the planned loads where the centre lies on a support diagonal."""
 import math
 
 import numpy as np
 from hypothesis import given, settings, strategies as st
 
-from quadsim import kinematics, sag
-from quadsim.gait import GaitParams, home_stance
-from quadsim.robot import default_robot
+from quadsim.model import kinematics, sag
+from quadsim.gait.walk import GaitParams, home_stance
+from quadsim.model.robot import default_robot
 
 SQUARE_XZ_MM = np.array([[80.0, 70.0], [80.0, -70.0], [-80.0, 70.0], [-80.0, -70.0]])  # RF RB LF LB
 

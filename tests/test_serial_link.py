@@ -1,4 +1,4 @@
-"""The serial link end to end: quadsim.serial_client and `quadsim client` against a real `quadsim serve`
+"""The serial link end to end: quadsim.link.client and `quadsim client` against a real `quadsim serve`
 subprocess (the C firmware's own protocol handler in the loop), over a pty and over TCP.
 
 The protocol vectors (Python encoder and model vs the C dispatcher, every byte) are checked in
@@ -20,12 +20,12 @@ import tty
 import numpy as np
 import pytest
 
-from quadsim import kinematics
-from quadsim import protocol as p
-from quadsim.gait import WalkScript
-from quadsim.robot import default_robot
-from quadsim.serial_client import BadReply, Client, Nak, NoReply, ShortReply
-from quadsim.variants import resolve_params
+from quadsim.model import kinematics
+from quadsim.firmware import protocol as p
+from quadsim.gait.walk import WalkScript
+from quadsim.model.robot import default_robot
+from quadsim.link.client import BadReply, Client, Nak, NoReply, ShortReply
+from quadsim.gait.variants import resolve_params
 
 from .conftest import ROOT
 

@@ -4,9 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from quadsim.robot import default_robot
-from quadsim.servo import ServoBank, ServoParams, proportional_band_rad, servo_torque_nm
-from quadsim.sim import SUPPORTED_PHYSICS_HZ, Sim
+from quadsim.model.robot import default_robot
+from quadsim.model.servo import ServoBank, ServoParams, proportional_band_rad, servo_torque_nm
+from quadsim.sim.pybullet_engine import SUPPORTED_PHYSICS_HZ, Sim
 
 
 def _params(**kw):

@@ -9,8 +9,8 @@ import sys
 import numpy as np
 import pytest
 
-from quadsim.episode import run_episode
-from quadsim.errors import InputError
+from quadsim.sim.episode import run_episode
+from quadsim.common.errors import InputError
 
 
 @pytest.fixture(scope="module")
@@ -89,9 +89,9 @@ def test_cli_refuses_an_unknown_sampling_with_status_2():
 def test_the_command_line_offers_exactly_the_simulators_contact_rules():
     import argparse
 
-    from quadsim.commands.common import add_contact_sampling_arg
-    from quadsim.commands.run_cmd import CONTACT_WORDS
-    from quadsim.sim import CONTACT_SAMPLING
+    from quadsim.cli.common import add_contact_sampling_arg
+    from quadsim.cli.run_cmd import CONTACT_WORDS
+    from quadsim.sim.pybullet_engine import CONTACT_SAMPLING
 
     p = argparse.ArgumentParser()
     add_contact_sampling_arg(p)

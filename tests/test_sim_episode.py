@@ -2,11 +2,11 @@
 import numpy as np
 import pytest
 
-from quadsim.episode import (CONTROL_HZ, EpisodeDiverged, _diverged, make_controller, run_episode,
+from quadsim.sim.episode import (CONTROL_HZ, EpisodeDiverged, _diverged, make_controller, run_episode,
                              steps_in_tick, summarize_episode)
-from quadsim.episode_log import ARRAY_FIELDS, EpisodeLog
-from quadsim.errors import InputError
-from quadsim.robot import default_robot
+from quadsim.sim.log import ARRAY_FIELDS, EpisodeLog
+from quadsim.common.errors import InputError
+from quadsim.model.robot import default_robot
 
 HIGH_MU = 1.1
 

@@ -4,10 +4,10 @@ import math
 import numpy as np
 import pytest
 
-from quadsim import kinematics
-from quadsim.episode import CONTROL_DT_S, make_controller
-from quadsim.robot import default_robot
-from quadsim.variants import load_variants, resolve_params
+from quadsim.model import kinematics
+from quadsim.sim.episode import CONTROL_DT_S, make_controller
+from quadsim.model.robot import default_robot
+from quadsim.gait.variants import load_variants, resolve_params
 
 
 @pytest.mark.parametrize("command", [("straight", 1.0), ("straight", -1.0), ("turn", 360.0), ("turn", -90.0)], ids=str)

@@ -5,13 +5,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from quadsim import kinematics, sag
-from quadsim.episode import steps_in_tick
-from quadsim.gait import home_stance
-from quadsim.robot import default_robot
-from quadsim.servo import ServoBank
-from quadsim.sim import DEFAULT_PHYSICS_HZ, NO_FLOOR_GAP_M, FloorSpec, Sim, heightfield_heights
-from quadsim.variants import load_variants, resolve_params
+from quadsim.model import kinematics, sag
+from quadsim.sim.episode import steps_in_tick
+from quadsim.gait.walk import home_stance
+from quadsim.model.robot import default_robot
+from quadsim.model.servo import ServoBank
+from quadsim.sim.pybullet_engine import DEFAULT_PHYSICS_HZ, NO_FLOOR_GAP_M, FloorSpec, Sim, heightfield_heights
+from quadsim.gait.variants import load_variants, resolve_params
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -20,7 +20,7 @@ def _stand(q, seconds=1.0, hz=DEFAULT_PHYSICS_HZ, **kw):
     """Spawn at the rigid kinematic height with the servos holding q (4, 3); state after ``seconds``.
 
     The predicted height is forward kinematics of the joints the servos settle at under the weight
-    (quadsim.sag: holding torque / stiffness + half the deadband): an SG-90 yields a few degrees.
+    (quadsim.model.sag: holding torque / stiffness + half the deadband): an SG-90 yields a few degrees.
     """
     robot = default_robot()
     feet = kinematics.feet_from_servos(robot, q)

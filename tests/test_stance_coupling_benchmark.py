@@ -5,10 +5,10 @@ import subprocess
 import sys
 from pathlib import Path
 
-from quadsim import kinematics, sag
-from quadsim.batch import VARIANTS_FILE, load_variants_file
-from quadsim.gait import plan_command
-from quadsim.robot import default_robot
+from quadsim.model import kinematics, sag
+from quadsim.studies.batch import VARIANTS_FILE, load_variants_file
+from quadsim.gait.walk import plan_command
+from quadsim.model.robot import default_robot
 
 ROOT = Path(__file__).resolve().parent.parent
 

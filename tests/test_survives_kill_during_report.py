@@ -56,7 +56,7 @@ sys.addaudithook(hook)
 import atexit
 atexit.register(lambda: print(f"write operations: {n}", file=sys.stderr))
 sys.argv = ["quadsim"] + sys.argv[3:]
-from quadsim.cli import main
+from quadsim.cli.main import main
 sys.exit(main())
 """
 

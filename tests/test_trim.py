@@ -4,10 +4,10 @@ import json
 import pytest
 import yaml
 
-from quadsim.batch import EPISODES_FILE, read_results
-from quadsim.firmware import render_walk_header
-from quadsim.gait import load_gait_params, trimmed_turn_scale
-from quadsim.variants import resolve_params
+from quadsim.studies.batch import EPISODES_FILE, read_results
+from quadsim.firmware.codegen import render_walk_header
+from quadsim.gait.walk import load_gait_params, trimmed_turn_scale
+from quadsim.gait.variants import resolve_params
 
 from .conftest import ROOT, compare_runs, run_cli
 

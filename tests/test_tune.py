@@ -4,8 +4,8 @@ import math
 import pytest
 import yaml
 
-from quadsim.gait import GaitParams, load_gait_params
-from quadsim.tune import (SEARCH_BOUNDS, budget_notice, episode_cost, params_from_vector, search_plan,
+from quadsim.gait.walk import GaitParams, load_gait_params
+from quadsim.studies.tune import (SEARCH_BOUNDS, budget_notice, episode_cost, params_from_vector, search_plan,
                           unreachable_ticks)
 
 from .conftest import run_cli
@@ -77,7 +77,7 @@ def test_tune_check_rerenders_without_simulating(cli, tiny_tune):
 
 
 def test_a_nominal_pass_always_wins():
-    from quadsim.tune import lexicographic_score
+    from quadsim.studies.tune import lexicographic_score
 
     assert lexicographic_score([0.1, 50.0, 80.0], True) < lexicographic_score([0.6, 0.0, 0.0], False)
     assert lexicographic_score([0.0, 1.0], True) < lexicographic_score([0.0, 2.0], True) < 0.5
@@ -92,7 +92,7 @@ def test_the_search_starts_from_the_variant_and_from_the_hand_found_gait_for_the
                                                                                        variant, expected):
     import scipy.optimize
 
-    from quadsim import tune as tune_mod
+    from quadsim.studies import tune as tune_mod
 
     seen = {}
 
@@ -112,7 +112,7 @@ def test_the_search_starts_from_the_variant_and_from_the_hand_found_gait_for_the
 
 
 def test_rerun_commands_carry_the_start_and_the_physics_rate_of_the_record():
-    from quadsim.tune import rerun_commands
+    from quadsim.studies.tune import rerun_commands
 
     rec = {"gait": "turn", "amount": 360.0, "seed": 3, "start_variant": "wave_turn",
            "start_params_file": "gaits/default.yaml", "physics_hz": 480.0, "scenario_ranges": {"friction": [0.2, 0.3]}}
@@ -169,8 +169,8 @@ def test_budget_notice_says_what_a_budget_costs_only_when_it_is_not_the_budget()
 def test_a_search_box_of_other_parameters_moves_only_those_and_keeps_the_variants_others(monkeypatch, tmp_path):
     import scipy.optimize
 
-    from quadsim import tune as tune_mod
-    from quadsim.variants import resolve_params
+    from quadsim.studies import tune as tune_mod
+    from quadsim.gait.variants import resolve_params
 
     box = tune_mod.parse_search(["swing_lift_exponent=2:6", "turn_scale=0.95:1.02"])
     assert box == {"swing_lift_exponent": (2.0, 6.0), "turn_scale": (0.95, 1.02)}
@@ -239,7 +239,7 @@ def test_a_search_box_from_the_command_line_is_searched_and_recorded(cli, tmp_pa
 
 
 def test_a_searched_parameter_that_changes_nothing_is_named():
-    from quadsim.tune import inert_search_keys
+    from quadsim.studies.tune import inert_search_keys
 
     box = {"turn_scale": (0.9, 1.1), "max_turn_at_once_deg": (20.0, 45.0), "leg_lift_mm": (10.0, 20.0)}
     assert inert_search_keys(GaitParams(), box, "straight", 1.0) == ["turn_scale", "max_turn_at_once_deg"]
@@ -260,7 +260,7 @@ def test_a_leveled_tune_levels_every_robot_and_says_so(monkeypatch, tmp_path):
     """--level-feet reaches every candidate's episodes, the record, report.md and its rerun commands."""
     import scipy.optimize
 
-    from quadsim import tune as tune_mod
+    from quadsim.studies import tune as tune_mod
 
     class Result:
         pass

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 import yourdfpy
 
-from quadsim import kinematics as k
-from quadsim.robot import JOINT_NAMES, LEG_NAMES, default_robot
-from quadsim.urdfgen import URDF_FILE, render_urdf
+from quadsim.model import kinematics as k
+from quadsim.model.robot import JOINT_NAMES, LEG_NAMES, default_robot
+from quadsim.model.urdfgen import URDF_FILE, render_urdf
 
 from .conftest import ROOT
 

@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from quadsim import kinematics, sag
-from quadsim.firmware_loop import TURN_PLANNER_NAMES, FirmwareWalkScript
-from quadsim.gait import TURN_PLANNERS, WalkScript, turn_planner_name
-from quadsim.robot import default_robot
-from quadsim.variants import load_variants, resolve_params
+from quadsim.model import kinematics, sag
+from quadsim.firmware.binding import TURN_PLANNER_NAMES, FirmwareWalkScript
+from quadsim.gait.walk import TURN_PLANNERS, WalkScript, turn_planner_name
+from quadsim.model.robot import default_robot
+from quadsim.gait.variants import load_variants, resolve_params
 
 DT_S = 0.02
 # float32 (C) against float64 (Python): the feet and the joints commanded from them agree to rounding.

@@ -2,9 +2,9 @@
 import pytest
 import yaml
 
-from quadsim.errors import InputError
-from quadsim.gait import GaitParams, load_gait_params
-from quadsim.variants import VARIANTS_FILE, load_variants, resolve_params
+from quadsim.common.errors import InputError
+from quadsim.gait.walk import GaitParams, load_gait_params
+from quadsim.gait.variants import VARIANTS_FILE, load_variants, resolve_params
 
 from .conftest import ROOT
 
@@ -90,7 +90,7 @@ def test_bad_registry_entries(tmp_path, spec, field, problem):
 
 def test_every_variants_file_in_gaits_loads():
     """The study files beside the registry (compare inputs) name only known variants and keys."""
-    from quadsim.batch import load_variants_file
+    from quadsim.studies.batch import load_variants_file
 
     for f in sorted((ROOT / "gaits").glob("*.yaml")):
         if "variants" in yaml.safe_load(f.read_text()) or "include" in yaml.safe_load(f.read_text()):

@@ -3,8 +3,8 @@ legitimate features (anchors, merge keys overriding what they merge)."""
 import pytest
 import yaml
 
-from quadsim import yamlio
-from quadsim.errors import InputError
+from quadsim.common import yamlio
+from quadsim.common.errors import InputError
 
 from .conftest import ROOT
 

@@ -1,5 +1,5 @@
 # quadsim robot description: the single source of truth for geometry, limits, masses and servo data.
-# Read by urdf/quadruped.urdf.xacro (xacro.load_yaml), by quadsim.robot (Python) and by the C header
+# Read by urdf/quadruped.urdf.xacro (xacro.load_yaml), by quadsim.model.robot (Python) and by the C header
 # generator (quadsim firmware regen). Units are in the key names: _mm, _deg, _g, _nm, _rad_s, _us.
 # Frames: geometry is in the thesis frame (X right, Y up, Z forward, mm), see docs/spec.md, Frames and units.
 #

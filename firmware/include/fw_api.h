@@ -1,4 +1,4 @@
-/* A flat C API over the core for the Python binding (quadsim/firmware_loop.py): opaque state blocks
+/* A flat C API over the core for the Python binding (quadsim/firmware/binding.py): opaque state blocks
  * that the caller allocates (fw_api_*_size bytes, 8-byte aligned), plain arrays, int status codes. */
 #ifndef QUADSIM_FW_API_H
 #define QUADSIM_FW_API_H

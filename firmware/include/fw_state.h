@@ -37,7 +37,7 @@ fw_status_t fw_control_tick(fw_state_t *fw, float dt_s);
 void fw_planned_stance(const fw_state_t *fw, uint8_t stance[4]);
 /* Command planned servo angles q_plan (the IK of foot targets feet_mm): q_plan_rad = q_plan and
  * q_rad = q_plan plus sag_compensation times the sag of the planned stance's loads (sag.h), plus on
- * each coxa deadband_compensation x half the deadband in its direction of motion (quadsim/sag.py
+ * each coxa deadband_compensation x half the deadband in its direction of motion (quadsim/model/sag.py
  * CoxaDeadband). */
 void fw_command(fw_state_t *fw, const float q_plan[4][3], const float feet_mm[4][3]);
 /* Forget the plan's history (after `set joints`, which bypasses the plan): the coxa motion

@@ -1,4 +1,4 @@
-/* Leg kinematics (docs/spec.md, Forward and Inverse kinematics): the C port of quadsim/kinematics.py, float32, no NaN ever returned.
+/* Leg kinematics (docs/spec.md, Forward and Inverse kinematics): the C port of quadsim/model/kinematics.py, float32, no NaN ever returned.
  * Frame: thesis frame (X right, Y up, Z forward), millimetres, origin at the body centre. theta are the
  * thesis joint angles of the transform chain (rad); q are servo angles, q = wrap(theta - alpha) (rad). */
 #ifndef QUADSIM_KINEMATICS_H
@@ -12,7 +12,7 @@
 #define KIN_LIMIT_TOL_RAD 1e-6f
 /* r^2 of A sin + B cos = D may come out slightly negative at the edge of reach (relative, float32). */
 #define KIN_REACH_RTOL 1e-6f
-/* Targets are good to float32 resolution, relative to the largest coordinate (as quadsim/kinematics.py). */
+/* Targets are good to float32 resolution, relative to the largest coordinate (as quadsim/model/kinematics.py). */
 #define KIN_TARGET_ROUNDING_REL 1.1920929e-7f
 
 typedef enum {

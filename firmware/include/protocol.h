@@ -26,7 +26,7 @@
 #define PROTO_MAX_REPLY (1u + PROTO_ARRAY_BYTES)
 /* A frame not completed within this long after its first byte is dropped (ms). */
 #define PROTO_FRAME_TIMEOUT_MS 100u
-/* Accepted walk commands; quadsim/protocol_model.py holds the same numbers. */
+/* Accepted walk commands; quadsim/firmware/vectors.py holds the same numbers. */
 #define PROTO_WALK_MAX_DM 100.0f
 #define PROTO_TURN_MAX_RAD (4.0f * 3.14159265358979f)
 /* An assembly offset beyond the servo's half range makes no sense. */

@@ -1,4 +1,4 @@
-/* Sag compensation: the C port of quadsim/sag.py, float32, no dynamic memory.
+/* Sag compensation: the C port of quadsim/model/sag.py, float32, no dynamic memory.
  *
  * An SG-90 holds its angle with a finite stiffness, so a stance leg carrying load ends short of its
  * command. Each stance leg is commanded past its target by the sag its planned load causes: the weight
@@ -18,7 +18,7 @@ float sag_weight_n(void);
 
 /* Vertical load (N) on each foot: the least-norm split of weight_n over the feet with stance[i] != 0
  * (sum F = W, sum F x = 0, sum F z = 0), negatives and loads under 1e-4 of the total set to 0 and the
- * rest renormalised to W. Three or four non-collinear feet: exact (quadsim/sag.py). Two feet: the
+ * rest renormalised to W. Three or four non-collinear feet: exact (quadsim/model/sag.py). Two feet: the
  * least-squares split numpy's pinv gives; one foot carries everything; none, nothing. Collinear three
  * or four feet (never planned by the WalkScript) fall back to an equal split. */
 void sag_stance_loads(const float feet_mm[4][3], const uint8_t stance[4], float weight_n, float loads_n[4]);

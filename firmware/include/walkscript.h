@@ -1,4 +1,4 @@
-/* The thesis' WalkScript (docs/spec.md, Gaits): the C port of quadsim/gait.py, float32, fixed capacity.
+/* The thesis' WalkScript (docs/spec.md, Gaits): the C port of quadsim/gait/walk.py, float32, fixed capacity.
  * Frame: thesis body frame (X right, Y up, Z forward), mm; a positive turn is a left turn.
  * Legs RF=0, RB=1, LF=2, LB=3; WS_BODY marks an action of the whole body. */
 #ifndef QUADSIM_WALKSCRIPT_H

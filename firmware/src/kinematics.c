@@ -1,4 +1,4 @@
-/* Leg FK/IK, float32: mirrors quadsim/kinematics.py operation by operation (see kinematics.h). */
+/* Leg FK/IK, float32: mirrors quadsim/model/kinematics.py operation by operation (see kinematics.h). */
 #include "kinematics.h"
 
 #include <math.h>

@@ -1,4 +1,4 @@
-/* Sag compensation (see sag.h), mirroring quadsim/sag.py. */
+/* Sag compensation (see sag.h), mirroring quadsim/model/sag.py. */
 #include "sag.h"
 
 #include <math.h>

@@ -1,4 +1,4 @@
-/* Servo angle -> pulse -> timer ticks, float32; the Python reference is quadsim.firmware.servo_pulse_us. */
+/* Servo angle -> pulse -> timer ticks, float32; the Python reference is quadsim.firmware.codegen.servo_pulse_us. */
 #include "servo.h"
 
 #include <math.h>

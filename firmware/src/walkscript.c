@@ -1,4 +1,4 @@
-/* WalkScript: the C port of quadsim/gait.py (complete there), operation by operation, in float32.
+/* WalkScript: the C port of quadsim/gait/walk.py (complete there), operation by operation, in float32.
  * Deviations, each for float32 or fixed memory: a body move stores the mean of its feet targets (all
  * its translation uses); step counts use a 1e-5 rather than 1e-9 slack below an integer; a reposition
  * is skipped when the foot is within 1e-3 mm (not 1e-6) of its stance; a walk or turn waits as a

@@ -1,4 +1,4 @@
-/* protocol.c against the committed frame vectors (quadsim/protocol_model.py) and its own rules. */
+/* protocol.c against the committed frame vectors (quadsim/firmware/vectors.py) and its own rules. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>

@@ -1,4 +1,4 @@
-/* sag.c against quadsim/sag.py (tests/vectors/sag_vectors.h), and sag compensation in the control tick. */
+/* sag.c against quadsim/model/sag.py (tests/vectors/sag_vectors.h), and sag compensation in the control tick. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -88,7 +88,7 @@ static void test_sag_loads_balance_the_weight(void **state)
 
 /* Three feet of a square, at any rotation, with the centre on the diagonal of two of them: the third
  * carries nothing and is not commanded past its target, whatever float32 rounding leaves of its load
- * (quadsim/sag.py gives the same, so the C and Python commands agree; tests/test_sag.py). */
+ * (quadsim/model/sag.py gives the same, so the C and Python commands agree; tests/test_sag.py). */
 static void test_sag_centre_on_a_diagonal_loads_nothing(void **state)
 {
     (void)state;

@@ -1,4 +1,4 @@
-/* servo.c against the Python reference mapping (quadsim.firmware.servo_pulse_us) and its clamps. */
+/* servo.c against the Python reference mapping (quadsim.firmware.codegen.servo_pulse_us) and its clamps. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>

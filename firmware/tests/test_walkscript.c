@@ -1,6 +1,6 @@
 /* walkscript.c: pending commands expanded a cycle at a time in fixed memory, error codes that change
  * nothing, and gait invariants. The tick by
- * tick agreement with quadsim/gait.py is tested from Python (tests/test_firmware_loop.py). */
+ * tick agreement with quadsim/gait/walk.py is tested from Python (tests/test_firmware_loop.py). */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>

@@ -15,12 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..robot import DEFAULT_ROBOT_FILE, LEG_NAMES, load_robot
-from ..serial_client import LinkError, Nak
-from . import checks
-from .calibrate import leveling, turn_trim
-from .link import RobotLink
-from .replay import LEG_LABELS, load_replay
+from quadsim.model.robot import DEFAULT_ROBOT_FILE, LEG_NAMES, load_robot
+from quadsim.link.client import LinkError, Nak
+from quadsim.panel import checks
+from quadsim.panel.calibrate import leveling, turn_trim
+from quadsim.panel.link import RobotLink
+from quadsim.panel.replay import LEG_LABELS, load_replay
 
 POLL_S = 0.25  # the link is asked for the joints this often: the pose follows a walk, a lost link shows
 SLIDER_SETTLE_S = 0.3  # a slider still this long has been let go: its pose is sent (viser reports no release)
@@ -40,7 +40,7 @@ def _urdf(robot_file):
     """yourdfpy's model of the robot file's URDF (the committed one for the default robot)."""
     import yourdfpy
 
-    from ..episode import urdf_text_for
+    from quadsim.sim.episode import urdf_text_for
 
     text = urdf_text_for(robot_file)
     if text is None:
@@ -127,9 +127,9 @@ class Panel:
 
     # ---- scene -----------------------------------------------------------------------------------------
     def _build_scene(self) -> None:
-        from ..episode import home_stance
-        from ..gait import rest_stance
-        from ..variants import resolve_params
+        from quadsim.sim.episode import home_stance
+        from quadsim.gait.walk import rest_stance
+        from quadsim.gait.variants import resolve_params
 
         s = self.server.scene
         s.set_up_direction("+z")
@@ -392,7 +392,7 @@ class Panel:
 
     # ---- calibration ---------------------------------------------------------------------------------
     def compute_level(self):
-        from ..errors import InputError
+        from quadsim.common.errors import InputError
 
         try:
             self._level = leveling([h.value for h in self.heights], self.robot_file, self.variant, self.params_file)
@@ -423,7 +423,7 @@ class Panel:
             self._say("Sent set offsets: the robot runs the leveled offsets now (until it restarts).")
 
     def save_level(self) -> None:
-        from ..fileio import write_atomic
+        from quadsim.common.fileio import write_atomic
 
         lv = self.compute_level()
         if lv is None:
@@ -437,7 +437,7 @@ class Panel:
         self._say(f"Wrote `{out}`; next: `quadsim firmware regen --robot {out}`.")
 
     def compute_trim(self):
-        from ..errors import InputError
+        from quadsim.common.errors import InputError
 
         try:
             text, scale = turn_trim(float(self.trim_commanded.value), float(self.trim_measured.value),
@@ -451,7 +451,7 @@ class Panel:
         return text
 
     def save_trim(self) -> None:
-        from ..fileio import write_atomic
+        from quadsim.common.fileio import write_atomic
 
         text = self.compute_trim()
         if text is None:
@@ -466,7 +466,7 @@ class Panel:
 
     # ---- replay ----------------------------------------------------------------------------------------
     def open_replay(self, path) -> bool:
-        from ..errors import InputError
+        from quadsim.common.errors import InputError
 
         try:
             rep = load_replay(path)

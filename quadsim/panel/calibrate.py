@@ -3,7 +3,7 @@
 :func:`leveling` turns four measured foot heights (mm, +up, RF RB LF LB) into the corrected assembly
 offsets and the robot file text ``quadsim level --heights ... --out FILE`` writes; :func:`turn_trim` gives
 the gait file text and ``turn_scale`` of ``quadsim trim-turn``. Angles in degrees where the names say so.
-Bad input is an :class:`quadsim.errors.InputError`, as on the command line; nothing here writes a file.
+Bad input is an :class:`quadsim.common.errors.InputError`, as on the command line; nothing here writes a file.
 """
 from __future__ import annotations
 
@@ -12,10 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..gait import rest_stance
-from ..leveling import check_heights, format_deg, level_offsets_rad, robot_text_with_offsets
-from ..robot import DEFAULT_ROBOT_FILE, LEG_NAMES, load_robot
-from ..variants import resolve_params, variant_label
+from quadsim.gait.walk import rest_stance
+from quadsim.model.leveling import check_heights, format_deg, level_offsets_rad, robot_text_with_offsets
+from quadsim.model.robot import DEFAULT_ROBOT_FILE, LEG_NAMES, load_robot
+from quadsim.gait.variants import resolve_params, variant_label
 
 
 @dataclass(frozen=True)
@@ -54,7 +54,7 @@ def leveling(heights_mm, robot_file=None, variant: str = "thesis", params_file=N
 def turn_trim(commanded_deg: float, measured_deg: float, variant: str = "thesis", params_file=None) -> tuple[str, float]:
     """``quadsim trim-turn --variant V --params P --commanded-deg C --measured-deg M`` without the write:
     (the gait file text, its new turn_scale)."""
-    from ..commands.trim_cmd import render
+    from quadsim.gait.trim import trimmed_gait_file
 
-    return render(resolve_params(variant, params_file), variant_label(variant, params_file), commanded_deg,
+    return trimmed_gait_file(resolve_params(variant, params_file), variant_label(variant, params_file), commanded_deg,
                   measured_deg)

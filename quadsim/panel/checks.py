@@ -1,7 +1,7 @@
 """What the panel refuses before it sends, and why the robot refused what it sent, in words. Pure: no I/O.
 
 The robot answers a refused request with one byte (NAK) and no reason; :func:`explain_refusal` finds the
-reason the firmware's rules give (the same rules as ``quadsim.protocol_model``) from the robot file the
+reason the firmware's rules give (the same rules as ``quadsim.firmware.vectors``) from the robot file the
 panel was started with. Angles in the GUI are degrees; everything here takes and returns servo angles in
 degrees (4, 3) or foot positions in mm (4, 3), body frame (X right, Y up, Z forward), leg order RF RB LF LB.
 """
@@ -11,9 +11,9 @@ import math
 
 import numpy as np
 
-from .. import kinematics
-from ..protocol_model import OFFSET_MAX_RAD, TURN_MAX_RAD, WALK_MAX_DM
-from ..robot import LEG_NAMES, Robot
+from quadsim.model import kinematics
+from quadsim.firmware.vectors import OFFSET_MAX_RAD, TURN_MAX_RAD, WALK_MAX_DM
+from quadsim.model.robot import LEG_NAMES, Robot
 
 JOINT_NAMES = ("coxa", "femur", "tibia")
 KIND_WORDS = {"joints": "set joints", "offsets": "set offsets", "positions": "set positions"}

@@ -1,7 +1,7 @@
-"""The panel's link to the robot: one :class:`quadsim.serial_client.Client`, shared by the GUI's threads.
+"""The panel's link to the robot: one :class:`quadsim.link.client.Client`, shared by the GUI's threads.
 
 A URL opens any pyserial port (the robot on USB, ``quadsim serve --pty`` or ``--tcp``); no URL starts
-:class:`SimulatedRobot` in this process: :class:`quadsim.serve.Server` (the C firmware in the loop) on a
+:class:`SimulatedRobot` in this process: :class:`quadsim.link.server.Server` (the C firmware in the loop) on a
 TCP port of 127.0.0.1, served from a thread. Angles are servo angles (rad), positions foot x, y, z (mm,
 body frame: X right, Y up, Z forward), arrays (4, 3) in leg order RF RB LF LB.
 """
@@ -11,7 +11,7 @@ import threading
 
 import numpy as np
 
-from ..serial_client import Client, LinkError
+from quadsim.link.client import Client, LinkError
 
 REPLY_TIMEOUT_S = 2.0  # a robot answers in ms, a simulated one on a busy machine in tenths: 2 s of silence is a lost link
 
@@ -20,7 +20,7 @@ class SimulatedRobot:
     """``quadsim serve --tcp 0`` in a thread of this process; :attr:`url` is its socket:// URL."""
 
     def __init__(self, robot_file=None, variant: str = "thesis", params_file=None):
-        from ..serve import Server, TcpLink  # pybullet loads only when a simulated robot is asked for
+        from quadsim.link.server import Server, TcpLink  # pybullet loads only when a simulated robot is asked for
 
         link = TcpLink(0)
         try:
@@ -43,7 +43,7 @@ class SimulatedRobot:
 class RobotLink:
     """The panel's connection: :meth:`connect`, then one request at a time from any thread.
 
-    Every failure of a request is a :class:`quadsim.serial_client.LinkError` (a refusal is its subclass
+    Every failure of a request is a :class:`quadsim.link.client.LinkError` (a refusal is its subclass
     ``Nak``); after a failure other than a refusal the link counts as lost (:attr:`lost`) until the next
     :meth:`connect`.
     """
@@ -104,7 +104,7 @@ class RobotLink:
 
     def call(self, method: str, *args):
         """``Client.<method>(*args)`` under the lock; a lost link raises LinkError without touching the port."""
-        from ..serial_client import Nak
+        from quadsim.link.client import Nak
 
         with self._lock:
             if self._client is None:

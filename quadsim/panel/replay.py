@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
-from ..robot import LEG_NAMES
+from quadsim.common.errors import InputError
+from quadsim.model.robot import LEG_NAMES
 
 LEG_LABELS = tuple(n.upper() for n in LEG_NAMES)
 DEFAULT_MARGIN_BAR_MM = 5.0  # the report's own bar when it names none
@@ -129,7 +129,7 @@ def load_replay(path) -> Replay:
     if p.suffix == ".npz":
         from analysis.report import build_report
 
-        from ..episode_log import EpisodeLog
+        from quadsim.sim.log import EpisodeLog
 
         try:
             log = EpisodeLog.load(p)

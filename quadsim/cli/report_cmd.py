@@ -1,0 +1,103 @@
+"""``quadsim report``: run one episode (or load a saved log) and write report.json, report.md and plots."""
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+from quadsim.common.errors import InputError
+from quadsim.cli.common import (add_contact_sampling_arg, add_episode_source_args, check_output_dir, check_source_stance,
+                     episode_source, seed_arg)
+
+
+def register(sub) -> None:
+    p = sub.add_parser("report", help="simulate a gait and write its balance/slip report (json, md, plots)")
+    p.add_argument("gait", choices=("turn", "straight"), help="gait to run")
+    p.add_argument("--variant", default="thesis", help="gait variant name (default: thesis)")
+    p.add_argument("--params", metavar="FILE", default=None, help="gait parameter YAML (default: gaits/default.yaml)")
+    add_episode_source_args(p)
+    p.add_argument("--amount", type=float, default=None,
+                   help="turn angle (deg) or straight distance (dm); default: the episode's default")
+    p.add_argument("--friction", type=float, default=None, metavar="MU", help="floor friction coefficient")
+    p.add_argument("--robot", metavar="FILE", default=None, help="robot description YAML (default: urdf/robot.yaml)")
+    p.add_argument("--seed", type=seed_arg, default=0)
+    p.add_argument("--physics-hz", type=float, default=None, dest="physics_hz")
+    add_contact_sampling_arg(p)
+    p.add_argument("--controller", choices=("python", "firmware"), default="python")
+    p.add_argument("--out", metavar="DIR", required=True, help="output folder")
+    p.add_argument("--thresholds", metavar="FILE", default=None, help="YAML of pass thresholds (name: value)")
+    p.add_argument("--threshold", metavar="NAME=VALUE", action="append", default=[],
+                   help="override one pass threshold (repeatable; applied after --thresholds)")
+    p.add_argument("--from-log", metavar="FILE", default=None, dest="from_log",
+                   help="analyse a saved episode log (.npz) instead of simulating")
+    p.add_argument("--save-log", action="store_true", dest="save_log", help="also write episode.npz to --out")
+    p.add_argument("--strict", action="store_true", help="exit 1 when the verdict is fail")
+    p.add_argument("--check", action="store_true",
+                   help="write nothing; exit 1 if the files in --out differ from a fresh run (committed reports)")
+    p.set_defaults(func=run)
+
+
+def _thresholds(args):
+    from analysis.thresholds import Thresholds, load_thresholds, parse_assignments, with_overrides
+
+    th = load_thresholds(args.thresholds) if args.thresholds else Thresholds()
+    return with_overrides(th, parse_assignments(args.threshold), "--threshold", from_text=True)
+
+
+def _episode(args):
+    from quadsim.sim.log import EpisodeLog
+
+    if args.from_log:
+        for name in ("variants", "scenario", "scenario_ranges", "level_feet"):
+            if getattr(args, name) is not None:
+                raise InputError(f"--{name.replace('_', '-')}", name, "cannot be combined with --from-log "
+                                 "(the saved log is the episode)")
+        if not Path(args.from_log).is_file():  # a FIFO or a device would block or read for ever
+            raise InputError(args.from_log, "--from-log", "cannot read: not a regular file")
+        try:
+            return EpisodeLog.load(args.from_log)
+        except (OSError, ValueError, KeyError) as exc:
+            raise InputError(args.from_log, "(file)", f"cannot read episode log: {exc}") from None
+    if args.amount is not None:
+        from quadsim.gait.walk import check_amount
+
+        check_amount(args.gait, args.amount)
+    if args.friction is not None and not (math.isfinite(args.friction) and args.friction > 0):
+        raise InputError("--friction", "friction", f"must be a finite number > 0, got {args.friction}")
+    source = episode_source(args)
+    check_source_stance(args, source)
+    from quadsim.sim.episode import run_episode  # imports pybullet; only when simulating
+
+    return run_episode(robot_file=args.robot, gait=args.gait, amount=args.amount, friction=args.friction,
+                       seed=args.seed, physics_hz=args.physics_hz, controller=args.controller,
+                       contact_sampling=args.contact_sampling, **source)
+
+
+def run(args) -> int:
+    from analysis.report import build_report, check_report_folder, stale_report_files, write_report
+
+    th = _thresholds(args)  # a bad thresholds file fails before a long simulation
+    if not args.check:
+        check_output_dir(args.out, "--out")  # and so does a folder the report could not be written to
+        check_report_folder(args.out)  # or one holding other files, which replacing it would delete
+    log = _episode(args)
+    report = build_report(log, th)
+    out = Path(args.out)
+    if args.check:
+        stale = stale_report_files(report, log, out)
+        for p in stale:
+            print(f"{p}: stale; regenerate with `quadsim report {args.gait} --out {args.out}`", file=sys.stderr)
+        if not stale:
+            print(f"{out}: up to date")
+        return 1 if stale else 0
+    # A log read from the folder is this report's episode: it stays (the new folder replaces the old whole).
+    from_here = args.from_log is not None and Path(args.from_log).resolve() == (out / "episode.npz").resolve()
+    paths = write_report(report, log, out, save_log=args.save_log or from_here)  # all at once: old or new
+    s = report["summary"]
+    print(f"{report['gait']} ({report['variant']}): {s['verdict'].upper()}")
+    for f in s["failures"]:
+        print(f"  - {f}")
+    print(f"min stability margin {s['min_stability_margin_mm']} mm, total slip {s['total_slip_mm']} mm, "
+          f"commanded {s['commanded']} {s['goal_unit']}, achieved {s['achieved']} {s['goal_unit']}")
+    print(f"wrote {', '.join(str(p) for p in paths)}")
+    return 1 if args.strict and s["verdict"] != "pass" else 0

@@ -1,0 +1,96 @@
+"""``quadsim run``: simulate one walk or turn and print a one-screen summary."""
+from __future__ import annotations
+
+import sys
+
+from quadsim.cli.common import (add_contact_sampling_arg, add_episode_source_args, add_robot_arg, check_output_file,
+                     check_source_stance, episode_source, seed_arg)
+
+
+# What the one-screen summary says of the episode's contact rule (quadsim.sim.pybullet_engine.CONTACT_SAMPLING).
+CONTACT_WORDS = {"interval": ", contacts over each control interval", "instant": ", contacts at each tick's end"}
+
+
+def register(sub) -> None:
+    p = sub.add_parser("run", help="simulate one walk or turn in pybullet and print what it achieved")
+    add_robot_arg(p)
+    p.add_argument("--gait", choices=("turn", "straight"), default="turn", help="turn in place or walk straight")
+    p.add_argument("--amount", type=float, default=None,
+                   help="degrees for turn (positive = left, default 90), decimetres for straight (default 1)")
+    p.add_argument("--variant", default="thesis", help="gait variant name (gaits/variants.yaml)")
+    p.add_argument("--params", metavar="FILE", default=None, help="gait parameter file (default gaits/default.yaml)")
+    add_episode_source_args(p)
+    p.add_argument("--friction", type=float, default=None, metavar="MU",
+                   help="floor lateral friction (default: the robot file's floor.friction)")
+    p.add_argument("--physics-hz", type=float, default=None, metavar="HZ", help="physics rate (default: see quadsim.sim.pybullet_engine)")
+    add_contact_sampling_arg(p)
+    p.add_argument("--seed", type=seed_arg, default=0)
+    p.add_argument("--controller", choices=("python", "firmware", "image", "image_pwm"), default="python",
+                   help="python: the WalkScript port; firmware: the C firmware (host build); image: the ARM "
+                        "image on the emulated STM32L476, built with the gait parameters; image_pwm: the same, "
+                        "the servos commanded from its 1 us PWM pulses instead of its float angles")
+    p.add_argument("--gui", action="store_true", help="open the pybullet GUI")
+    p.add_argument("--record", metavar="OUT.gif", default=None, help="write a GIF (TinyRenderer, headless)")
+    p.add_argument("--log", metavar="FILE.npz", default=None, help="write the episode log")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    # Imported here: pybullet loads only when a simulation runs, not for every quadsim command.
+    from quadsim.sim.episode import EpisodeDiverged, run_episode, summarize_episode
+    from quadsim.gait.walk import check_amount
+
+    try:
+        from stm32emu import EmulationError
+    except ImportError:  # without the `image` extra no image runs, so none can fault
+        EmulationError = ()
+
+    if args.amount is not None:
+        check_amount(args.gait, args.amount)
+    check_output_file(args.log, "--log")
+    check_output_file(args.record, "--record")
+    source = episode_source(args)
+    check_source_stance(args, source)
+    try:
+        log = run_episode(robot_file=args.robot, gait=args.gait, amount=args.amount, friction=args.friction,
+                          seed=args.seed, physics_hz=args.physics_hz, controller=args.controller, gui=args.gui,
+                          record=args.record, contact_sampling=args.contact_sampling, **source)
+    except EpisodeDiverged as exc:
+        print(f"quadsim: episode diverged: {exc}")
+        if args.log and exc.log is not None:
+            exc.log.save(args.log)
+        return 1
+    except EmulationError as exc:  # an image that faults on the emulated board: its one-line message
+        print(f"quadsim: run: {exc}", file=sys.stderr)
+        return 1
+    if args.log:
+        log.save(args.log)
+    s = summarize_episode(log)
+    m = log.meta
+    print(f"{s['gait']} {m['amount']:g} {'deg' if s['gait'] == 'turn' else 'dm'}, variant {m['variant']}, "
+          f"controller {m['controller']}, friction {s['friction']:g}, physics {s['physics_hz']:g} Hz"
+          f"{CONTACT_WORDS.get(m.get('contact_sampling'), '')}, "
+          f"mass {s['total_mass_kg'] * 1000:.1f} g")
+    if m.get("scenario") and "index" in m["scenario"]:
+        from quadsim.model.scenarios import describe
+
+        print(f"scenario {m['scenario']['index']}: {describe(m['scenario'])}")
+    if s["gait"] == "turn":
+        print(f"yaw: commanded {s['commanded']:.1f} deg, achieved {s['achieved']:.1f} deg "
+              f"(error {s['heading_drift_deg']:+.1f} deg)")
+        print(f"body centre drift: {s['lateral_drift_mm']:.1f} mm "
+              f"(forward {s['forward_mm']:+.1f}, left {s['lateral_mm']:+.1f})")
+    else:
+        print(f"distance: commanded {s['commanded']:.1f} mm, achieved {s['achieved']:.1f} mm forward")
+        print(f"lateral drift: {s['lateral_drift_mm']:+.1f} mm (left positive), "
+              f"heading drift {s['heading_drift_deg']:+.1f} deg")
+    print(f"falls: {'YES' if s['fell'] else 'no'} (max tilt {s['max_tilt_deg']:.1f} deg), "
+          f"body contact: {s['body_contact_ticks']} ticks")
+    print(f"duration: {s['duration_s']:.2f} s simulated ({s['ticks']} control ticks, incl. settling)")
+    if m.get("unreachable_ticks"):
+        print(f"warning: {m['unreachable_ticks']} ticks with an unreachable foot target (last command held)")
+    if args.record:
+        print(f"wrote {args.record}")
+    if args.log:
+        print(f"wrote {args.log}")
+    return 0

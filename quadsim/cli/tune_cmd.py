@@ -1,0 +1,90 @@
+"""``quadsim tune turn --out DIR``: search gait parameters until the turn passes."""
+from __future__ import annotations
+
+from quadsim.common.errors import InputError
+from quadsim.cli.common import (MAX_SCENARIO_INDEX, add_contact_sampling_arg, check_output_dir, check_physics_hz,
+                     check_reachable_stance, seed_arg)
+
+
+def register(sub) -> None:
+    p = sub.add_parser("tune", help="search the gait parameters with scipy.optimize (differential evolution)")
+    p.add_argument("gait", choices=("turn", "straight"))
+    p.add_argument("--out", metavar="DIR", required=True, help="writes DIR/tuned.yaml and DIR/report.md")
+    p.add_argument("--budget", type=int, default=60,
+                   help="candidate parameter sets to simulate, in whole generations of differential evolution and "
+                        "at least 2 per searched parameter (default 60)")
+    p.add_argument("--scenarios", type=int, default=3, help="scenarios per candidate; 0 is nominal (default 3)")
+    p.add_argument("--amount", type=float, default=None, help="deg for turn (default 360), dm for straight (default 1)")
+    p.add_argument("--seed", type=seed_arg, default=0)
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--params", metavar="FILE", default=None, help="base gait file (default gaits/default.yaml)")
+    p.add_argument("--variant", default="thesis",
+                   help="start from this registered variant (gaits/variants.yaml) over the base, e.g. wave_turn; "
+                        "the parameters searched replace its values, the others (turn_wave, ...) stay")
+    p.add_argument("--search", metavar="KEY=LO:HI", action="append", default=None,
+                   help="search this gait parameter between LO and HI (YAML units); repeat for more. Replaces the "
+                        "default box (body_shift_mm, max_turn_at_once_deg, belly_y_mm, leg_lift_mm, leg_x_pos_mm, "
+                        "speed_steps_per_s, sag_compensation); the others keep the --variant's values")
+    p.add_argument("--physics-hz", type=float, default=None)
+    add_contact_sampling_arg(p)
+    p.add_argument("--scenario-ranges", metavar="FILE", default=None,
+                   help="YAML of factor: [low, high] for the scenario draw (default: the default ranges, quadsim.model.scenarios.RANGES)")
+    p.add_argument("--level-feet", metavar="MM", type=float, default=None, dest="level_feet",
+                   help="level each robot's feet first, each foot's height read to +-MM, as compare's --level-feet")
+    p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--check", action="store_true",
+                   help="run nothing; exit 1 if DIR/report.md or tuned.yaml differ from a rendering of DIR/tuned.yaml")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    import sys
+
+    from quadsim.studies.tune import SEARCH_BOUNDS, budget_notice, inert_search_keys, parse_search, stale_tuned_files, tune
+
+    if args.check:
+        stale = stale_tuned_files(args.out)
+        for p in stale:
+            print(f"{p}: stale; regenerate with `quadsim tune {args.gait} --out {args.out}`", file=sys.stderr)
+        if not stale:
+            print(f"{args.out}: up to date")
+        return 1 if stale else 0
+
+    for name in ("budget", "scenarios", "workers"):
+        if getattr(args, name) < 1:
+            raise InputError(f"--{name}", name, f"must be >= 1, got {getattr(args, name)}")
+    if args.scenarios > MAX_SCENARIO_INDEX:
+        raise InputError("--scenarios", "scenarios", f"must be <= {MAX_SCENARIO_INDEX}, got {args.scenarios}")
+    check_physics_hz(args.physics_hz)
+    from quadsim.model.scenarios import load_ranges
+    from quadsim.gait.variants import VARIANTS_FILE, resolve_params
+
+    load_ranges(args.scenario_ranges)  # refuse a bad file before the search starts
+    if args.level_feet is not None:
+        from quadsim.model.leveling import check_level_resolution
+
+        check_level_resolution(args.level_feet, "--level-feet")
+    check_output_dir(args.out, "--out")
+    start = resolve_params(args.variant, args.params)  # and a bad starting gait
+    check_reachable_stance(start, None, str(args.params or VARIANTS_FILE),
+                           "" if args.params else f"variants.{args.variant}.params.")
+    search = parse_search(args.search) if args.search is not None else dict(SEARCH_BOUNDS)
+    amount = args.amount if args.amount is not None else (360.0 if args.gait == "turn" else 1.0)
+    if args.search is not None:
+        for k in inert_search_keys(start, search, args.gait, amount):
+            lo, hi = search[k]
+            print(f"tune: --search {k}: {lo:g} and {hi:g} command the same {args.gait} for this gait "
+                  "(a parameter of another kind of gait?); searched anyway", file=sys.stderr)
+    notice = budget_notice(args.budget, len(search))
+    if notice:
+        print(f"tune: {notice}", file=sys.stderr)
+    rec = tune(args.out, gait=args.gait, amount=amount, budget=args.budget, scenarios=args.scenarios, seed=args.seed,
+               workers=args.workers, physics_hz=args.physics_hz, params_file=args.params, variant=args.variant,
+               progress=not args.no_progress, ranges_file=args.scenario_ranges, search=search,
+               contact_sampling=args.contact_sampling, level_feet_mm=args.level_feet)
+    b, a = rec["before"], rec["after"]
+    print(f"{b['label']}: passes {b['passed']}/{rec['scenarios']} scenarios, score {b['score']:.3f}")
+    print(f"tuned:  passes {a['passed']}/{rec['scenarios']} scenarios, score {a['score']:.3f}")
+    print("tuned parameters: " + ", ".join(f"{k}={v}" for k, v in rec["params"].items()))
+    print(f"wrote {args.out}/tuned.yaml and {args.out}/report.md")
+    return 0

@@ -1,0 +1,1 @@
+../../../../results/tuned-turn/tuned.yaml

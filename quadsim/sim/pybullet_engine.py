@@ -1,0 +1,451 @@
+"""The simulation adapter: the ONE module that calls pybullet. Everything else gets named quantities.
+
+World frame: URDF/REP-103 (x forward at the start, y left, z up), metres, kilograms, seconds, newtons.
+Joint angles are URDF joint positions (the servo angles q of docs/spec.md, Frames and units), shape (4, 3) in leg order
+RF RB LF LB, joint order coxa, femur, tibia.
+
+Each :class:`Sim` owns a private pybullet client (DIRECT unless ``gui``), so several can coexist in one
+process. Construction is deterministic: a fresh client, ``resetSimulation``, fixed solver settings.
+"""
+from __future__ import annotations
+
+import os
+import re
+import tempfile
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def _import_pybullet_quietly():
+    """pybullet prints its build time on stderr at import; keep one-line CLI errors one line."""
+    try:
+        saved = os.dup(2)
+    except OSError:
+        import pybullet
+        return pybullet
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 2)
+        import pybullet
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(devnull)
+    return pybullet
+
+
+pb = _import_pybullet_quietly()
+
+from quadsim.model.robot import JOINT_NAMES, LEG_NAMES, Robot
+from quadsim.model.servo import ServoParams, proportional_band_rad
+from quadsim.model.urdfgen import URDF_FILE
+
+# Default physics rate, Hz: chosen as the lowest rate whose turn figures were within 5 % of the finest
+# rate's (benchmarks/timestep_study.py); since RESULTS_VERSION 3 the study's slip is not (docs/physics.md).
+DEFAULT_PHYSICS_HZ = 1000.0
+SUPPORTED_PHYSICS_HZ = (1000.0, 2000.0, 4000.0)  # the explicit servo law needs <= 1 ms steps
+SOLVER_ITERATIONS = 100
+# What slip and belly contact see of a control tick (Sim ``contact_sampling``): its last physics step,
+# or every physics step of its interval (what touched at any of them); support always sees the last.
+# The interval is the default: the slip it reads does not depend on the physics step (timestep study).
+CONTACT_SAMPLING = ("instant", "interval")
+DEFAULT_CONTACT_SAMPLING = "interval"
+# Heightfield floor: grid cell size and extent (m); the bumps are smooth random hills.
+HEIGHTFIELD_CELL_M = 0.01
+HEIGHTFIELD_SIZE_M = 2.0
+
+
+@dataclass(frozen=True)
+class FloorSpec:
+    """The floor: Coulomb friction (lateral, spinning, rolling) and optional bumps (heightfield)."""
+
+    friction: float
+    spinning_friction: float
+    rolling_friction: float
+    bump_height_mm: float = 0.0
+    bump_seed: int = 0
+
+
+# A foot's floor gap (m) when pybullet reports no point for it: it reports them only up to ~0.1 mm away.
+NO_FLOOR_GAP_M = 1e-3
+
+
+def _touches(cp) -> bool:
+    """A pybullet contact point is contact when it penetrates the floor or carries force; the near
+    points the manifold keeps up to ~0.1 mm above it (positive contactDistance, no force) are not."""
+    return cp[8] <= 0.0 or cp[9] > 0.0
+
+
+@dataclass(frozen=True)
+class FootContacts:
+    """Per-foot contact state at one instant, leg order RF RB LF LB."""
+
+    contact: np.ndarray        # (4,) bool
+    point_m: np.ndarray        # (4, 3) normal-force weighted mean contact point on the floor; foot xy, z=0 if none
+    normal_force_n: np.ndarray  # (4,) sum of normal forces
+    friction_n: np.ndarray     # (4, 3) sum of both lateral friction force vectors (force on the foot)
+    floor_gap_m: np.ndarray    # (4,) least contactDistance of its reported points (< 0: in it); NO_FLOOR_GAP_M: none
+    touched: np.ndarray        # (4,) bool: ``contact``, or ("interval" sampling) touched at any physics step of the tick
+    touch_point_m: np.ndarray  # (4, 3) ``point_m``, or the point of its last touching step if only ``touched``
+
+
+def heightfield_heights(bump_height_mm: float, seed: int, n: int) -> np.ndarray:
+    """(n, n) floor heights (m) in [0, bump_height]: smoothed uniform noise from a seeded Generator."""
+    rng = np.random.default_rng(int(seed))
+    raw = rng.random((n, n))
+    # Smooth with a separable box filter (about 5 cm hills), then rescale to [0, h].
+    k = 5
+    ker = np.ones(k) / k
+    for axis in (0, 1):
+        raw = np.apply_along_axis(lambda v: np.convolve(np.pad(v, k, mode="wrap"), ker, mode="same")[k:-k], axis, raw)
+        raw = np.apply_along_axis(lambda v: np.convolve(np.pad(v, k, mode="wrap"), ker, mode="same")[k:-k], axis, raw)
+    lo, hi = raw.min(), raw.max()
+    h = (raw - lo) / (hi - lo if hi > lo else 1.0) * bump_height_mm / 1000.0
+    return h
+
+
+class Sim:
+    """One robot on one floor in a private pybullet client.
+
+    Parameters: ``robot`` (the robot file), ``urdf_text`` (the URDF of that robot file; None: the
+    generated ``urdf/quadruped.urdf``), ``physics_hz``, ``floor``, ``gui``, ``fixed_base`` (legs in
+    the air, for servo tests), ``mass_scale`` (every link's mass and inertia), ``com_offset_mm``
+    (base_link CoM shift, thesis frame X right, Y up, Z forward), ``servo`` (motor limits).
+    """
+
+    def __init__(self, robot: Robot, *, urdf_text: str | None = None, physics_hz: float = DEFAULT_PHYSICS_HZ,
+                 floor: FloorSpec | None = None, gui: bool = False, fixed_base: bool = False,
+                 mass_scale: float = 1.0, com_offset_mm=(0.0, 0.0, 0.0), servo: ServoParams | None = None,
+                 base_pos_m=(0.0, 0.0, 0.5), solver_iterations: int = SOLVER_ITERATIONS,
+                 contact_sampling: str = DEFAULT_CONTACT_SAMPLING):
+        if contact_sampling not in CONTACT_SAMPLING:
+            raise ValueError(f"contact_sampling must be one of {CONTACT_SAMPLING}, got {contact_sampling!r}")
+        self.robot = robot
+        self.contact_sampling = contact_sampling
+        self.physics_hz = float(physics_hz)
+        self.dt = 1.0 / self.physics_hz
+        self.floor = floor or FloorSpec(robot.floor_friction, robot.floor_spinning_friction,
+                                        robot.floor_rolling_friction)
+        self.servo = servo or ServoParams.from_robot(robot)
+        self.cid = pb.connect(pb.GUI if gui else pb.DIRECT)
+        if self.cid < 0:
+            raise RuntimeError("pybullet.connect failed")
+        c = self.cid
+        pb.resetSimulation(physicsClientId=c)
+        pb.setGravity(0.0, 0.0, -9.81, physicsClientId=c)
+        pb.setPhysicsEngineParameter(fixedTimeStep=self.dt, numSolverIterations=int(solver_iterations),
+                                     numSubSteps=0, deterministicOverlappingPairs=1, enableConeFriction=1,
+                                     physicsClientId=c)
+        if gui:
+            pb.configureDebugVisualizer(pb.COV_ENABLE_GUI, 0, physicsClientId=c)
+        self.floor_id, self.floor_z_max_m = self._make_floor()
+        self.body = self._load_robot(urdf_text, com_offset_mm, base_pos_m, fixed_base)
+        self._index_links()
+        self._vmax = self.servo.no_load_speed_rad_s
+        self._band = proportional_band_rad(self.servo)
+        self._derivative_s = self.servo.derivative_time_s
+        self._target = None
+        self._tau_max = None
+        self._last_torque = np.zeros(12)
+        self._set_dynamics(mass_scale)
+        # contact_sampling "interval": what the physics steps of the last step() call touched.
+        self._seen_point = [None] * 4  # force-weighted point (3,) at the foot's last touching step; None: none
+        self._seen_other = set()
+
+    # ---- construction --------------------------------------------------------------------------
+    def _make_floor(self) -> tuple[int, float]:
+        c, f = self.cid, self.floor
+        if f.bump_height_mm > 0.0:
+            n = int(round(HEIGHTFIELD_SIZE_M / HEIGHTFIELD_CELL_M)) + 1
+            h = heightfield_heights(f.bump_height_mm, f.bump_seed, n)
+            shape = pb.createCollisionShape(pb.GEOM_HEIGHTFIELD, meshScale=[HEIGHTFIELD_CELL_M, HEIGHTFIELD_CELL_M, 1.0],
+                                            heightfieldData=h.reshape(-1).tolist(), numHeightfieldRows=n,
+                                            numHeightfieldColumns=n, physicsClientId=c)
+            # pybullet centres a heightfield on the middle of its height range.
+            zc = 0.5 * (float(h.min()) + float(h.max()))
+            fid = pb.createMultiBody(0, shape, basePosition=[0, 0, zc], physicsClientId=c)
+            zmax = float(h.max())
+        else:
+            shape = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
+            fid = pb.createMultiBody(0, shape, physicsClientId=c)
+            zmax = 0.0
+        pb.changeDynamics(fid, -1, lateralFriction=f.friction, spinningFriction=f.spinning_friction,
+                          rollingFriction=f.rolling_friction, restitution=0.0, physicsClientId=c)
+        return fid, zmax
+
+    def _load_robot(self, urdf_text, com_offset_mm, base_pos_m, fixed_base) -> int:
+        off = np.asarray(com_offset_mm, dtype=float)
+        text = urdf_text
+        if np.any(off != 0.0):
+            text = shift_base_com(text if text is not None else URDF_FILE.read_text(), off)
+        flags = pb.URDF_USE_INERTIA_FROM_FILE
+        kw = dict(basePosition=list(base_pos_m), useFixedBase=bool(fixed_base), flags=flags, physicsClientId=self.cid)
+        if text is None:
+            return pb.loadURDF(str(URDF_FILE), **kw)
+        # pybullet loads URDFs from files only; a temporary one, removed at once.
+        fd, path = tempfile.mkstemp(suffix=".urdf", dir=str(URDF_FILE.parent))
+        try:
+            with os.fdopen(fd, "w") as fh:
+                fh.write(text)
+            return pb.loadURDF(path, **kw)
+        finally:
+            os.unlink(path)
+
+    def _index_links(self) -> None:
+        c, b = self.cid, self.body
+        by_joint, by_link = {}, {}
+        for j in range(pb.getNumJoints(b, physicsClientId=c)):
+            info = pb.getJointInfo(b, j, physicsClientId=c)
+            by_joint[info[1].decode()] = j
+            by_link[info[12].decode()] = j
+        self.joint_indices = [by_joint[f"{leg}_{jn}_joint"] for leg in LEG_NAMES for jn in JOINT_NAMES]
+        self.foot_links = [by_link[f"{leg}_foot"] for leg in LEG_NAMES]
+        self._foot_slot = {li: i for i, li in enumerate(self.foot_links)}
+        self.all_links = [-1] + list(range(pb.getNumJoints(b, physicsClientId=c)))
+        # Non-foot links (the "body" for contact purposes), base first.
+        self.other_links = [li for li in self.all_links if li not in self._foot_slot]
+        names = {v: k for k, v in by_link.items()}
+        names[-1] = "base_link"
+        self.other_link_names = [names[li] for li in self.other_links]
+        self._other_slot = {li: i for i, li in enumerate(self.other_links)}
+        self._child_links = list(range(pb.getNumJoints(b, physicsClientId=c)))
+
+    def _set_dynamics(self, mass_scale: float) -> None:
+        c, b = self.cid, self.body
+        masses = []
+        for li in self.all_links:
+            info = pb.getDynamicsInfo(b, li, physicsClientId=c)
+            m, inertia = info[0], info[2]
+            if mass_scale != 1.0:
+                pb.changeDynamics(b, li, mass=m * mass_scale,
+                                  localInertiaDiagonal=[v * mass_scale for v in inertia], physicsClientId=c)
+                m *= mass_scale
+            masses.append(m)
+            # Links have no artificial air damping; joints have none either (the servo model is the damper).
+            pb.changeDynamics(b, li, linearDamping=0.0, angularDamping=0.0, jointDamping=0.0, physicsClientId=c)
+        # Bullet combines lateral friction as mu_a * mu_b, spinning/rolling as r_a * mu_b + r_b * mu_a:
+        # feet with mu 1 and r 0 make every combined coefficient exactly the floor's.
+        for li in self.foot_links:
+            pb.changeDynamics(b, li, lateralFriction=1.0, spinningFriction=0.0, rollingFriction=0.0,
+                              restitution=0.0, physicsClientId=c)
+        self.link_masses_kg = np.array(masses)
+        self.total_mass_kg = float(self.link_masses_kg.sum())
+        self._base_local_com = np.array(pb.getDynamicsInfo(b, -1, physicsClientId=c)[3])
+        # The servo's gear train: rotor inertia reflected to the output (armature) about each joint axis.
+        arm = self.servo.armature_kgm2
+        for li in self.joint_indices:
+            info = pb.getDynamicsInfo(b, li, physicsClientId=c)
+            axis = np.abs(np.asarray(pb.getJointInfo(b, li, physicsClientId=c)[13]))
+            inertia = np.asarray(info[2]) + arm * axis
+            pb.changeDynamics(b, li, localInertiaDiagonal=inertia.tolist(), physicsClientId=c)
+        # Free joints: disable pybullet's default velocity motors so only our servo torque acts.
+        pb.setJointMotorControlArray(b, self._child_links, pb.VELOCITY_CONTROL,
+                                     forces=[0.0] * len(self._child_links), physicsClientId=c)
+
+    # ---- state setting -------------------------------------------------------------------------
+    def reset_state(self, base_pos_m, base_yaw_rad: float, q) -> None:
+        """Place base_link's origin at ``base_pos_m`` with yaw, zero velocity, joints at ``q`` (4, 3)."""
+        quat = pb.getQuaternionFromEuler([0.0, 0.0, float(base_yaw_rad)])
+        rot = np.array(pb.getMatrixFromQuaternion(quat)).reshape(3, 3)
+        # pybullet's base position is its inertial frame (CoM), not the URDF link origin.
+        com = np.asarray(base_pos_m, dtype=float) + rot @ self._base_local_com
+        pb.resetBasePositionAndOrientation(self.body, com.tolist(), quat, physicsClientId=self.cid)
+        pb.resetBaseVelocity(self.body, [0, 0, 0], [0, 0, 0], physicsClientId=self.cid)
+        for j, v in zip(self.joint_indices, np.asarray(q, dtype=float).reshape(-1)):
+            pb.resetJointState(self.body, j, float(v), 0.0, physicsClientId=self.cid)
+
+    def command_servos(self, target_rad, max_torque_nm) -> None:
+        """Servo targets (4, 3) rad and torque limits (4, 3) N m, held until the next call (50 Hz)."""
+        self._target = np.asarray(target_rad, dtype=float).reshape(-1).copy()
+        self._tau_max = np.asarray(max_torque_nm, dtype=float).reshape(-1).copy()
+
+    def step(self, n: int = 1) -> None:
+        """Advance ``n`` physics steps, the servo torques recomputed at each.
+
+        The torque is :func:`quadsim.model.servo.servo_torque_nm`: the SG-90 as a DC motor behind a
+        proportional controller with a deadband. With the band e_b = omega_0 / gain a free joint runs at
+        the no-load speed and closes the last e_b of error at ``position_gain_per_s``; a loaded joint
+        yields with stiffness tau_max / e_b. The rotor's reflected inertia (armature, added in
+        _set_dynamics) keeps this explicit law stable at 1 kHz and above.
+        """
+        b, c, J = self.body, self.cid, self.joint_indices
+        if n <= 0:
+            return
+        probe = self._probe_contacts if self.contact_sampling == "interval" else None
+        if probe is not None:
+            self._seen_point = [None] * 4
+            self._seen_other = set()
+        if self._target is None:
+            for _ in range(n):
+                pb.stepSimulation(physicsClientId=c)
+                if probe is not None:
+                    probe()
+            return
+        # servo_torque_nm, inlined in plain Python (twelve floats: cheaper than numpy's call overhead)
+        # because it runs at every physics step; tests check that both agree.
+        td, hdb, ib, iw = self._derivative_s, 0.5 * self.servo.deadband_rad, 1.0 / self._band, 1.0 / self._vmax
+        law = list(zip(self._target.tolist(), self._tau_max.tolist()))
+        for _ in range(n):
+            tau = []
+            for (q, w, _f, _m), (t, m) in zip(pb.getJointStates(b, J, physicsClientId=c), law):
+                e = t - q - td * w
+                d = (abs(e) - hdb) * ib
+                d = 0.0 if d <= 0.0 else (1.0 if d >= 1.0 else d)
+                tau.append(m * ((d if e >= 0.0 else -d) - w * iw))
+            pb.setJointMotorControlArray(b, J, pb.TORQUE_CONTROL, forces=tau, physicsClientId=c)
+            pb.stepSimulation(physicsClientId=c)
+            if probe is not None:
+                probe()
+        self._last_torque = np.array(tau)
+
+    def _probe_contacts(self) -> None:
+        """Note which links touch the floor at this physics step (contact rule of :meth:`contacts`),
+        and each touching foot's force-weighted point; plain Python, since it runs at every step."""
+        slot_of, fn, wsum, first = self._foot_slot, [0.0] * 4, [[0.0, 0.0, 0.0] for _ in range(4)], [None] * 4
+        for cp in pb.getContactPoints(bodyA=self.body, bodyB=self.floor_id, physicsClientId=self.cid):
+            if not _touches(cp):
+                continue
+            k = slot_of.get(cp[3])
+            if k is None:
+                self._seen_other.add(cp[3])
+                continue
+            n, x = cp[9], cp[6]
+            if first[k] is None:
+                first[k] = list(x)
+            fn[k] += n
+            wsum[k] = [a + n * v for a, v in zip(wsum[k], x)]
+        for k in range(4):
+            if first[k] is not None:
+                self._seen_point[k] = [v / fn[k] for v in wsum[k]] if fn[k] > 0.0 else first[k]
+
+    # ---- named quantities ----------------------------------------------------------------------
+    def base_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(base_link origin (3,) m, quaternion xyzw (4,), linear velocity (3,) m/s, angular (3,) rad/s)."""
+        com, quat = pb.getBasePositionAndOrientation(self.body, physicsClientId=self.cid)
+        lin, ang = pb.getBaseVelocity(self.body, physicsClientId=self.cid)
+        pos = np.array(com)
+        if self._base_local_com.any():
+            rot = np.array(pb.getMatrixFromQuaternion(quat)).reshape(3, 3)
+            pos = pos - rot @ self._base_local_com
+        return pos, np.array(quat), np.array(lin), np.array(ang)
+
+    def joint_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(angles (4, 3) rad, velocities (4, 3) rad/s, applied motor torques (4, 3) N m)."""
+        st = pb.getJointStates(self.body, self.joint_indices, physicsClientId=self.cid)
+        a = np.array([(s[0], s[1]) for s in st])
+        # Torque control: the applied torque is the servo model's own output of the last step.
+        return a[:, 0].reshape(4, 3), a[:, 1].reshape(4, 3), self._last_torque.reshape(4, 3).copy()
+
+    def link_states(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(whole-robot CoM (3,) m, foot origins (4, 3) m, foot velocities (4, 3) m/s, foot orientations
+        (4, 4) quaternion xyzw), world frame; one pybullet query for all links."""
+        c, b = self.cid, self.body
+        ls = pb.getLinkStates(b, self._child_links, computeLinkVelocity=1, physicsClientId=c)
+        com_base = pb.getBasePositionAndOrientation(b, physicsClientId=c)[0]
+        coms = np.array([com_base] + [s[0] for s in ls])
+        com = self.link_masses_kg @ coms / self.total_mass_kg
+        feet = np.array([ls[li][4] for li in self.foot_links])
+        vel = np.array([ls[li][6] for li in self.foot_links])
+        quat = np.array([ls[li][5] for li in self.foot_links])
+        return com, feet, vel, quat
+
+    def contacts(self, foot_pos_m: np.ndarray | None = None) -> tuple[FootContacts, np.ndarray]:
+        """Per-foot contacts and the (L,) bool contact flags of the other links with the floor
+        (order ``other_link_names``). ``foot_pos_m`` (4, 3) gives the no-contact points.
+
+        A link touches the floor when one of its contact points penetrates it or carries force.
+        pybullet also reports points up to a fraction of a millimetre *above* the floor (positive
+        contactDistance, zero normal force: the manifold keeps near points); those are not contact.
+
+        ``contact``, ``point_m``, the forces and the floor gaps are those of the last physics step. With
+        ``contact_sampling`` "interval", ``touched`` also holds the feet that touched at any physics step
+        of the last :meth:`step` call (``touch_point_m``: the point of a foot's last touching step), and
+        a non-foot link that did is in contact: what slid or hit the floor during the tick, whatever the
+        state at its end. With "instant", ``touched`` and ``touch_point_m`` equal ``contact`` and
+        ``point_m``.
+        """
+        gap = np.full(4, NO_FLOOR_GAP_M)
+        fn = np.zeros(4)
+        fp = np.zeros((4, 3))
+        ff = np.zeros((4, 3))
+        first = np.zeros((4, 3))  # a touching foot's first point: its contact point when it carries no force
+        touched = np.zeros(4, dtype=bool)
+        other = np.zeros(len(self.other_links), dtype=bool)
+        slot_of = self._foot_slot
+        for cp in pb.getContactPoints(bodyA=self.body, bodyB=self.floor_id, physicsClientId=self.cid):
+            li = cp[3]
+            k = slot_of.get(li)
+            if k is not None:
+                gap[k] = min(gap[k], cp[8])
+            if not _touches(cp):
+                continue
+            if k is None:
+                other[self._other_slot[li]] = True
+                continue
+            if not touched[k]:
+                first[k] = cp[6]
+            touched[k] = True
+            n = cp[9]
+            fn[k] += n
+            fp[k] += n * np.asarray(cp[6])
+            ff[k] += cp[10] * np.asarray(cp[11]) + cp[12] * np.asarray(cp[13])
+        point = np.zeros((4, 3))
+        if foot_pos_m is not None:
+            point[:, :2] = np.asarray(foot_pos_m)[:, :2]
+        for k in range(4):
+            if touched[k]:
+                point[k] = fp[k] / fn[k] if fn[k] > 0.0 else first[k]
+        seen, seen_point = touched.copy(), point.copy()
+        if self.contact_sampling == "interval":
+            for k in range(4):
+                if self._seen_point[k] is not None and not touched[k]:
+                    seen[k] = True
+                    seen_point[k] = self._seen_point[k]
+            for li in self._seen_other:
+                other[self._other_slot[li]] = True
+        return FootContacts(touched, point, fn, ff, gap, seen, seen_point), other
+
+    def render_rgb(self, width: int = 320, height: int = 240, target_m=None) -> np.ndarray:
+        """(H, W, 3) uint8 frame from pybullet's TinyRenderer, camera looking at ``target_m``."""
+        target = list(target_m) if target_m is not None else [0.0, 0.0, 0.0]
+        view = pb.computeViewMatrixFromYawPitchRoll(target, 0.55, 45.0, -30.0, 0.0, 2, physicsClientId=self.cid)
+        proj = pb.computeProjectionMatrixFOV(50.0, width / height, 0.02, 5.0, physicsClientId=self.cid)
+        img = pb.getCameraImage(width, height, view, proj, renderer=pb.ER_TINY_RENDERER, physicsClientId=self.cid)
+        rgba = np.reshape(np.asarray(img[2], dtype=np.uint8), (height, width, 4))
+        return rgba[:, :, :3].copy()
+
+    def close(self) -> None:
+        if self.cid is not None and self.cid >= 0:
+            try:
+                pb.disconnect(physicsClientId=self.cid)
+            except pb.error:
+                pass
+            self.cid = -1
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def quat_to_rpy(quat) -> np.ndarray:
+    """Roll, pitch, yaw (rad) of a quaternion xyzw (pybullet's convention)."""
+    return np.array(pb.getEulerFromQuaternion(list(quat)))
+
+
+def shift_base_com(urdf_text: str, offset_mm) -> str:
+    """URDF text with base_link's inertial origin moved by ``offset_mm`` (thesis frame X, Y, Z mm)."""
+    X, Y, Z = (float(v) for v in offset_mm)
+    d = np.array([Z, -X, Y]) / 1000.0  # thesis frame to URDF: x = Z, y = -X, z = Y
+    pat = re.compile(r'(<link name="base_link">\s*<inertial>\s*<origin[^>]*xyz=")([^"]*)(")', re.S)
+    m = pat.search(urdf_text)
+    if m is None:
+        raise ValueError("base_link inertial origin not found in the URDF")
+    xyz = np.array([float(v) for v in m.group(2).split()]) + d
+    return urdf_text[:m.start(2)] + " ".join(repr(float(v)) for v in xyz) + urdf_text[m.end(2):]
+
+
+__all__ = ["Sim", "FloorSpec", "FootContacts", "DEFAULT_PHYSICS_HZ", "SUPPORTED_PHYSICS_HZ", "quat_to_rpy",
+           "shift_base_com", "heightfield_heights", "NO_FLOOR_GAP_M"]

@@ -1,0 +1,1 @@
+"""Layer 6: batches of episodes: compare, robustness, tune."""
