@@ -98,3 +98,49 @@ def test_the_command_line_offers_exactly_the_simulators_contact_rules():
     action = next(a for a in p._actions if a.dest == "contact_sampling")
     assert tuple(action.choices) == CONTACT_SAMPLING and action.default is None
     assert set(CONTACT_WORDS) == set(CONTACT_SAMPLING)
+
+
+def test_interval_contacts_are_the_union_of_each_physics_steps():
+    """A Sim stepping a tick at once reads, per foot, whether it touched at any physics step and the
+    point of its last touching step, and the links that touched at any; a twin stepping one physics
+    step at a time (instant rule) reads each step. A weak, heavy robot turning drags its belly too."""
+    from quadsim.model.robot import default_robot
+    from quadsim.model.servo import ServoBank, ServoParams
+    from quadsim.gait.variants import resolve_params
+    from quadsim.sim.episode import controller_commands, steps_in_tick
+    from quadsim.sim.pybullet_engine import Sim
+
+    robot = default_robot()
+    cmd = controller_commands(robot, resolve_params("thesis", None), "turn", 45.0)
+    servo = ServoParams.from_robot(robot, torque_scale=0.3)
+    sims = [Sim(robot, servo=servo, mass_scale=1.6, contact_sampling=s) for s in ("interval", "instant")]
+    banks = [ServoBank.from_robot(robot, servo) for _ in sims]
+    extra = belly = 0
+    try:
+        for sim, bank in zip(sims, banks):
+            sim.reset_state([0.0, 0.0, cmd.stand_z_m], 0.0, bank.joint_from_command(cmd.q_home_rad))
+        for tick in range(len(cmd.plan.moving)):
+            for sim, bank in zip(sims, banks):
+                sim.command_servos(*bank.update(cmd.q_cmd_rad[tick], sim.joint_state()[0]))
+            whole, one = sims
+            whole.step(steps_in_tick(tick, whole.physics_hz))
+            touched, point, other = np.zeros(4, dtype=bool), np.zeros((4, 3)), None
+            for _ in range(steps_in_tick(tick, one.physics_hz)):
+                one.step(1)
+                fc, oth = one.contacts(one.link_states()[1])
+                point[fc.touched] = fc.touch_point_m[fc.touched]
+                touched |= fc.touched
+                other = oth if other is None else other | oth
+            got, got_other = whole.contacts(whole.link_states()[1])
+            np.testing.assert_array_equal(got.contact, fc.contact)
+            np.testing.assert_array_equal(got.point_m, fc.point_m)
+            np.testing.assert_array_equal(got.touched, touched)
+            np.testing.assert_array_equal(got.touch_point_m[touched], point[touched])
+            np.testing.assert_array_equal(got_other, other)
+            extra += int((touched & ~fc.contact).sum())
+            belly += int(other.any() and not oth.any())
+    finally:
+        for sim in sims:
+            sim.close()
+    # The episode has both: feet that touch and leave within a tick, a belly that does (2 and 1 at 1 kHz).
+    assert extra >= 1 and belly >= 1, (extra, belly)

@@ -155,3 +155,25 @@ def test_a_foot_just_above_the_floor_is_not_in_contact(gap_mm, touching):
         np.testing.assert_allclose(fc.floor_gap_m * 1000.0, gap_mm, atol=0.005)
     else:
         assert (fc.floor_gap_m == NO_FLOOR_GAP_M).all()
+
+
+def test_a_closed_sims_client_builds_the_next_world_bit_for_bit(monkeypatch):
+    from quadsim.sim import pybullet_engine as pe
+    from quadsim.sim.episode import run_episode
+    from quadsim.sim.log import ARRAY_FIELDS
+
+    monkeypatch.setattr(pe, "_idle_clients", [])
+    scn = {"floor_bump_height_mm": 3.0, "mass_scale": 1.1, "backlash_deg": 1.0}
+    monkeypatch.setattr(pe, "MAX_IDLE_CLIENTS", 0)
+    fresh = run_episode(gait="turn", amount=20.0, scenario=scn)  # a new client, disconnected after
+    assert pe._idle_clients == []
+    monkeypatch.setattr(pe, "MAX_IDLE_CLIENTS", 2)
+    run_episode(gait="straight", amount=0.3, physics_hz=2000.0)  # another world leaves its client idle
+    (cid,) = pe._idle_clients
+    sim = Sim(default_robot())
+    assert sim.cid == cid and pe._idle_clients == []
+    sim.close()
+    reused = run_episode(gait="turn", amount=20.0, scenario=scn)
+    assert pe._idle_clients == [cid]
+    for k in ARRAY_FIELDS:
+        assert np.array_equal(fresh.arrays[k], reused.arrays[k]), k

@@ -5,7 +5,7 @@ physics at ``physics_hz`` (default :data:`quadsim.sim.pybullet_engine.DEFAULT_PH
 end of every control tick, from the spawn on: ``meta['command_tick']`` is the first tick after the
 command was queued (the settling before it is part of the log, marked idle).
 
-Same inputs -> the same log, bit for bit: a fresh pybullet client per episode, fixed solver settings,
+Same inputs -> the same log, bit for bit: a reset pybullet world per episode, fixed solver settings,
 and a seeded numpy Generator for anything random.
 
 ``scenario`` (dict, all keys optional; the batch runner draws them):

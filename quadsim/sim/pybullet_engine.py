@@ -5,7 +5,8 @@ Joint angles are URDF joint positions (the servo angles q of docs/spec.md, Frame
 RF RB LF LB, joint order coxa, femur, tibia.
 
 Each :class:`Sim` owns a private pybullet client (DIRECT unless ``gui``), so several can coexist in one
-process. Construction is deterministic: a fresh client, ``resetSimulation``, fixed solver settings.
+process. Construction is deterministic: a client (new, or one a closed Sim left), ``resetSimulation``,
+fixed solver settings.
 """
 from __future__ import annotations
 
@@ -51,6 +52,13 @@ SOLVER_ITERATIONS = 100
 # The interval is the default: the slip it reads does not depend on the physics step (timestep study).
 CONTACT_SAMPLING = ("instant", "interval")
 DEFAULT_CONTACT_SAMPLING = "interval"
+# A closed Sim's DIRECT client waits here for the next Sim, which resets it (resetSimulation) and builds its
+# world in it: a new client and its first body cost 10-30 ms, a used client's reset under 1 ms, and the
+# world is the same bit for bit (tests/test_sim_stand.py). At most this many wait; GUI clients never do.
+MAX_IDLE_CLIENTS = 2
+_idle_clients: list[int] = []
+# A forked child's copies of the parent's idle clients are the parent's to reuse, not the child's.
+os.register_at_fork(after_in_child=_idle_clients.clear)
 # Heightfield floor: grid cell size and extent (m); the bumps are smooth random hills.
 HEIGHTFIELD_CELL_M = 0.01
 HEIGHTFIELD_SIZE_M = 2.0
@@ -69,12 +77,20 @@ class FloorSpec:
 
 # A foot's floor gap (m) when pybullet reports no point for it: it reports them only up to ~0.1 mm away.
 NO_FLOOR_GAP_M = 1e-3
+# The touch rule: a pybullet contact point ``cp`` is contact when it penetrates the floor or carries force,
+# ``cp[8] <= 0.0 or cp[9] > 0.0``; the near points the manifold keeps up to ~0.1 mm above it (positive
+# contactDistance, no force) are not. Sim.contacts tests it inline: it runs on every point of every step.
 
 
-def _touches(cp) -> bool:
-    """A pybullet contact point is contact when it penetrates the floor or carries force; the near
-    points the manifold keeps up to ~0.1 mm above it (positive contactDistance, no force) are not."""
-    return cp[8] <= 0.0 or cp[9] > 0.0
+def _force_weighted_point(cps) -> list:
+    """Normal-force weighted mean point (3,) of one foot's touching contact points ``cps`` at one physics
+    step (m, world); their first point when none carries force."""
+    fn, w = 0.0, [0.0, 0.0, 0.0]
+    for cp in cps:
+        n, x = cp[9], cp[6]
+        fn += n
+        w = [w[0] + n * x[0], w[1] + n * x[1], w[2] + n * x[2]]
+    return [v / fn for v in w] if fn > 0.0 else list(cps[0][6])
 
 
 @dataclass(frozen=True)
@@ -128,7 +144,10 @@ class Sim:
         self.floor = floor or FloorSpec(robot.floor_friction, robot.floor_spinning_friction,
                                         robot.floor_rolling_friction)
         self.servo = servo or ServoParams.from_robot(robot)
-        self.cid = pb.connect(pb.GUI if gui else pb.DIRECT)
+        self._reusable = not gui
+        self.cid = _idle_client() if self._reusable else None
+        if self.cid is None:
+            self.cid = pb.connect(pb.GUI if gui else pb.DIRECT)
         if self.cid < 0:
             raise RuntimeError("pybullet.connect failed")
         c = self.cid
@@ -149,9 +168,9 @@ class Sim:
         self._tau_max = None
         self._last_torque = np.zeros(12)
         self._set_dynamics(mass_scale)
-        # contact_sampling "interval": what the physics steps of the last step() call touched.
-        self._seen_point = [None] * 4  # force-weighted point (3,) at the foot's last touching step; None: none
-        self._seen_other = set()
+        # contact_sampling "interval": the contact points of each physics step of the last step() call but
+        # its last (contacts() queries that one itself); None: "instant", or no step yet.
+        self._earlier_points = None
 
     # ---- construction --------------------------------------------------------------------------
     def _make_floor(self) -> tuple[int, float]:
@@ -272,52 +291,35 @@ class Sim:
         b, c, J = self.body, self.cid, self.joint_indices
         if n <= 0:
             return
-        probe = self._probe_contacts if self.contact_sampling == "interval" else None
-        if probe is not None:
-            self._seen_point = [None] * 4
-            self._seen_other = set()
+        # "interval" keeps each step's points and leaves the touch rule to contacts(): a physics step pays
+        # for the query alone, and a tick's last step, which contacts() reads anyway, not even for that.
+        earlier = [] if self.contact_sampling == "interval" else None
+        self._earlier_points = earlier
+        last, floor = n - 1, self.floor_id
+        step_sim, points_of = pb.stepSimulation, pb.getContactPoints
         if self._target is None:
-            for _ in range(n):
-                pb.stepSimulation(physicsClientId=c)
-                if probe is not None:
-                    probe()
+            for i in range(n):
+                step_sim(physicsClientId=c)
+                if earlier is not None and i < last:
+                    earlier.append(points_of(bodyA=b, bodyB=floor, physicsClientId=c))
             return
         # servo_torque_nm, inlined in plain Python (twelve floats: cheaper than numpy's call overhead)
         # because it runs at every physics step; tests check that both agree.
         td, hdb, ib, iw = self._derivative_s, 0.5 * self.servo.deadband_rad, 1.0 / self._band, 1.0 / self._vmax
         law = list(zip(self._target.tolist(), self._tau_max.tolist()))
-        for _ in range(n):
+        joint_states, set_motors, torque_control = pb.getJointStates, pb.setJointMotorControlArray, pb.TORQUE_CONTROL
+        for i in range(n):
             tau = []
-            for (q, w, _f, _m), (t, m) in zip(pb.getJointStates(b, J, physicsClientId=c), law):
+            for (q, w, _f, _m), (t, m) in zip(joint_states(b, J, physicsClientId=c), law):
                 e = t - q - td * w
                 d = (abs(e) - hdb) * ib
                 d = 0.0 if d <= 0.0 else (1.0 if d >= 1.0 else d)
                 tau.append(m * ((d if e >= 0.0 else -d) - w * iw))
-            pb.setJointMotorControlArray(b, J, pb.TORQUE_CONTROL, forces=tau, physicsClientId=c)
-            pb.stepSimulation(physicsClientId=c)
-            if probe is not None:
-                probe()
+            set_motors(b, J, torque_control, forces=tau, physicsClientId=c)
+            step_sim(physicsClientId=c)
+            if earlier is not None and i < last:
+                earlier.append(points_of(bodyA=b, bodyB=floor, physicsClientId=c))
         self._last_torque = np.array(tau)
-
-    def _probe_contacts(self) -> None:
-        """Note which links touch the floor at this physics step (contact rule of :meth:`contacts`),
-        and each touching foot's force-weighted point; plain Python, since it runs at every step."""
-        slot_of, fn, wsum, first = self._foot_slot, [0.0] * 4, [[0.0, 0.0, 0.0] for _ in range(4)], [None] * 4
-        for cp in pb.getContactPoints(bodyA=self.body, bodyB=self.floor_id, physicsClientId=self.cid):
-            if not _touches(cp):
-                continue
-            k = slot_of.get(cp[3])
-            if k is None:
-                self._seen_other.add(cp[3])
-                continue
-            n, x = cp[9], cp[6]
-            if first[k] is None:
-                first[k] = list(x)
-            fn[k] += n
-            wsum[k] = [a + n * v for a, v in zip(wsum[k], x)]
-        for k in range(4):
-            if first[k] is not None:
-                self._seen_point[k] = [v / fn[k] for v in wsum[k]] if fn[k] > 0.0 else first[k]
 
     # ---- named quantities ----------------------------------------------------------------------
     def base_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -365,45 +367,58 @@ class Sim:
         state at its end. With "instant", ``touched`` and ``touch_point_m`` equal ``contact`` and
         ``point_m``.
         """
-        gap = np.full(4, NO_FLOOR_GAP_M)
-        fn = np.zeros(4)
-        fp = np.zeros((4, 3))
-        ff = np.zeros((4, 3))
-        first = np.zeros((4, 3))  # a touching foot's first point: its contact point when it carries no force
-        touched = np.zeros(4, dtype=bool)
+        # Plain Python floats (a handful of points, every tick), in the order numpy's elementwise ops took.
+        gap = [NO_FLOOR_GAP_M] * 4
+        fn = [0.0] * 4
+        fp = [[0.0, 0.0, 0.0] for _ in range(4)]
+        ff = [[0.0, 0.0, 0.0] for _ in range(4)]
+        first = [None] * 4  # a touching foot's first point: its contact point when it carries no force
         other = np.zeros(len(self.other_links), dtype=bool)
-        slot_of = self._foot_slot
+        slot_of, other_slot = self._foot_slot, self._other_slot
         for cp in pb.getContactPoints(bodyA=self.body, bodyB=self.floor_id, physicsClientId=self.cid):
-            li = cp[3]
+            li, dist = cp[3], cp[8]
             k = slot_of.get(li)
-            if k is not None:
-                gap[k] = min(gap[k], cp[8])
-            if not _touches(cp):
+            if k is not None and dist < gap[k]:
+                gap[k] = dist
+            if not (dist <= 0.0 or cp[9] > 0.0):  # the touch rule
                 continue
             if k is None:
-                other[self._other_slot[li]] = True
+                other[other_slot[li]] = True
                 continue
-            if not touched[k]:
-                first[k] = cp[6]
-            touched[k] = True
-            n = cp[9]
+            x, n = cp[6], cp[9]
+            if first[k] is None:
+                first[k] = x
             fn[k] += n
-            fp[k] += n * np.asarray(cp[6])
-            ff[k] += cp[10] * np.asarray(cp[11]) + cp[12] * np.asarray(cp[13])
+            s = fp[k]
+            fp[k] = [s[0] + n * x[0], s[1] + n * x[1], s[2] + n * x[2]]
+            a, u, bb, v, r = cp[10], cp[11], cp[12], cp[13], ff[k]
+            ff[k] = [r[0] + (a * u[0] + bb * v[0]), r[1] + (a * u[1] + bb * v[1]), r[2] + (a * u[2] + bb * v[2])]
+        touched = np.array([f is not None for f in first])
         point = np.zeros((4, 3))
         if foot_pos_m is not None:
             point[:, :2] = np.asarray(foot_pos_m)[:, :2]
         for k in range(4):
-            if touched[k]:
-                point[k] = fp[k] / fn[k] if fn[k] > 0.0 else first[k]
+            if first[k] is not None:
+                point[k] = [v / fn[k] for v in fp[k]] if fn[k] > 0.0 else first[k]
         seen, seen_point = touched.copy(), point.copy()
-        if self.contact_sampling == "interval":
-            for k in range(4):
-                if self._seen_point[k] is not None and not touched[k]:
+        if self.contact_sampling == "interval" and self._earlier_points:
+            pending = {k for k in range(4) if first[k] is None}
+            # Latest step first: a foot's point is that of its last touching step; other links, any step.
+            for pts in reversed(self._earlier_points):
+                found = {}
+                for cp in pts:
+                    if not (cp[8] <= 0.0 or cp[9] > 0.0):
+                        continue
+                    k = slot_of.get(cp[3])
+                    if k is None:
+                        other[other_slot[cp[3]]] = True
+                    elif k in pending:
+                        found.setdefault(k, []).append(cp)
+                for k, cps in found.items():
                     seen[k] = True
-                    seen_point[k] = self._seen_point[k]
-            for li in self._seen_other:
-                other[self._other_slot[li]] = True
+                    seen_point[k] = _force_weighted_point(cps)
+                    pending.discard(k)
+        fn, ff, gap = np.array(fn), np.array(ff), np.array(gap)
         return FootContacts(touched, point, fn, ff, gap, seen, seen_point), other
 
     def render_rgb(self, width: int = 320, height: int = 240, target_m=None) -> np.ndarray:
@@ -416,11 +431,16 @@ class Sim:
         return rgba[:, :, :3].copy()
 
     def close(self) -> None:
+        """Done with this world: its client goes back to the idle ones (the next Sim resets it) or is
+        disconnected."""
         if self.cid is not None and self.cid >= 0:
-            try:
-                pb.disconnect(physicsClientId=self.cid)
-            except pb.error:
-                pass
+            if self._reusable and len(_idle_clients) < MAX_IDLE_CLIENTS and pb.isConnected(self.cid):
+                _idle_clients.append(self.cid)
+            else:
+                try:
+                    pb.disconnect(physicsClientId=self.cid)
+                except pb.error:
+                    pass
             self.cid = -1
 
     def __enter__(self):
@@ -428,6 +448,15 @@ class Sim:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def _idle_client() -> int | None:
+    """A connected client a closed Sim left (see MAX_IDLE_CLIENTS), or None."""
+    while _idle_clients:
+        cid = _idle_clients.pop()
+        if pb.isConnected(cid):
+            return cid
+    return None
 
 
 def quat_to_rpy(quat) -> np.ndarray:
