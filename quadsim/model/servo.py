@@ -128,12 +128,16 @@ class ServoBank:
         Backlash (width b): the output floats within +-b/2 of the gear's position; the motor holds the
         gap edge nearest to the output, and inside the gap only a friction torque acts.
         """
+        return self.hold(self.joint_from_command(q_cmd), q_meas)
+
+    def hold(self, want, q_meas) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`update` for a joint target ``want`` (4, 3) rad that :meth:`joint_from_command` gave
+        (an episode converts all its commands at once)."""
         p = self.params
-        want = self.joint_from_command(q_cmd)
-        q_meas = np.asarray(q_meas, dtype=float).reshape(4, 3)
         # The deadband acts on the error inside the servo's loop (servo_torque_nm), not on the command.
         self.target = want
         if p.backlash_rad > 0.0:
+            q_meas = np.asarray(q_meas, dtype=float).reshape(4, 3)
             half = 0.5 * p.backlash_rad
             rel = q_meas - self.target
             inside = np.abs(rel) < half

@@ -374,8 +374,9 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
         meta["command_tick"] = plan.command_tick
         frame_every = max(1, int(round(CONTROL_HZ / GIF_FPS)))
         q_meas = sim.joint_state()[0]
+        want = bank.joint_from_command(q_cmd)  # elementwise: tick by tick, the same bits
         for tick in range(len(plan.moving)):
-            target, force = bank.update(q_cmd[tick], q_meas)
+            target, force = bank.hold(want[tick], q_meas)
             sim.command_servos(target, force)
             sim.step(steps_in_tick(tick, physics_hz))
             _sample(sim, rec, tick, q_cmd[tick], plan)

@@ -251,6 +251,7 @@ class Sim:
         self.link_masses_kg = np.array(masses)
         self.total_mass_kg = float(self.link_masses_kg.sum())
         self._base_local_com = np.array(pb.getDynamicsInfo(b, -1, physicsClientId=c)[3])
+        self._base_com_shifted = bool(self._base_local_com.any())
         # The servo's gear train: rotor inertia reflected to the output (armature) about each joint axis.
         arm = self.servo.armature_kgm2
         for li in self.joint_indices:
@@ -327,7 +328,7 @@ class Sim:
         com, quat = pb.getBasePositionAndOrientation(self.body, physicsClientId=self.cid)
         lin, ang = pb.getBaseVelocity(self.body, physicsClientId=self.cid)
         pos = np.array(com)
-        if self._base_local_com.any():
+        if self._base_com_shifted:
             rot = np.array(pb.getMatrixFromQuaternion(quat)).reshape(3, 3)
             pos = pos - rot @ self._base_local_com
         return pos, np.array(quat), np.array(lin), np.array(ang)
@@ -373,7 +374,7 @@ class Sim:
         fp = [[0.0, 0.0, 0.0] for _ in range(4)]
         ff = [[0.0, 0.0, 0.0] for _ in range(4)]
         first = [None] * 4  # a touching foot's first point: its contact point when it carries no force
-        other = np.zeros(len(self.other_links), dtype=bool)
+        other = [False] * len(self.other_links)
         slot_of, other_slot = self._foot_slot, self._other_slot
         for cp in pb.getContactPoints(bodyA=self.body, bodyB=self.floor_id, physicsClientId=self.cid):
             li, dist = cp[3], cp[8]
@@ -393,16 +394,13 @@ class Sim:
             fp[k] = [s[0] + n * x[0], s[1] + n * x[1], s[2] + n * x[2]]
             a, u, bb, v, r = cp[10], cp[11], cp[12], cp[13], ff[k]
             ff[k] = [r[0] + (a * u[0] + bb * v[0]), r[1] + (a * u[1] + bb * v[1]), r[2] + (a * u[2] + bb * v[2])]
-        touched = np.array([f is not None for f in first])
-        point = np.zeros((4, 3))
-        if foot_pos_m is not None:
-            point[:, :2] = np.asarray(foot_pos_m)[:, :2]
-        for k in range(4):
-            if first[k] is not None:
-                point[k] = [v / fn[k] for v in fp[k]] if fn[k] > 0.0 else first[k]
-        seen, seen_point = touched.copy(), point.copy()
+        touched = [f is not None for f in first]
+        under = [[0.0, 0.0]] * 4 if foot_pos_m is None else np.asarray(foot_pos_m, dtype=float)[:, :2].tolist()
+        point = [([v / fn[k] for v in fp[k]] if fn[k] > 0.0 else list(first[k])) if touched[k]
+                 else [under[k][0], under[k][1], 0.0] for k in range(4)]
+        seen, seen_point = list(touched), list(point)
         if self.contact_sampling == "interval" and self._earlier_points:
-            pending = {k for k in range(4) if first[k] is None}
+            pending = {k for k in range(4) if not touched[k]}
             # Latest step first: a foot's point is that of its last touching step; other links, any step.
             for pts in reversed(self._earlier_points):
                 found = {}
@@ -418,8 +416,9 @@ class Sim:
                     seen[k] = True
                     seen_point[k] = _force_weighted_point(cps)
                     pending.discard(k)
-        fn, ff, gap = np.array(fn), np.array(ff), np.array(gap)
-        return FootContacts(touched, point, fn, ff, gap, seen, seen_point), other
+        fc = FootContacts(np.array(touched), np.array(point), np.array(fn), np.array(ff), np.array(gap),
+                          np.array(seen), np.array(seen_point))
+        return fc, np.array(other)
 
     def render_rgb(self, width: int = 320, height: int = 240, target_m=None) -> np.ndarray:
         """(H, W, 3) uint8 frame from pybullet's TinyRenderer, camera looking at ``target_m``."""
