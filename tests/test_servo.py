@@ -3,6 +3,7 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from quadsim.model.robot import default_robot
 from quadsim.model.servo import ServoBank, ServoParams, proportional_band_rad, servo_torque_nm
@@ -153,3 +154,24 @@ def test_the_simulator_applies_exactly_the_servo_law():
             np.testing.assert_allclose(sim.joint_state()[2], want, rtol=1e-12, atol=1e-15)
     finally:
         sim.close()
+
+
+_angle = st.floats(-2.0, 2.0, allow_nan=False, width=64)
+
+
+@settings(max_examples=50, deadline=None)
+@given(q_cmd=st.lists(st.lists(_angle, min_size=12, max_size=12), min_size=1, max_size=6),
+       q_meas=st.lists(_angle, min_size=12, max_size=12), err=st.lists(_angle, min_size=12, max_size=12),
+       backlash=st.sampled_from([0.0, 0.03]))
+def test_commands_converted_at_once_hold_as_tick_by_tick(q_cmd, q_meas, err, backlash):
+    """An episode converts all its commands with one joint_from_command and holds each (ServoBank.hold):
+    the same bits as update() tick by tick, with or without backlash."""
+    dirs = np.where(np.arange(12).reshape(4, 3) % 2 == 0, 1.0, -1.0)
+    q_cmd = np.array(q_cmd).reshape(-1, 4, 3)
+    q_meas = np.array(q_meas).reshape(4, 3)
+    banks = [ServoBank(_params(backlash_rad=backlash), np.full((4, 3), 0.1), dirs, 0.05 * np.array(err).reshape(4, 3))
+             for _ in range(2)]
+    want = banks[1].joint_from_command(q_cmd)
+    for k in range(len(q_cmd)):
+        for a, b in zip(banks[0].update(q_cmd[k], q_meas), banks[1].hold(want[k], q_meas)):
+            assert a.tobytes() == b.tobytes()

@@ -392,8 +392,8 @@ class Sim:
             fn[k] += n
             s = fp[k]
             fp[k] = [s[0] + n * x[0], s[1] + n * x[1], s[2] + n * x[2]]
-            a, u, bb, v, r = cp[10], cp[11], cp[12], cp[13], ff[k]
-            ff[k] = [r[0] + (a * u[0] + bb * v[0]), r[1] + (a * u[1] + bb * v[1]), r[2] + (a * u[2] + bb * v[2])]
+            f1, d1, f2, d2, r = cp[10], cp[11], cp[12], cp[13], ff[k]  # both lateral frictions, their directions
+            ff[k] = [r[0] + (f1 * d1[0] + f2 * d2[0]), r[1] + (f1 * d1[1] + f2 * d2[1]), r[2] + (f1 * d1[2] + f2 * d2[2])]
         touched = [f is not None for f in first]
         under = [[0.0, 0.0]] * 4 if foot_pos_m is None else np.asarray(foot_pos_m, dtype=float)[:, :2].tolist()
         point = [([v / fn[k] for v in fp[k]] if fn[k] > 0.0 else list(first[k])) if touched[k]
