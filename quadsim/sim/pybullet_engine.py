@@ -400,22 +400,24 @@ class Sim:
                  else [under[k][0], under[k][1], 0.0] for k in range(4)]
         seen, seen_point = list(touched), list(point)
         if self.contact_sampling == "interval" and self._earlier_points:
-            pending = {k for k in range(4) if not touched[k]}
             # Latest step first: a foot's point is that of its last touching step; other links, any step.
+            # The feet read already (at the last step, or a later one) are skipped first: most points are theirs.
+            done = {li for li, k in slot_of.items() if touched[k]}
             for pts in reversed(self._earlier_points):
                 found = {}
                 for cp in pts:
-                    if not (cp[8] <= 0.0 or cp[9] > 0.0):
+                    li = cp[3]
+                    if li in done or not (cp[8] <= 0.0 or cp[9] > 0.0):
                         continue
-                    k = slot_of.get(cp[3])
+                    k = slot_of.get(li)
                     if k is None:
-                        other[other_slot[cp[3]]] = True
-                    elif k in pending:
+                        other[other_slot[li]] = True
+                    else:
                         found.setdefault(k, []).append(cp)
                 for k, cps in found.items():
                     seen[k] = True
                     seen_point[k] = _force_weighted_point(cps)
-                    pending.discard(k)
+                    done.add(self.foot_links[k])
         fc = FootContacts(np.array(touched), np.array(point), np.array(fn), np.array(ff), np.array(gap),
                           np.array(seen), np.array(seen_point))
         return fc, np.array(other)
