@@ -3,6 +3,8 @@
 # A variants file for `quadsim compare` has this shape and may also `include:` registered variants
 # by name and define `grids:` (see quadsim/studies/batch.py).
 # A variant may start from one registered above it (`base: NAME`) and give only what it changes.
+# `quadsim variants` lists them; recommended_turn names the turn the project recommends.
+recommended_turn: sweep_hold
 variants:
   thesis:
     description: the thesis' WalkScript as written (no body shift, 45 deg per turn cycle, RB RF LF LB)

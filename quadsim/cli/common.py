@@ -1,47 +1,194 @@
-"""Arguments shared by several subcommands."""
+"""Arguments shared by several subcommands: each shared option is spelled once, here."""
 from __future__ import annotations
 
+import argparse
 import os
 from pathlib import Path
 
-from quadsim.model.robot import DEFAULT_ROBOT_FILE
+GAITS = ("turn", "straight")
+# The engine's defaults, spelled out so the command line does not import pybullet (a test keeps them
+# equal to quadsim.sim.pybullet_engine's DEFAULT_PHYSICS_HZ, CONTACT_SAMPLING and DEFAULT_CONTACT_SAMPLING).
+DEFAULT_PHYSICS_HZ = 1000.0
+CONTACT_SAMPLING = ("instant", "interval")
+DEFAULT_CONTACT_SAMPLING = "interval"
+
+
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Every option's help ends with its default, unless the help says it already or there is none to
+    show (None, a flag's False, an empty list)."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        d = action.default
+        if "default" in text or d is None or d is False or d == [] or d == argparse.SUPPRESS or not action.option_strings:
+            return text
+        return f"{text} (default: %(default)s)"
 
 
 def add_robot_arg(p) -> None:
-    p.add_argument("--robot", metavar="FILE", default=str(DEFAULT_ROBOT_FILE),
-                   help="robot description YAML (default: urdf/robot.yaml)")
+    """--robot FILE on every command that reads or simulates the robot; None is the packaged robot file,
+    so a study's task hashes do not depend on where the checkout is."""
+    p.add_argument("--robot", metavar="FILE", default=None, help="robot description YAML (default: urdf/robot.yaml)")
+
+
+def add_gait_arg(p, *, old_positional: bool = False) -> None:
+    """--gait turn|straight. ``old_positional``: also take it as the first positional argument, as
+    `quadsim report turn` and `quadsim tune turn` once did (committed results still name them so);
+    resolve the two with :func:`resolve_gait`."""
+    p.add_argument("--gait", choices=GAITS, default=None if old_positional else "turn",
+                   help="turn in place or walk straight (default: turn)")
+    if old_positional:
+        p.add_argument("old_gait", nargs="?", choices=GAITS, default=None, help=argparse.SUPPRESS)
+
+
+def resolve_gait(args) -> str:
+    """The gait of --gait or of the old positional form (InputError when they disagree); default turn."""
+    from quadsim.common.errors import InputError
+
+    old = getattr(args, "old_gait", None)
+    if old is not None and args.gait is not None and old != args.gait:
+        raise InputError("--gait", "gait", f"given twice, as {old} and as --gait {args.gait}")
+    args.gait = args.gait or old or "turn"
+    return args.gait
+
+
+def add_amount_arg(p, turn_default_deg: float = 90.0) -> None:
+    p.add_argument("--amount", type=float, default=None,
+                   help=f"degrees for turn (positive = left; default {turn_default_deg:g}), decimetres for straight "
+                        "(default 1)")
+
+
+def add_variant_args(p, *, variants_file: bool = False, what: str = "gait variant") -> None:
+    """--variant NAME and --params FILE (and, with ``variants_file``, --variants FILE): which gait."""
+    p.add_argument("--variant", metavar="NAME", default="thesis",
+                   help=f"{what}; a name registered in gaits/variants.yaml (`quadsim variants` lists them)")
+    p.add_argument("--params", metavar="FILE", default=None,
+                   help="gait parameter YAML the variant's overrides go over, or a tuned.yaml "
+                        "(default: gaits/default.yaml)")
+    if variants_file:
+        p.add_argument("--variants", metavar="FILE", default=None,
+                       help="look --variant up in this variants file (a compare's VARIANTS.yaml: list, include or "
+                            "grid) instead of the registry gaits/variants.yaml")
+
+
+def add_physics_hz_arg(p) -> None:
+    p.add_argument("--physics-hz", type=float, default=None, metavar="HZ", dest="physics_hz",
+                   help=f"physics steps per second (default: {DEFAULT_PHYSICS_HZ:g})")
+
+
+def add_friction_arg(p) -> None:
+    p.add_argument("--friction", type=float, default=None, metavar="MU",
+                   help="floor lateral friction coefficient (default: the robot file's floor.friction)")
+
+
+def add_seed_arg(p, what: str = "seed of the scenario draw and the episode") -> None:
+    p.add_argument("--seed", type=seed_arg, default=0, help=what)
+
+
+def add_log_arg(p, *, into_out: bool = False) -> None:
+    """--log: where the episode log (.npz) goes. ``into_out``: a flag writing DIR/episode.npz beside a
+    report (the old spelling --save-log still works)."""
+    if into_out:
+        p.add_argument("--log", action="store_true", dest="log", help="also write the episode log, --out/episode.npz")
+        p.add_argument("--save-log", action="store_true", dest="log", help=argparse.SUPPRESS)
+    else:
+        p.add_argument("--log", metavar="FILE.npz", default=None, help="write the episode log to this file")
+
+
+def add_gui_arg(p) -> None:
+    p.add_argument("--gui", action="store_true", help="open the pybullet GUI (needs a display)")
+
+
+def check_gui(args) -> None:
+    """InputError when --gui is asked for and no display can be opened: pybullet would fail inside X
+    (an X error, or a process that exits) instead of saying so."""
+    if not getattr(args, "gui", False):
+        return
+    from quadsim.common.errors import InputError
+
+    display = os.environ.get("DISPLAY")
+    if not display:
+        raise InputError("--gui", "DISPLAY", "no display to open the pybullet GUI on (DISPLAY is not set); "
+                                             "run without --gui, or with --record OUT.gif for a picture")
+    if not _display_opens(display):
+        raise InputError("--gui", "DISPLAY", f"cannot open display {display!r} for the pybullet GUI; "
+                                             "run without --gui, or with --record OUT.gif for a picture")
+
+
+def _display_opens(display: str) -> bool:
+    """Whether libX11 can open ``display`` (True when there is no libX11 to ask: pybullet then decides)."""
+    import ctypes
+    import ctypes.util
+
+    name = ctypes.util.find_library("X11")
+    if name is None:
+        return True
+    try:
+        x11 = ctypes.CDLL(name)
+    except OSError:
+        return True
+    x11.XOpenDisplay.restype = ctypes.c_void_p
+    x11.XOpenDisplay.argtypes = [ctypes.c_char_p]
+    x11.XCloseDisplay.argtypes = [ctypes.c_void_p]
+    handle = x11.XOpenDisplay(display.encode())
+    if not handle:
+        return False
+    x11.XCloseDisplay(handle)
+    return True
 
 
 def add_contact_sampling_arg(p) -> None:
-    """--contact-sampling (run, report, compare, robustness, tune); its choices are quadsim.sim.pybullet_engine.CONTACT_SAMPLING,
-    spelled out so the command line does not import pybullet (a test keeps them equal)."""
-    p.add_argument("--contact-sampling", choices=("instant", "interval"), default=None, dest="contact_sampling",
+    """--contact-sampling (run, report, compare, robustness, tune)."""
+    p.add_argument("--contact-sampling", choices=CONTACT_SAMPLING, default=None, dest="contact_sampling",
                    help="what slip and belly contact see of a control tick: the contacts of its last physics step "
-                        "(instant) or of any step in it (interval); default: see quadsim.sim.pybullet_engine")
+                        f"(instant) or of any step in it (interval) (default: {DEFAULT_CONTACT_SAMPLING})")
+
+
+def add_scenario_ranges_arg(p, help_text: str | None = None) -> None:
+    p.add_argument("--scenario-ranges", metavar="FILE", default=None, dest="scenario_ranges",
+                   help=help_text or "YAML of factor: [low, high] for the scenario draw, e.g. "
+                                     "gaits/scenarios_calibrated.yaml (default: quadsim.model.scenarios.RANGES)")
+
+
+def add_level_feet_arg(p, help_text: str) -> None:
+    p.add_argument("--level-feet", metavar="MM", type=float, default=None, dest="level_feet", help=help_text)
+
+
+def add_thresholds_arg(p) -> None:
+    p.add_argument("--thresholds", metavar="FILE", default=None,
+                   help="pass criteria, a YAML of analysis.thresholds names, e.g. gaits/turn_pass.yaml "
+                        "(default: analysis.thresholds.Thresholds)")
+
+
+def add_workers_arg(p) -> None:
+    p.add_argument("--workers", type=int, default=2, help="local worker processes")
+
+
+def add_progress_arg(p) -> None:
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def add_batch_args(p, out_help: str, scenarios_default: int, scenarios_help: str) -> None:
     """The arguments of a batch of (variant, scenario) episodes: compare and robustness."""
     p.add_argument("variants_file", metavar="VARIANTS.yaml", help="variants by list or grid (see gaits/variants.yaml)")
-    p.add_argument("--gait", choices=("turn", "straight"), default="turn")
-    p.add_argument("--amount", type=float, default=None, help="deg for turn (default 90), dm for straight (default 1)")
+    add_gait_arg(p)
+    add_amount_arg(p)
+    add_robot_arg(p)
     p.add_argument("--out", metavar="DIR", required=True, help=out_help)
-    p.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
+    add_workers_arg(p)
     p.add_argument("--scenarios", type=int, default=scenarios_default, help=scenarios_help)
-    p.add_argument("--seed", type=seed_arg, default=0, help="seed of the scenario draw and the episodes")
-    p.add_argument("--physics-hz", type=float, default=None)
+    add_seed_arg(p, "seed of the scenario draw and the episodes")
+    add_physics_hz_arg(p)
     add_contact_sampling_arg(p)
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
-                   help="send the episodes to a Dask distributed scheduler (extra quadsim[cluster])")
-    p.add_argument("--thresholds", metavar="FILE", default=None,
-                   help="pass criteria (YAML of analysis.thresholds names), e.g. gaits/turn_pass.yaml")
-    p.add_argument("--scenario-ranges", metavar="FILE", default=None,
-                   help="YAML of factor: [low, high] for the scenario draw (default: the default ranges, quadsim.model.scenarios.RANGES), "
-                        "e.g. gaits/scenarios_calibrated.yaml")
+                   help="send the episodes to a Dask distributed scheduler (extra quadsim[cluster]; default: "
+                        "local workers)")
+    add_thresholds_arg(p)
+    add_scenario_ranges_arg(p)
     p.add_argument("--reuse", metavar="OTHER_DIR", action="append", default=[],
                    help="copy in the episodes of the same tasks (same key and hash) from another results folder "
                         "of this command instead of running them; repeatable")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_progress_arg(p)
     p.add_argument("--check", action="store_true",
                    help="run nothing; exit 1 if DIR's episodes or summaries are not what these inputs give")
 
@@ -52,10 +199,12 @@ def check_batch_inputs(args) -> None:
     from quadsim.common.errors import InputError
     from quadsim.model.scenarios import load_ranges
 
+    resolve_gait(args)
     for name in ("scenarios", "workers"):
         if getattr(args, name) < 1:
             raise InputError(f"--{name}", name, f"must be >= 1, got {getattr(args, name)}")
     check_physics_hz(args.physics_hz)
+    check_robot_file(args.robot)
     if not args.check:
         check_output_dir(args.out, "--out")
     load_variants_file(args.variants_file)
@@ -64,6 +213,14 @@ def check_batch_inputs(args) -> None:
         from analysis.thresholds import load_thresholds
 
         load_thresholds(args.thresholds)
+
+
+def check_robot_file(robot_file) -> None:
+    """Load --robot once before a batch starts, so a bad robot file is refused (InputError) up front."""
+    if robot_file is not None:
+        from quadsim.model.robot import load_robot
+
+        load_robot(robot_file)
 
 
 def report_check(why: list[str], out, command: str) -> int:
@@ -78,18 +235,16 @@ def report_check(why: list[str], out, command: str) -> int:
 
 
 def add_episode_source_args(p) -> None:
-    """Which gait and which robot one episode runs: a compare's variants file and scenario (report, run)."""
-    p.add_argument("--variants", metavar="FILE", default=None,
-                   help="look --variant up in this variants file (a compare's VARIANTS.yaml: list, include or "
-                        "grid) instead of the registry gaits/variants.yaml")
+    """Which robot of a compare's draw one episode runs on (report, run); --variants comes with
+    :func:`add_variant_args`."""
     p.add_argument("--scenario", type=int, default=None, metavar="K",
                    help="run on scenario K of the draw `quadsim compare` makes with the same --seed (0: nominal); "
-                        "with compare's variants file, --amount, --seed and --thresholds this is its episode VARIANT#K")
-    p.add_argument("--scenario-ranges", metavar="FILE", default=None, dest="scenario_ranges",
-                   help="ranges of that draw, as compare's --scenario-ranges (default: the default ranges)")
-    p.add_argument("--level-feet", metavar="MM", type=float, default=None, dest="level_feet",
-                   help="level the robot's feet first, each foot's height read to +-MM, as compare's --level-feet "
-                        "(with --scenario K, its episode VARIANT#K)")
+                        "with compare's variants file, --amount, --seed and --thresholds this is its episode VARIANT#K "
+                        "(default: the nominal robot, undrawn)")
+    add_scenario_ranges_arg(p, "ranges of that draw, as compare's --scenario-ranges "
+                               "(default: quadsim.model.scenarios.RANGES)")
+    add_level_feet_arg(p, "level the robot's feet first, each foot's height read to +-MM, as compare's --level-feet "
+                          "(with --scenario K, its episode VARIANT#K; default: no leveling)")
 
 
 def refuse_params_with_variants(args) -> None:

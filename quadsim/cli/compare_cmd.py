@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import sys
 
-from quadsim.cli.common import add_batch_args, check_batch_inputs, report_check
+from quadsim.cli.common import add_batch_args, add_level_feet_arg, check_batch_inputs, report_check
 
 
 def add_yes_arg(p) -> None:
@@ -18,14 +18,14 @@ def add_yes_arg(p) -> None:
 
 def register(sub) -> None:
     p = sub.add_parser("compare", help="run every (variant, scenario) episode and rank the variants")
-    add_batch_args(p, "results folder; rerunning with it resumes", 1, "scenarios per variant; scenario 0 is nominal")
+    add_batch_args(p, "results folder; rerunning with it resumes", 1,
+                   "scenarios per variant; scenario 0 is nominal (default: 1)")
     p.add_argument("--trim-turn", metavar="DEG", type=float, default=None, dest="trim_turn",
                    help="trim each robot's turn first, as a builder does: a calibration turn of DEG, then the "
-                        "episode with turn_scale x DEG / its measured yaw (see `quadsim trim-turn`)")
-    p.add_argument("--level-feet", metavar="MM", type=float, default=None, dest="level_feet",
-                   help="level each robot's feet first, as a builder does: each foot's height read to +-MM "
-                        "(body on a block, legs in the rest stance), then the servo offsets corrected (see "
-                        "`quadsim level`); before --trim-turn's calibration turn")
+                        "episode with turn_scale x DEG / its measured yaw (see `quadsim trim-turn`; default: no trim)")
+    add_level_feet_arg(p, "level each robot's feet first, as a builder does: each foot's height read to +-MM "
+                          "(body on a block, legs in the rest stance), then the servo offsets corrected (see "
+                          "`quadsim level`); before --trim-turn's calibration turn (default: no leveling)")
     add_yes_arg(p)
     p.set_defaults(func=run)
 
@@ -47,13 +47,13 @@ def _run(args, compare) -> int:
         why = stale_compare(args.variants_file, args.gait, args.out, amount=args.amount, scenarios=args.scenarios,
                             seed=args.seed, physics_hz=args.physics_hz, thresholds_file=args.thresholds,
                             ranges_file=args.scenario_ranges, contact_sampling=args.contact_sampling,
-                            trim_turn_deg=args.trim_turn, level_feet_mm=args.level_feet)
+                            trim_turn_deg=args.trim_turn, level_feet_mm=args.level_feet, robot_file=args.robot)
         return report_check(why, args.out, "compare")
     rows = compare(args.variants_file, args.gait, args.out, amount=args.amount, scenarios=args.scenarios,
                    seed=args.seed, workers=args.workers, scheduler=args.scheduler, physics_hz=args.physics_hz,
                    progress=not args.no_progress, thresholds_file=args.thresholds,
                    ranges_file=args.scenario_ranges, contact_sampling=args.contact_sampling, reuse=args.reuse,
-                   trim_turn_deg=args.trim_turn, level_feet_mm=args.level_feet)
+                   trim_turn_deg=args.trim_turn, level_feet_mm=args.level_feet, robot_file=args.robot)
     for r in rows:
         print(f"{r['rank']:>3}  {r['variant']:<40} pass {r['passed']}/{r['episodes']}  "
               f"worst margin {r['worst_margin_mm']:.1f} mm  worst slip/step {r['worst_slip_per_step_mm']:.2f} mm")

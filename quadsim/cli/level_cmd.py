@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import sys
 
-from quadsim.cli.common import check_gait_stance, check_output_file, gait_params
+from quadsim.cli.common import add_robot_arg, add_variant_args, check_gait_stance, check_output_file, gait_params
 
 
 def register(sub) -> None:
@@ -11,13 +11,8 @@ def register(sub) -> None:
     p.add_argument("--heights", metavar="MM", type=float, nargs=4, required=True,
                    help="each foot's height above the table, mm (+ above, - below), RF RB LF LB, with the body "
                         "on a block belly_y_mm tall and the legs in the rest stance the robot powers up in")
-    p.add_argument("--robot", metavar="FILE", default=None,
-                   help="robot file whose assembly offsets the robot runs (default: urdf/robot.yaml)")
-    p.add_argument("--variant", default="thesis",
-                   help="gait variant whose rest stance was measured (default: thesis)")
-    p.add_argument("--params", metavar="FILE", default=None, help="gait parameter YAML (default: gaits/default.yaml)")
-    p.add_argument("--variants", metavar="FILE", default=None,
-                   help="look --variant up in this variants file instead of the registry gaits/variants.yaml")
+    add_robot_arg(p)
+    add_variant_args(p, variants_file=True, what="gait variant whose rest stance was measured")
     p.add_argument("--out", metavar="FILE", required=True,
                    help="robot file to write: --robot with the corrected offsets (may be --robot itself), for "
                         "`quadsim firmware regen --robot FILE`")

@@ -6,6 +6,7 @@ import importlib
 import sys
 
 from quadsim import __version__
+from quadsim.cli.common import HelpFormatter
 from quadsim.common.errors import InputError
 from quadsim.common.interrupt import Interrupted
 
@@ -24,20 +25,29 @@ COMMAND_MODULES = (
     "quadsim.cli.trim_cmd",
     "quadsim.cli.level_cmd",
     "quadsim.cli.panel_cmd",
+    "quadsim.cli.variants_cmd",
 )
+
+DESCRIPTION = ("Simulate the 2018 thesis quadruped in PyBullet, study its gaits and generate its firmware's "
+               "parameters.")
 
 
 class Parser(argparse.ArgumentParser):
-    """argparse with a bad argument reported as one line (exit 2), like every other bad input."""
+    """argparse with a bad argument reported as one line (exit 2), like every other bad input, and
+    every option's default in its help."""
+
+    def __init__(self, *a, **kw):
+        kw.setdefault("formatter_class", HelpFormatter)
+        super().__init__(*a, **kw)
 
     def error(self, message):
         self.exit(2, f"{self.prog}: error: {message} (see `{self.prog} --help`)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = Parser(prog="quadsim", description=__doc__.splitlines()[0])
+    parser = Parser(prog="quadsim", description=DESCRIPTION)
     parser.add_argument("--version", action="version", version=f"quadsim {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True, parser_class=Parser)
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(sub)
     return parser

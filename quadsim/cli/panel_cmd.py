@@ -4,20 +4,19 @@ from __future__ import annotations
 import signal
 import threading
 
-from quadsim.cli.common import add_robot_arg
+from quadsim.cli.common import add_robot_arg, add_variant_args
 
 
 def register(sub) -> None:
     p = sub.add_parser("panel", help="a control panel in the browser: the robot live, calibration, episode replay")
     p.add_argument("--port", metavar="URL", default=None,
                    help="the robot's pyserial URL (/dev/ttyUSB0, the pty of `quadsim serve --pty`, "
-                        "socket://127.0.0.1:PORT of `quadsim serve --tcp`); default: a simulated robot in this process")
+                        "socket://127.0.0.1:PORT of `quadsim serve --tcp`) (default: a simulated robot in this process)")
     add_robot_arg(p)
-    p.add_argument("--variant", default="thesis", help="gait variant the robot runs (gaits/variants.yaml)")
-    p.add_argument("--params", metavar="FILE", default=None, help="gait parameter file (default gaits/default.yaml)")
+    add_variant_args(p, what="gait variant the robot runs")
     p.add_argument("--host", default="127.0.0.1", help="address the web page is served on (default 127.0.0.1 only)")
     p.add_argument("--http-port", type=int, default=8080, dest="http_port",
-                   help="TCP port of the web page (default 8080, the next free one if taken)")
+                   help="TCP port of the web page, the next free one if taken (default: 8080)")
     p.add_argument("--replay", metavar="LOG_OR_DIR", default=None,
                    help="open this episode log (.npz of `quadsim run --log`) or report folder at start")
     p.add_argument("--tick", type=int, default=0, help="with --replay: the tick shown first")

@@ -6,31 +6,32 @@ import sys
 from pathlib import Path
 
 from quadsim.common.errors import InputError
-from quadsim.cli.common import (add_contact_sampling_arg, add_episode_source_args, check_output_dir, check_source_stance,
-                     episode_source, seed_arg)
+from quadsim.cli.common import (add_amount_arg, add_contact_sampling_arg, add_episode_source_args, add_friction_arg,
+                                add_gait_arg, add_log_arg, add_physics_hz_arg, add_robot_arg, add_seed_arg,
+                                add_thresholds_arg, add_variant_args, check_output_dir, check_source_stance,
+                                episode_source, resolve_gait)
 
 
 def register(sub) -> None:
     p = sub.add_parser("report", help="simulate a gait and write its balance/slip report (json, md, plots)")
-    p.add_argument("gait", choices=("turn", "straight"), help="gait to run")
-    p.add_argument("--variant", default="thesis", help="gait variant name (default: thesis)")
-    p.add_argument("--params", metavar="FILE", default=None, help="gait parameter YAML (default: gaits/default.yaml)")
+    add_gait_arg(p, old_positional=True)
+    add_amount_arg(p)
+    add_variant_args(p, variants_file=True)
+    add_robot_arg(p)
     add_episode_source_args(p)
-    p.add_argument("--amount", type=float, default=None,
-                   help="turn angle (deg) or straight distance (dm); default: the episode's default")
-    p.add_argument("--friction", type=float, default=None, metavar="MU", help="floor friction coefficient")
-    p.add_argument("--robot", metavar="FILE", default=None, help="robot description YAML (default: urdf/robot.yaml)")
-    p.add_argument("--seed", type=seed_arg, default=0)
-    p.add_argument("--physics-hz", type=float, default=None, dest="physics_hz")
+    add_friction_arg(p)
+    add_physics_hz_arg(p)
     add_contact_sampling_arg(p)
-    p.add_argument("--controller", choices=("python", "firmware"), default="python")
+    add_seed_arg(p)
+    p.add_argument("--controller", choices=("python", "firmware"), default="python",
+                   help="python: the WalkScript port; firmware: the C firmware (host build)")
     p.add_argument("--out", metavar="DIR", required=True, help="output folder")
-    p.add_argument("--thresholds", metavar="FILE", default=None, help="YAML of pass thresholds (name: value)")
+    add_thresholds_arg(p)
     p.add_argument("--threshold", metavar="NAME=VALUE", action="append", default=[],
                    help="override one pass threshold (repeatable; applied after --thresholds)")
     p.add_argument("--from-log", metavar="FILE", default=None, dest="from_log",
                    help="analyse a saved episode log (.npz) instead of simulating")
-    p.add_argument("--save-log", action="store_true", dest="save_log", help="also write episode.npz to --out")
+    add_log_arg(p, into_out=True)
     p.add_argument("--strict", action="store_true", help="exit 1 when the verdict is fail")
     p.add_argument("--check", action="store_true",
                    help="write nothing; exit 1 if the files in --out differ from a fresh run (committed reports)")
@@ -76,6 +77,7 @@ def _episode(args):
 def run(args) -> int:
     from analysis.report import build_report, check_report_folder, stale_report_files, write_report
 
+    resolve_gait(args)
     th = _thresholds(args)  # a bad thresholds file fails before a long simulation
     if not args.check:
         check_output_dir(args.out, "--out")  # and so does a folder the report could not be written to
@@ -86,13 +88,14 @@ def run(args) -> int:
     if args.check:
         stale = stale_report_files(report, log, out)
         for p in stale:
-            print(f"{p}: stale; regenerate with `quadsim report {args.gait} --out {args.out}`", file=sys.stderr)
+            print(f"{p}: stale; regenerate with `quadsim report --gait {args.gait} --out {args.out}` and the same "
+                  "other arguments", file=sys.stderr)
         if not stale:
             print(f"{out}: up to date")
         return 1 if stale else 0
     # A log read from the folder is this report's episode: it stays (the new folder replaces the old whole).
     from_here = args.from_log is not None and Path(args.from_log).resolve() == (out / "episode.npz").resolve()
-    paths = write_report(report, log, out, save_log=args.save_log or from_here)  # all at once: old or new
+    paths = write_report(report, log, out, save_log=args.log or from_here)  # all at once: old or new
     s = report["summary"]
     print(f"{report['gait']} ({report['variant']}): {s['verdict'].upper()}")
     for f in s["failures"]:

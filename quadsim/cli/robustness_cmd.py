@@ -10,7 +10,7 @@ from quadsim.cli.compare_cmd import add_yes_arg
 def register(sub) -> None:
     p = sub.add_parser("robustness", help="pass rates with one scenario factor drawn at a time (which imperfection breaks a gait)")
     add_batch_args(p, "results folder, one comparison per factor group; rerunning resumes", 20,
-                   "scenarios per variant and group; 0 is nominal (default 20)")
+                   "scenarios per variant and group; 0 is nominal (default: 20)")
     add_yes_arg(p)
     p.set_defaults(func=run)
 
@@ -31,7 +31,7 @@ def _run(args) -> int:
     check_batch_inputs(args)
     common = dict(amount=args.amount, scenarios=args.scenarios, seed=args.seed, physics_hz=args.physics_hz,
                   thresholds_file=args.thresholds, ranges_file=args.scenario_ranges,
-                  contact_sampling=args.contact_sampling)
+                  contact_sampling=args.contact_sampling, robot_file=args.robot)
     if args.check:
         why = stale_robustness(args.variants_file, args.gait, args.out, **common)
         return report_check(why, args.out, "robustness")

@@ -3,8 +3,10 @@ from __future__ import annotations
 
 import sys
 
-from quadsim.cli.common import (add_contact_sampling_arg, add_episode_source_args, add_robot_arg, check_output_file,
-                     check_source_stance, episode_source, seed_arg)
+from quadsim.cli.common import (add_amount_arg, add_contact_sampling_arg, add_episode_source_args, add_friction_arg,
+                                add_gait_arg, add_gui_arg, add_log_arg, add_physics_hz_arg, add_robot_arg, add_seed_arg,
+                                add_variant_args, check_gui, check_output_file, check_source_stance, episode_source,
+                                resolve_gait)
 
 
 # What the one-screen summary says of the episode's contact rule (quadsim.sim.pybullet_engine.CONTACT_SAMPLING).
@@ -13,25 +15,22 @@ CONTACT_WORDS = {"interval": ", contacts over each control interval", "instant":
 
 def register(sub) -> None:
     p = sub.add_parser("run", help="simulate one walk or turn in pybullet and print what it achieved")
+    add_gait_arg(p)
+    add_amount_arg(p)
+    add_variant_args(p, variants_file=True)
     add_robot_arg(p)
-    p.add_argument("--gait", choices=("turn", "straight"), default="turn", help="turn in place or walk straight")
-    p.add_argument("--amount", type=float, default=None,
-                   help="degrees for turn (positive = left, default 90), decimetres for straight (default 1)")
-    p.add_argument("--variant", default="thesis", help="gait variant name (gaits/variants.yaml)")
-    p.add_argument("--params", metavar="FILE", default=None, help="gait parameter file (default gaits/default.yaml)")
     add_episode_source_args(p)
-    p.add_argument("--friction", type=float, default=None, metavar="MU",
-                   help="floor lateral friction (default: the robot file's floor.friction)")
-    p.add_argument("--physics-hz", type=float, default=None, metavar="HZ", help="physics rate (default: see quadsim.sim.pybullet_engine)")
+    add_friction_arg(p)
+    add_physics_hz_arg(p)
     add_contact_sampling_arg(p)
-    p.add_argument("--seed", type=seed_arg, default=0)
+    add_seed_arg(p)
     p.add_argument("--controller", choices=("python", "firmware", "image", "image_pwm"), default="python",
                    help="python: the WalkScript port; firmware: the C firmware (host build); image: the ARM "
                         "image on the emulated STM32L476, built with the gait parameters; image_pwm: the same, "
                         "the servos commanded from its 1 us PWM pulses instead of its float angles")
-    p.add_argument("--gui", action="store_true", help="open the pybullet GUI")
+    add_gui_arg(p)
     p.add_argument("--record", metavar="OUT.gif", default=None, help="write a GIF (TinyRenderer, headless)")
-    p.add_argument("--log", metavar="FILE.npz", default=None, help="write the episode log")
+    add_log_arg(p)
     p.set_defaults(func=run)
 
 
@@ -45,6 +44,8 @@ def run(args) -> int:
     except ImportError:  # without the `image` extra no image runs, so none can fault
         EmulationError = ()
 
+    resolve_gait(args)
+    check_gui(args)
     if args.amount is not None:
         check_amount(args.gait, args.amount)
     check_output_file(args.log, "--log")

@@ -7,7 +7,8 @@ import sys
 
 from quadsim.common.errors import InputError
 
-from quadsim.cli.common import add_robot_arg, check_reachable_stance
+from quadsim.cli.common import (add_friction_arg, add_gui_arg, add_physics_hz_arg, add_robot_arg, add_variant_args,
+                                check_gui, check_physics_hz, check_reachable_stance)
 
 
 def register(sub) -> None:
@@ -18,13 +19,12 @@ def register(sub) -> None:
                        help="listen on a TCP port (0: any free one); prints the socket:// URL first")
     p.add_argument("--host", default="127.0.0.1", help="address to listen on with --tcp (default 127.0.0.1 only)")
     add_robot_arg(p)
-    p.add_argument("--variant", default="thesis", help="gait variant name (gaits/variants.yaml)")
-    p.add_argument("--params", metavar="FILE", default=None, help="gait parameter file (default gaits/default.yaml)")
-    p.add_argument("--friction", type=float, default=None, metavar="MU",
-                   help="floor lateral friction (default: the robot file's floor.friction)")
-    p.add_argument("--gui", action="store_true", help="open the pybullet GUI")
+    add_variant_args(p, what="gait variant the firmware runs")
+    add_friction_arg(p)
+    add_physics_hz_arg(p)
+    add_gui_arg(p)
     p.add_argument("--realtime", action=argparse.BooleanOptionalAction, default=True,
-                   help="pace the 50 Hz ticks to the wall clock (default); --no-realtime runs them back to back")
+                   help="pace the 50 Hz ticks to the wall clock; --no-realtime runs them back to back (default: realtime)")
     p.add_argument("--image", metavar="ELF", default=None,
                    help="run this ARM firmware image (e.g. firmware/build-arm/quadsim.elf) on the emulated "
                         "STM32L476 instead of the host build; its own compiled-in gait, so no --variant/--params")
@@ -36,6 +36,8 @@ def register(sub) -> None:
 def run(args) -> int:
     from quadsim.gait.variants import VARIANTS_FILE, resolve_params
 
+    check_gui(args)
+    check_physics_hz(args.physics_hz)
     # A gait the robot cannot stand in is bad input, refused before the link opens.
     check_reachable_stance(resolve_params(args.variant, args.params), args.robot,
                            str(args.params or VARIANTS_FILE), "" if args.params else f"variants.{args.variant}.params.")
@@ -53,7 +55,8 @@ def run(args) -> int:
     link = PtyLink() if args.pty else TcpLink(args.tcp, args.host)
     try:
         server = Server(link, robot_file=args.robot, variant=args.variant, params_file=args.params,
-                        friction=args.friction, gui=args.gui, status_file=args.status_file, image=args.image)
+                        friction=args.friction, gui=args.gui, physics_hz=args.physics_hz,
+                        status_file=args.status_file, image=args.image)
     except EmulationError as exc:
         link.close()
         print(f"quadsim: serve: {exc}", file=sys.stderr)

@@ -4,17 +4,12 @@ from __future__ import annotations
 import sys
 
 
-from quadsim.cli.common import check_output_file, gait_params
+from quadsim.cli.common import add_variant_args, check_output_file, gait_params
 
 
 def register(sub) -> None:
     p = sub.add_parser("trim-turn", help="trim a gait's turn_scale to the yaw a robot was measured to make")
-    p.add_argument("--variant", default="thesis", help="gait variant name (default: thesis)")
-    p.add_argument("--params", metavar="FILE", default=None,
-                   help="gait parameter YAML or tuned.yaml the robot ran (default: gaits/default.yaml)")
-    p.add_argument("--variants", metavar="FILE", default=None,
-                   help="look --variant up in this variants file (a compare's VARIANTS.yaml) instead of the "
-                        "registry gaits/variants.yaml")
+    add_variant_args(p, variants_file=True, what="gait variant the robot ran")
     p.add_argument("--commanded-deg", type=float, required=True, dest="commanded_deg",
                    help="the turn commanded (deg, positive = left), e.g. 360")
     p.add_argument("--measured-deg", type=float, required=True, dest="measured_deg",

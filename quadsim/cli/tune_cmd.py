@@ -1,37 +1,38 @@
-"""``quadsim tune turn --out DIR``: search gait parameters until the turn passes."""
+"""``quadsim tune --gait turn --out DIR``: search gait parameters until the turn passes."""
 from __future__ import annotations
 
 from quadsim.common.errors import InputError
-from quadsim.cli.common import (MAX_SCENARIO_INDEX, add_contact_sampling_arg, check_output_dir, check_physics_hz,
-                     check_reachable_stance, seed_arg)
+from quadsim.cli.common import (MAX_SCENARIO_INDEX, add_amount_arg, add_contact_sampling_arg, add_gait_arg,
+                                add_level_feet_arg, add_physics_hz_arg, add_progress_arg, add_robot_arg,
+                                add_scenario_ranges_arg, add_seed_arg, add_variant_args, add_workers_arg,
+                                check_output_dir, check_physics_hz, check_reachable_stance, check_robot_file,
+                                resolve_gait)
 
 
 def register(sub) -> None:
     p = sub.add_parser("tune", help="search the gait parameters with scipy.optimize (differential evolution)")
-    p.add_argument("gait", choices=("turn", "straight"))
+    add_gait_arg(p, old_positional=True)
+    add_amount_arg(p, turn_default_deg=360.0)
+    add_variant_args(p, what="the gait the search starts from (its values replace the searched parameters, "
+                              "the others, turn_wave, ..., stay)")
+    add_robot_arg(p)
     p.add_argument("--out", metavar="DIR", required=True, help="writes DIR/tuned.yaml and DIR/report.md")
     p.add_argument("--budget", type=int, default=60,
                    help="candidate parameter sets to simulate, in whole generations of differential evolution and "
-                        "at least 2 per searched parameter (default 60)")
-    p.add_argument("--scenarios", type=int, default=3, help="scenarios per candidate; 0 is nominal (default 3)")
-    p.add_argument("--amount", type=float, default=None, help="deg for turn (default 360), dm for straight (default 1)")
-    p.add_argument("--seed", type=seed_arg, default=0)
-    p.add_argument("--workers", type=int, default=2)
-    p.add_argument("--params", metavar="FILE", default=None, help="base gait file (default gaits/default.yaml)")
-    p.add_argument("--variant", default="thesis",
-                   help="start from this registered variant (gaits/variants.yaml) over the base, e.g. wave_turn; "
-                        "the parameters searched replace its values, the others (turn_wave, ...) stay")
+                        "at least 2 per searched parameter")
+    p.add_argument("--scenarios", type=int, default=3, help="scenarios per candidate; 0 is nominal")
+    add_seed_arg(p, "seed of the scenario draw, the search and the episodes")
+    add_workers_arg(p)
     p.add_argument("--search", metavar="KEY=LO:HI", action="append", default=None,
                    help="search this gait parameter between LO and HI (YAML units); repeat for more. Replaces the "
                         "default box (body_shift_mm, max_turn_at_once_deg, belly_y_mm, leg_lift_mm, leg_x_pos_mm, "
                         "speed_steps_per_s, sag_compensation); the others keep the --variant's values")
-    p.add_argument("--physics-hz", type=float, default=None)
+    add_physics_hz_arg(p)
     add_contact_sampling_arg(p)
-    p.add_argument("--scenario-ranges", metavar="FILE", default=None,
-                   help="YAML of factor: [low, high] for the scenario draw (default: the default ranges, quadsim.model.scenarios.RANGES)")
-    p.add_argument("--level-feet", metavar="MM", type=float, default=None, dest="level_feet",
-                   help="level each robot's feet first, each foot's height read to +-MM, as compare's --level-feet")
-    p.add_argument("--no-progress", action="store_true")
+    add_scenario_ranges_arg(p)
+    add_level_feet_arg(p, "level each robot's feet first, each foot's height read to +-MM, as compare's "
+                          "--level-feet (default: no leveling)")
+    add_progress_arg(p)
     p.add_argument("--check", action="store_true",
                    help="run nothing; exit 1 if DIR/report.md or tuned.yaml differ from a rendering of DIR/tuned.yaml")
     p.set_defaults(func=run)
@@ -42,10 +43,12 @@ def run(args) -> int:
 
     from quadsim.studies.tune import SEARCH_BOUNDS, budget_notice, inert_search_keys, parse_search, stale_tuned_files, tune
 
+    resolve_gait(args)
     if args.check:
         stale = stale_tuned_files(args.out)
         for p in stale:
-            print(f"{p}: stale; regenerate with `quadsim tune {args.gait} --out {args.out}`", file=sys.stderr)
+            print(f"{p}: stale; regenerate with `quadsim tune --gait {args.gait} --out {args.out}` and the same "
+                  "other arguments", file=sys.stderr)
         if not stale:
             print(f"{args.out}: up to date")
         return 1 if stale else 0
@@ -56,6 +59,7 @@ def run(args) -> int:
     if args.scenarios > MAX_SCENARIO_INDEX:
         raise InputError("--scenarios", "scenarios", f"must be <= {MAX_SCENARIO_INDEX}, got {args.scenarios}")
     check_physics_hz(args.physics_hz)
+    check_robot_file(args.robot)
     from quadsim.model.scenarios import load_ranges
     from quadsim.gait.variants import VARIANTS_FILE, resolve_params
 
@@ -66,7 +70,7 @@ def run(args) -> int:
         check_level_resolution(args.level_feet, "--level-feet")
     check_output_dir(args.out, "--out")
     start = resolve_params(args.variant, args.params)  # and a bad starting gait
-    check_reachable_stance(start, None, str(args.params or VARIANTS_FILE),
+    check_reachable_stance(start, args.robot, str(args.params or VARIANTS_FILE),
                            "" if args.params else f"variants.{args.variant}.params.")
     search = parse_search(args.search) if args.search is not None else dict(SEARCH_BOUNDS)
     amount = args.amount if args.amount is not None else (360.0 if args.gait == "turn" else 1.0)
@@ -81,7 +85,7 @@ def run(args) -> int:
     rec = tune(args.out, gait=args.gait, amount=amount, budget=args.budget, scenarios=args.scenarios, seed=args.seed,
                workers=args.workers, physics_hz=args.physics_hz, params_file=args.params, variant=args.variant,
                progress=not args.no_progress, ranges_file=args.scenario_ranges, search=search,
-               contact_sampling=args.contact_sampling, level_feet_mm=args.level_feet)
+               contact_sampling=args.contact_sampling, level_feet_mm=args.level_feet, robot_file=args.robot)
     b, a = rec["before"], rec["after"]
     print(f"{b['label']}: passes {b['passed']}/{rec['scenarios']} scenarios, score {b['score']:.3f}")
     print(f"tuned:  passes {a['passed']}/{rec['scenarios']} scenarios, score {a['score']:.3f}")

@@ -104,9 +104,9 @@ def load_variants(path: str | Path = VARIANTS_FILE) -> dict[str, dict]:
     data = read_yaml(path)
     if not isinstance(data, Mapping) or "variants" not in data:
         raise InputError(src, "variants", "must be a mapping of variant names")
-    extra = [k for k in data if k != "variants"]
+    extra = [k for k in data if k not in ("variants", RECOMMENDED_KEY)]
     if extra:
-        raise InputError(src, str(extra[0]), "unknown section; a registry has only 'variants'")
+        raise InputError(src, str(extra[0]), f"unknown section; a registry has only 'variants' and '{RECOMMENDED_KEY}'")
     out: dict[str, dict] = {}
     base = load_gait_params(DEFAULT_GAIT_FILE)
     for name, spec in _names(data["variants"], src, "variants").items():
@@ -114,7 +114,28 @@ def load_variants(path: str | Path = VARIANTS_FILE) -> dict[str, dict]:
         description, params = _entry(spec, src, f"variants.{name}", above, "registered above it")
         params_from_mapping(params, src, base=base, prefix=f"variants.{name}.params.")
         out[name] = {"description": description, "params": params}
+    _check_recommended(data, src, out)
     return out
+
+
+# The variants file's key naming the turn the project recommends (README, docs/results.md).
+RECOMMENDED_KEY = "recommended_turn"
+
+
+def _check_recommended(data: Mapping, src: str, names) -> None:
+    """InputError unless the file's ``recommended_turn`` (when it has one) names one of its variants."""
+    if RECOMMENDED_KEY in data and data[RECOMMENDED_KEY] not in names:
+        raise InputError(src, RECOMMENDED_KEY, f"must name a variant of the file, got {shown(data[RECOMMENDED_KEY])}; "
+                                               f"known: {sorted(names)}")
+
+
+def recommended_turn(path: str | Path = VARIANTS_FILE) -> str:
+    """The name of the recommended turn: the registry's ``recommended_turn``."""
+    load_variants(path)  # the whole file checked, so the name is a registered variant
+    data = read_yaml(Path(path))
+    if RECOMMENDED_KEY not in data:
+        raise InputError(str(path), RECOMMENDED_KEY, "missing: the registry names the recommended turn")
+    return str(data[RECOMMENDED_KEY])
 
 
 def load_variants_file(path: str | Path) -> list[Variant]:
@@ -136,9 +157,9 @@ def load_variants_file(path: str | Path) -> list[Variant]:
     data = read_yaml(path)
     if not isinstance(data, Mapping):
         raise InputError(src, "(top level)", "must be a mapping with 'variants', 'include' or 'grids'")
-    unknown = [k for k in data if k not in ("variants", "include", "grids")]
+    unknown = [k for k in data if k not in ("variants", "include", "grids", RECOMMENDED_KEY)]
     if unknown:
-        raise InputError(src, str(unknown[0]), "unknown section; expected variants, include or grids")
+        raise InputError(src, str(unknown[0]), f"unknown section; expected variants, include, grids or {RECOMMENDED_KEY}")
     defaults = load_gait_params(DEFAULT_GAIT_FILE)
     registered = load_variants(VARIANTS_FILE)
     reg_params = {n: v["params"] for n, v in registered.items()}
@@ -183,6 +204,7 @@ def load_variants_file(path: str | Path) -> list[Variant]:
         raise InputError(src, f"variants.{dup[0]}", "defined twice")
     if not out:
         raise InputError(src, "variants", "defines no variant")
+    _check_recommended(data, src, names)
     return out
 
 

@@ -130,6 +130,10 @@ class Sim:
         self.servo = servo or ServoParams.from_robot(robot)
         self.cid = pb.connect(pb.GUI if gui else pb.DIRECT)
         if self.cid < 0:
+            if gui:  # no display, or one pybullet cannot draw on: bad input, one line
+                from quadsim.common.errors import InputError
+
+                raise InputError("--gui", "DISPLAY", "pybullet cannot open its GUI on this display")
             raise RuntimeError("pybullet.connect failed")
         c = self.cid
         pb.resetSimulation(physicsClientId=c)

@@ -29,7 +29,7 @@ from quadsim.common.fileio import is_stale, repo_relative, write_atomic
 from quadsim.gait.walk import check_amount, params_from_mapping, rest_stance, trimmed_turn_scale
 from quadsim.common.interrupt import Interrupted, signals_deferred, stop_on_signals
 from quadsim.model.leveling import check_level_resolution, level_scenario
-from quadsim.model.robot import default_robot, load_robot
+from quadsim.model.robot import DEFAULT_ROBOT_FILE, default_robot, load_robot
 from quadsim.model.scenarios import describe, describe_ranges, draw_scenarios, load_ranges
 # One variants loader, in variants.py; imported here where the batch code and its callers find it.
 from quadsim.gait.variants import VARIANTS_FILE, Variant, find_variant, load_variants_file  # noqa: F401
@@ -65,6 +65,7 @@ def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, am
     from quadsim.sim.episode import commands_digest, contact_rule
 
     rule = contact_rule(contact_sampling, "--contact-sampling")
+    robot_file = task_robot_file(robot_file)
     tasks = []
     for v in variants:
         commands = commands_digest(robot_file, v.params, gait, amount)
@@ -72,6 +73,8 @@ def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, am
             t = {"variant": v.name, "params": v.params.to_dict(), "scenario": s, "gait": gait,
                  "amount": amount, "seed": seed, "physics_hz": physics_hz, "robot_file": robot_file,
                  "thresholds": thresholds, "commands": commands, "results_version": RESULTS_VERSION}
+            if robot_file is not None:  # the file's content shapes the episode, not only its name
+                t["robot_sha256"] = hashlib.sha256(Path(robot_file).read_bytes()).hexdigest()
             if rule != UNNAMED_CONTACT_SAMPLING:
                 t["contact_sampling"] = rule
             if trim_turn_deg is not None:
@@ -82,6 +85,14 @@ def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, am
             t["hash"] = hashlib.sha256(json.dumps(t, sort_keys=True).encode()).hexdigest()[:16]
             tasks.append(t)
     return tasks
+
+
+def task_robot_file(robot_file) -> str | None:
+    """The robot file a task names: None for the packaged robot file (given or not), so a task's hash
+    does not depend on where the checkout is; another file as the command line gave it."""
+    if robot_file is None or Path(robot_file).resolve() == Path(DEFAULT_ROBOT_FILE).resolve():
+        return None
+    return str(robot_file)
 
 
 def normal_contact_sampling(contact_sampling: str | None) -> str | None:
@@ -493,7 +504,7 @@ def summary_csv(rows: list[dict]) -> str:
 
 
 def report_command(gait: str, amount: float, seed: int, gait_args: str, thresholds_file=None, ranges: str | None = None,
-                   physics_hz=None, contact_sampling=None, level_feet_mm=None) -> str:
+                   physics_hz=None, contact_sampling=None, level_feet_mm=None, robot_file=None) -> str:
     """The ``quadsim report`` command that reruns one episode (scenario K) of a comparison or a tune with
     its full report: the same task, so the same summary, bit for bit. ``gait_args`` picks the gait
     (``--variants F --variant VARIANT``, ``--params F``); ``ranges`` is what follows --scenario-ranges;
@@ -509,6 +520,8 @@ def report_command(gait: str, amount: float, seed: int, gait_args: str, threshol
         parts.append(f"--contact-sampling {contact_sampling}")
     if level_feet_mm is not None:
         parts.append(f"--level-feet {level_feet_mm:g}")
+    if task_robot_file(robot_file) is not None:
+        parts.append(f"--robot {repo_relative(robot_file)}")
     return " ".join(parts + ["--out DIR"])
 
 
@@ -633,7 +646,7 @@ def summary_md(rows: list[dict], variants: list[Variant], scenarios: list[dict],
 
 
 def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, thresholds_file, ranges_file=None,
-             contact_sampling=None, trim_turn_deg=None, level_feet_mm=None):
+             contact_sampling=None, trim_turn_deg=None, level_feet_mm=None, robot_file=None):
     variants = load_variants_file(variants_file)
     th = None
     if thresholds_file is not None:
@@ -650,20 +663,20 @@ def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, threshold
             raise InputError("--trim-turn", "trim_turn", "a calibration turn of 0 deg measures nothing")
     if level_feet_mm is not None:
         level_feet_mm = check_level_resolution(level_feet_mm, "--level-feet")
-    tasks = make_tasks(variants, scns, gait, float(amount), seed, physics_hz, thresholds=th,
+    tasks = make_tasks(variants, scns, gait, float(amount), seed, physics_hz, robot_file=robot_file, thresholds=th,
                        contact_sampling=contact_sampling, trim_turn_deg=trim_turn_deg, level_feet_mm=level_feet_mm)
     return variants, float(amount), scns, tasks
 
 
 def _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file,
                    ranges_file=None, seed=0, physics_hz=None, contact_sampling=None, trim_turn_deg=None,
-                   level_feet_mm=None) -> dict:
+                   level_feet_mm=None, robot_file=None) -> dict:
     gait_args = f"--variants {repo_relative(variants_file)} --variant VARIANT"
     if trim_turn_deg is not None:
         gait_args = "--params TRIMMED.yaml"
     again = report_command(gait, amount, seed, gait_args, thresholds_file,
                            None if ranges_file is None else repo_relative(ranges_file), physics_hz,
-                           normal_contact_sampling(contact_sampling), level_feet_mm)
+                           normal_contact_sampling(contact_sampling), level_feet_mm, robot_file)
     if trim_turn_deg is not None:
         again = (f"quadsim trim-turn --variants {repo_relative(variants_file)} --variant VARIANT --commanded-deg "
                  f"{trim_turn_deg:g} --measured-deg YAW --out TRIMMED.yaml` (YAW from the trim table), then `{again}")
@@ -677,17 +690,19 @@ def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount
             physics_hz: float | None = None, progress: bool = True, runner=run_task,
             thresholds_file: str | Path | None = None, ranges_file: str | Path | None = None,
             contact_sampling: str | None = None, reuse: Iterable[str | Path] = (),
-            trim_turn_deg: float | None = None, level_feet_mm: float | None = None) -> list[dict]:
+            trim_turn_deg: float | None = None, level_feet_mm: float | None = None,
+            robot_file: str | Path | None = None) -> list[dict]:
     """The whole ``quadsim compare`` job; returns the ranked summary rows. ``ranges_file``: scenario
     ranges (see :func:`quadsim.model.scenarios.load_ranges`), None for the default ranges. ``contact_sampling``: see
     :func:`quadsim.sim.episode.run_episode`. ``reuse``: other results folders whose episodes of the same
     task (key and hash) are copied in instead of run. ``trim_turn_deg``: trim each robot's turn by a
     calibration turn of that many degrees first; ``level_feet_mm``: level each robot's feet first, their
-    heights read to +-that many mm (:func:`run_task`)."""
+    heights read to +-that many mm (:func:`run_task`). ``robot_file``: the robot every scenario perturbs
+    (None: the packaged robot file)."""
     try:
         return _compare(variants_file, gait, out_dir, amount, scenarios, seed, workers, scheduler, physics_hz,
                         progress, runner, thresholds_file, ranges_file, contact_sampling, reuse, trim_turn_deg,
-                        level_feet_mm)
+                        level_feet_mm, robot_file)
     except Interrupted as exc:
         if exc.detail:
             raise
@@ -697,10 +712,11 @@ def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount
 
 
 def _compare(variants_file, gait, out_dir, amount, scenarios, seed, workers, scheduler, physics_hz, progress,
-             runner, thresholds_file, ranges_file, contact_sampling, reuse, trim_turn_deg, level_feet_mm):
+             runner, thresholds_file, ranges_file, contact_sampling, reuse, trim_turn_deg, level_feet_mm,
+             robot_file=None):
     variants, amount, scns, tasks = _prepare(variants_file, gait, amount, scenarios, seed, physics_hz,
                                              thresholds_file, ranges_file, contact_sampling, trim_turn_deg,
-                                             level_feet_mm)
+                                             level_feet_mm, robot_file)
     reused = reusable_results(reuse)
     # Locked from the first episode to the last summary: a second compare into DIR is refused.
     with folder_lock(out_dir) as out:
@@ -709,7 +725,7 @@ def _compare(variants_file, gait, out_dir, amount, scenarios, seed, workers, sch
         rows = summarise(results, variants)
         for name, text in _summary_files(rows, variants, scns, gait, amount, results, variants_file,
                                          thresholds_file, ranges_file, seed, physics_hz, contact_sampling,
-                                         trim_turn_deg, level_feet_mm).items():
+                                         trim_turn_deg, level_feet_mm, robot_file).items():
             write_atomic(out / name, text)
     return rows
 
@@ -718,24 +734,24 @@ def stale_compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, 
                   scenarios: int = 1, seed: int = 0, physics_hz: float | None = None,
                   thresholds_file: str | Path | None = None, ranges_file: str | Path | None = None,
                   contact_sampling: str | None = None, trim_turn_deg: float | None = None,
-                  level_feet_mm: float | None = None) -> list[str]:
+                  level_feet_mm: float | None = None, robot_file: str | Path | None = None) -> list[str]:
     """Why a committed comparison is stale, without running anything: episodes missing or made from
     other inputs (a variant, scenario, threshold or the code's task hash changed), or summaries that
     differ from the episodes'. Empty when current."""
     return check_compare(variants_file, gait, out_dir, amount=amount, scenarios=scenarios, seed=seed,
                          physics_hz=physics_hz, thresholds_file=thresholds_file, ranges_file=ranges_file,
                          contact_sampling=contact_sampling, trim_turn_deg=trim_turn_deg,
-                         level_feet_mm=level_feet_mm)[0]
+                         level_feet_mm=level_feet_mm, robot_file=robot_file)[0]
 
 
 def check_compare(variants_file, gait, out_dir, *, amount=None, scenarios=1, seed=0, physics_hz=None,
                   thresholds_file=None, ranges_file=None, contact_sampling=None,
-                  trim_turn_deg=None, level_feet_mm=None) -> tuple[list[str], list[dict] | None]:
+                  trim_turn_deg=None, level_feet_mm=None, robot_file=None) -> tuple[list[str], list[dict] | None]:
     """:func:`stale_compare`'s reasons, and the ranked summary rows of the committed episodes (None
     when some are missing or stale)."""
     variants, amount, scns, tasks = _prepare(variants_file, gait, amount, scenarios, seed, physics_hz,
                                              thresholds_file, ranges_file, contact_sampling, trim_turn_deg,
-                                             level_feet_mm)
+                                             level_feet_mm, robot_file)
     out = Path(out_dir)
     done = read_results(out / EPISODES_FILE) if (out / EPISODES_FILE).exists() else {}
     why = [f"{out / EPISODES_FILE}: episode {t['key']} missing or made from other inputs"
@@ -745,5 +761,5 @@ def check_compare(variants_file, gait, out_dir, *, amount=None, scenarios=1, see
     results = [done[t["key"]] for t in tasks]
     rows = summarise(results, variants)
     files = _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file, ranges_file,
-                           seed, physics_hz, contact_sampling, trim_turn_deg, level_feet_mm)
+                           seed, physics_hz, contact_sampling, trim_turn_deg, level_feet_mm, robot_file)
     return [f"{out / n}: differs from its episodes" for n, text in files.items() if is_stale(out / n, text)], rows

@@ -20,7 +20,7 @@ import yaml
 from quadsim.studies.batch import EPISODES_FILE, _fmt, compare, folder_lock, normal_contact_sampling
 from quadsim.common.errors import InputError
 from quadsim.common.fileio import is_stale, write_atomic
-from quadsim.model.robot import default_robot
+from quadsim.model.robot import default_robot, load_robot
 from quadsim.model.scenarios import RANGES, load_ranges
 
 GENERATOR = "quadsim robustness"
@@ -42,9 +42,9 @@ def nominal_ranges(robot=None) -> dict:
             "assembly_error_deg": (0.0, 0.0), "torque_scale": (1.0, 1.0), "floor_bump_height_mm": (0.0, 0.0)}
 
 
-def group_ranges(base: dict, group: str) -> dict:
-    """``base`` ranges for the group's factors, nominal for the rest."""
-    out = nominal_ranges()
+def group_ranges(base: dict, group: str, robot=None) -> dict:
+    """``base`` ranges for the group's factors, nominal (of ``robot``, default the packaged one) for the rest."""
+    out = nominal_ranges(robot)
     for key in GROUPS[group]:
         out[key] = tuple(base[key])
     return out
@@ -56,16 +56,17 @@ def ranges_text(ranges: dict, group: str, source: str) -> str:
     return head + yaml.safe_dump({k: [float(v[0]), float(v[1])] for k, v in ranges.items()}, sort_keys=False)
 
 
-def _jobs(out_dir, ranges_file):
+def _jobs(out_dir, ranges_file, robot_file=None):
     base = load_ranges(ranges_file)
     source = f"`{Path(ranges_file).name}`" if ranges_file is not None else "the default ranges"
     out = Path(out_dir)
-    return [(g, out / g, ranges_text(group_ranges(base, g), g, source)) for g in GROUPS]
+    robot = None if robot_file is None else load_robot(robot_file)
+    return [(g, out / g, ranges_text(group_ranges(base, g, robot), g, source)) for g in GROUPS]
 
 
 def robustness(variants_file, gait: str, out_dir, *, amount=None, scenarios: int = 20, seed: int = 0,
                workers: int = 2, scheduler=None, physics_hz=None, progress: bool = True, thresholds_file=None,
-               ranges_file=None, contact_sampling=None, reuse=()) -> dict:
+               ranges_file=None, contact_sampling=None, reuse=(), robot_file=None) -> dict:
     """Run every group's comparison (resumable, like ``quadsim compare``) and write the side-by-side
     summary. Returns {group: ranked summary rows}. ``reuse``: other robustness folders, each group's
     episodes reused from the same group's folder there (see :func:`quadsim.studies.batch.compare`)."""
@@ -76,7 +77,7 @@ def robustness(variants_file, gait: str, out_dir, *, amount=None, scenarios: int
             raise InputError(str(d), "--reuse", f"no group folder with {EPISODES_FILE} ({', '.join(GROUPS)})")
     with folder_lock(out_dir):  # the whole study: a second robustness run into DIR is refused
         by_group = _run_groups(variants_file, gait, out_dir, amount, scenarios, seed, workers, scheduler,
-                               physics_hz, progress, thresholds_file, ranges_file, contact_sampling, reuse)
+                               physics_hz, progress, thresholds_file, ranges_file, contact_sampling, reuse, robot_file)
         for name, text in summary_files(by_group, gait, scenarios, variants_file, thresholds_file, ranges_file,
                                         contact_sampling).items():
             write_atomic(Path(out_dir) / name, text)
@@ -84,33 +85,35 @@ def robustness(variants_file, gait: str, out_dir, *, amount=None, scenarios: int
 
 
 def _run_groups(variants_file, gait, out_dir, amount, scenarios, seed, workers, scheduler, physics_hz, progress,
-                thresholds_file, ranges_file, contact_sampling, reuse) -> dict:
+                thresholds_file, ranges_file, contact_sampling, reuse, robot_file=None) -> dict:
     """Every factor group's comparison, each in its own folder: {group: ranked summary rows}."""
     by_group = {}
-    for group, sub, text in _jobs(out_dir, ranges_file):
+    for group, sub, text in _jobs(out_dir, ranges_file, robot_file):
         write_atomic(sub / "ranges.yaml", text)
         by_group[group] = compare(variants_file, gait, sub, amount=amount, scenarios=scenarios, seed=seed,
                                   workers=workers, scheduler=scheduler, physics_hz=physics_hz, progress=progress,
                                   thresholds_file=thresholds_file, ranges_file=sub / "ranges.yaml",
-                                  contact_sampling=contact_sampling,
+                                  contact_sampling=contact_sampling, robot_file=robot_file,
                                   reuse=[d / group for d, groups in reuse.items() if group in groups])
     return by_group
 
 
 def stale_robustness(variants_file, gait: str, out_dir, *, amount=None, scenarios: int = 20, seed: int = 0,
-                     physics_hz=None, thresholds_file=None, ranges_file=None, contact_sampling=None) -> list[str]:
+                     physics_hz=None, thresholds_file=None, ranges_file=None, contact_sampling=None,
+                     robot_file=None) -> list[str]:
     """Why a committed robustness study is stale, without running anything (empty when current)."""
     from quadsim.studies.batch import check_compare
 
     why = []
     by_group = {}
-    for group, sub, text in _jobs(out_dir, ranges_file):
+    for group, sub, text in _jobs(out_dir, ranges_file, robot_file):
         if is_stale(sub / "ranges.yaml", text):
             why.append(f"{sub / 'ranges.yaml'}: missing or made from other ranges")
             continue
         stale, rows = check_compare(variants_file, gait, sub, amount=amount, scenarios=scenarios, seed=seed,
                                     physics_hz=physics_hz, thresholds_file=thresholds_file,
-                                    ranges_file=sub / "ranges.yaml", contact_sampling=contact_sampling)
+                                    ranges_file=sub / "ranges.yaml", contact_sampling=contact_sampling,
+                                    robot_file=robot_file)
         why += stale
         by_group[group] = rows
     if why:
