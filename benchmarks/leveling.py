@@ -26,12 +26,12 @@ from quadsim.gait.walk import plan_command, rest_stance  # noqa: E402
 from quadsim.model.leveling import level_scenario, non_planarity_mm  # noqa: E402
 from quadsim.model.robot import default_robot  # noqa: E402
 from quadsim.model.scenarios import draw_scenarios  # noqa: E402
-from quadsim.gait.variants import resolve_params  # noqa: E402
+from quadsim.gait.variants import recommended_turn, resolve_params  # noqa: E402
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--variant", default="sweep_hold")
+    ap.add_argument("--variant", default=recommended_turn(), help="gait variant (default: the recommended turn)")
     ap.add_argument("--amount", type=float, default=360.0)
     ap.add_argument("--scenarios", type=int, default=20)
     args = ap.parse_args()

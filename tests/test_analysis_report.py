@@ -296,15 +296,15 @@ def test_write_report_writes_everything_and_plots_are_deterministic(tmp_path):
 def test_cli_from_log(tmp_path, cli):
     log = thesis_like_turn_log()
     log.save(tmp_path / "ep.npz")
-    r = cli("report", "turn", "--from-log", tmp_path / "ep.npz", "--out", tmp_path / "out")
+    r = cli("report", "--gait", "turn", "--from-log", tmp_path / "ep.npz", "--out", tmp_path / "out")
     assert r.returncode == 0, r.stderr
     assert "FAIL" in r.stdout
     rep = json.loads((tmp_path / "out" / "report.json").read_text())
     assert rep["summary"]["verdict"] == "fail"
     assert (tmp_path / "out" / "report.json").read_text() == report_json(build_report(log))
-    strict = cli("report", "turn", "--from-log", tmp_path / "ep.npz", "--out", tmp_path / "o2", "--strict")
+    strict = cli("report", "--gait", "turn", "--from-log", tmp_path / "ep.npz", "--out", tmp_path / "o2", "--strict")
     assert strict.returncode == 1
-    bad = cli("report", "turn", "--from-log", tmp_path / "nope.npz", "--out", tmp_path / "o3")
+    bad = cli("report", "--gait", "turn", "--from-log", tmp_path / "nope.npz", "--out", tmp_path / "o3")
     assert bad.returncode == 2 and "nope.npz" in bad.stderr
 
 

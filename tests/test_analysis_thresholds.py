@@ -65,7 +65,7 @@ def test_command_line_assignments():
 def test_cli_bad_thresholds_file_is_one_line_and_exit_2(tmp_path, cli):
     f = tmp_path / "th.yaml"
     f.write_text("min_margin: 3\n")
-    r = cli("report", "turn", "--out", tmp_path / "out", "--thresholds", f)
+    r = cli("report", "--gait", "turn", "--out", tmp_path / "out", "--thresholds", f)
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1
@@ -74,6 +74,6 @@ def test_cli_bad_thresholds_file_is_one_line_and_exit_2(tmp_path, cli):
 
 
 def test_cli_bad_threshold_flag_exit_2(tmp_path, cli):
-    r = cli("report", "turn", "--out", tmp_path / "out", "--threshold", "max_tilt_deg=abc")
+    r = cli("report", "--gait", "turn", "--out", tmp_path / "out", "--threshold", "max_tilt_deg=abc")
     assert r.returncode == 2
     assert "max_tilt_deg" in r.stderr and "must be a number" in r.stderr

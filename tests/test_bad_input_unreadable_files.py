@@ -62,5 +62,5 @@ def test_gait_file_that_is_no_text_file_is_refused(cli, tmp_path, kind):
 def test_report_refuses_a_fifo_as_episode_log(cli, tmp_path):
     f = tmp_path / "episode.npz"
     os.mkfifo(f)
-    assert_refused(cli("report", "turn", "--from-log", f, "--out", tmp_path / "rep", timeout=20), f, "--from-log")
+    assert_refused(cli("report", "--gait", "turn", "--from-log", f, "--out", tmp_path / "rep", timeout=20), f, "--from-log")
     assert not (tmp_path / "rep").exists()

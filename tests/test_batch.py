@@ -308,7 +308,7 @@ def test_bad_scenario_ranges_file_is_refused_before_anything_runs(small_file, tm
     line = r.stderr.strip()
     assert "\n" not in line and f"{rf}: {key}: " in line and problem in line, line
     assert not out.exists()
-    r = _cli("tune", "turn", "--out", out, "--scenario-ranges", rf)
+    r = _cli("tune", "--gait", "turn", "--out", out, "--scenario-ranges", rf)
     assert r.returncode == 2 and r.stderr.strip() == line and not out.exists()
 
 

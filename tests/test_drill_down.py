@@ -65,7 +65,7 @@ def test_the_printed_command_reproduces_the_episode_bit_for_bit(cli, comparison,
 
 def test_a_different_scenario_is_a_different_episode(cli, comparison, tmp_path):
     f, ranges, out = comparison
-    r = cli("report", "turn", "--variants", f, "--variant", "wave_turn", "--scenario", 0, "--amount", AMOUNT,
+    r = cli("report", "--gait", "turn", "--variants", f, "--variant", "wave_turn", "--scenario", 0, "--amount", AMOUNT,
             "--seed", 3, "--thresholds", "gaits/turn_pass.yaml", "--out", tmp_path)
     assert r.returncode == 0, r.stderr
     rep = json.loads((tmp_path / "report.json").read_text())
@@ -89,7 +89,7 @@ def test_run_names_the_scenario(cli):
 def test_bad_drill_down_arguments_are_one_line_and_exit_2(cli, comparison, tmp_path, extra, field, problem):
     f, ranges, _ = comparison
     extra = [a.format(variants=f, ranges=ranges) for a in extra]
-    r = cli("report", "turn", *extra, "--out", tmp_path / "rep")
+    r = cli("report", "--gait", "turn", *extra, "--out", tmp_path / "rep")
     assert r.returncode == 2, r.stderr
     line = r.stderr.strip()
     assert len(line.splitlines()) == 1 and field in line and problem in line and "Traceback" not in line
@@ -106,7 +106,7 @@ def test_committed_summaries_print_a_command_that_names_their_inputs():
 def test_tune_from_a_variant_prints_commands_that_reproduce_its_episodes(cli, tmp_path):
     out = tmp_path / "tuned"
     # 500 Hz halves the physics, and the printed commands must carry the rate to reproduce the episodes.
-    r = cli("tune", "turn", "--out", out, "--budget", 1, "--scenarios", 2, "--amount", 5, "--seed", 2,
+    r = cli("tune", "--gait", "turn", "--out", out, "--budget", 1, "--scenarios", 2, "--amount", 5, "--seed", 2,
             "--variant", "wave_turn", "--physics-hz", 500, "--no-progress")
     assert r.returncode == 0, r.stderr
     rec = yaml.safe_load((out / "tuned.yaml").read_text())
@@ -181,7 +181,7 @@ def test_failed_on_names_each_criterion_once_with_its_figure():
 
 
 def test_tune_refuses_an_unknown_starting_variant_before_searching(cli, tmp_path):
-    r = cli("tune", "turn", "--out", tmp_path / "t", "--variant", "nosuch", "--budget", 1, "--no-progress")
+    r = cli("tune", "--gait", "turn", "--out", tmp_path / "t", "--variant", "nosuch", "--budget", 1, "--no-progress")
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
     assert "variants.yaml: variant: unknown variant 'nosuch'" in r.stderr and not (tmp_path / "t").exists()
 

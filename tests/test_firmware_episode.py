@@ -106,7 +106,7 @@ def test_a_leveled_robot_runs_the_same_under_the_c_firmware(cli, tmp_path):
     summaries = []
     for controller in ("python", "firmware"):
         out = tmp_path / controller
-        r = cli("report", "turn", "--variant", "sweep_hold", "--scenario", 1, "--level-feet", 0.1, "--amount", 30,
+        r = cli("report", "--gait", "turn", "--variant", "sweep_hold", "--scenario", 1, "--level-feet", 0.1, "--amount", 30,
                 "--controller", controller, "--out", out)
         assert r.returncode == 0, r.stderr
         summaries.append(json.loads((out / "report.json").read_text())["summary"])

@@ -163,7 +163,7 @@ def test_a_leveled_comparison_checks_as_such(leveled_and_not):
 def test_report_with_level_feet_reproduces_a_leveled_episode(leveled_and_not, tmp_path):
     f, common, plain_dir, level_dir = leveled_and_not
     episode = read_results(level_dir / EPISODES_FILE)["sweep_hold#1"]
-    r = run_cli("report", "turn", "--variants", f, "--variant", "sweep_hold", "--scenario", 1, "--amount", AMOUNT,
+    r = run_cli("report", "--gait", "turn", "--variants", f, "--variant", "sweep_hold", "--scenario", 1, "--amount", AMOUNT,
                 "--seed", 0, "--level-feet", 0.1, "--out", tmp_path / "rep")
     assert r.returncode == 0, r.stderr
     assert json.loads((tmp_path / "rep" / "report.json").read_text())["summary"] == episode["summary"]

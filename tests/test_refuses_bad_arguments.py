@@ -15,9 +15,9 @@ UNREACHABLE = edited(edited(edited(GAIT_TEXT, "leg_x_pos_mm: 85.0", "leg_x_pos_m
 
 @pytest.mark.parametrize("argv", [
     ["run", "--amount", 10],
-    ["report", "turn", "--amount", 10, "--out", "{tmp}/rep"],
+    ["report", "--gait", "turn", "--amount", 10, "--out", "{tmp}/rep"],
     ["compare", "gaits/robustness.yaml", "--amount", 10, "--out", "{tmp}/cmp", "--no-progress"],
-    ["tune", "turn", "--out", "{tmp}/tune", "--budget", 2],
+    ["tune", "--gait", "turn", "--out", "{tmp}/tune", "--budget", 2],
 ], ids=["run", "report", "compare", "tune"])
 @pytest.mark.parametrize("seed", ["-1", str(2**64)])
 def test_seed_out_of_range(cli, tmp_path, argv, seed):
@@ -58,8 +58,8 @@ def test_client_value_no_frame_can_carry(cli, pty_port, argv):
     (["run", "--amount", 10, "--record", "{bad}/x.gif"], "--record"),
     (["level", "--heights", 0, 0, 0, 0, "--out", "{bad}/robot.yaml"], "--out"),
     (["trim-turn", "--commanded-deg", 360, "--measured-deg", 350, "--out", "{bad}/t.yaml"], "--out"),
-    (["report", "turn", "--amount", 10, "--out", "{file}"], "--out"),
-    (["report", "turn", "--amount", 10, "--out", "{file}/sub"], "--out"),
+    (["report", "--gait", "turn", "--amount", 10, "--out", "{file}"], "--out"),
+    (["report", "--gait", "turn", "--amount", 10, "--out", "{file}/sub"], "--out"),
     (["compare", "gaits/robustness.yaml", "--amount", 10, "--out", "{file}", "--no-progress"], "--out"),
     (["run", "--amount", 10, "--log", "{tmp}"], "--log"),
 ], ids=["run_log", "run_record", "level_out", "trim_out", "report_out_file", "report_out_under_file",
@@ -76,7 +76,7 @@ def test_unwritable_output_refused_before_anything_runs(cli, tmp_path, argv, fla
 
 @pytest.mark.parametrize("argv", [
     ["run", "--params", "{f}", "--amount", 10],
-    ["report", "turn", "--params", "{f}", "--amount", 10, "--out", "{tmp}/rep"],
+    ["report", "--gait", "turn", "--params", "{f}", "--amount", 10, "--out", "{tmp}/rep"],
     ["serve", "--tcp", 0, "--params", "{f}", "--no-realtime"],
     ["level", "--heights", 0, 0, 0, 0, "--params", "{f}", "--out", "{tmp}/robot.yaml"],
 ], ids=["run", "report", "serve", "level"])

@@ -57,6 +57,6 @@ def test_scenario_ranges_factor_given_twice(cli, tmp_path):
 
 def test_thresholds_name_given_twice(cli, tmp_path):
     f = write(tmp_path, "pass.yaml", "max_tilt_deg: 5\nmax_tilt_deg: 50\n")
-    assert_refused(cli("report", "turn", "--thresholds", f, "--out", tmp_path / "rep"), f, "max_tilt_deg",
+    assert_refused(cli("report", "--gait", "turn", "--thresholds", f, "--out", tmp_path / "rep"), f, "max_tilt_deg",
                    "duplicate key")
     assert not (tmp_path / "rep").exists()

@@ -16,5 +16,5 @@ TUNED = (ROOT / "results" / "tuned-turn" / "tuned.yaml").read_text()
 ], ids=["foreign_mapping", "list", "seed_inf", "seed_twice"])
 def test_tune_check_refuses_foreign_record(cli, tmp_path, text):
     f = write(tmp_path, "tuned.yaml", text)
-    assert_refused(cli("tune", "turn", "--check", "--out", tmp_path), f)
+    assert_refused(cli("tune", "--gait", "turn", "--check", "--out", tmp_path), f)
     assert f.read_text() == text and sorted(p.name for p in tmp_path.iterdir()) == ["tuned.yaml"]

@@ -17,6 +17,6 @@ def test_report_refuses_implausible_threshold(cli, tmp_path, how, name, value):
         args, where = ["--thresholds", f], f
     else:
         args, where = ["--threshold", f"{name}={value}"], "--threshold"
-    r = cli("report", "turn", "--amount", 5, *args, "--out", tmp_path / "rep", timeout=300)
+    r = cli("report", "--gait", "turn", "--amount", 5, *args, "--out", tmp_path / "rep", timeout=300)
     assert_refused(r, where, name, "plausible range")
     assert not (tmp_path / "rep").exists()

@@ -44,7 +44,7 @@ def test_thesis_turn_reports_the_margin_at_each_lift(thesis_turn_45):
 def test_the_same_command_twice_gives_identical_files(tmp_path, cli):
     outs = []
     for name in ("a", "b"):
-        r = cli("report", "turn", "--amount", "45", "--out", tmp_path / name)
+        r = cli("report", "--gait", "turn", "--amount", "45", "--out", tmp_path / name)
         assert r.returncode == 0, r.stderr
         outs.append(tmp_path / name)
     for f in ("report.json", "report.md", *PLOT_FILES):

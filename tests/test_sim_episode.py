@@ -123,7 +123,7 @@ def test_bad_arguments_are_input_errors():
 @pytest.mark.parametrize("args, says", [
     (("run", "--gait", "turn", "--amount", "1e9"), "--amount: amount: must be finite and within +-720 deg"),
     (("compare", "gaits/variants.yaml", "--out", "{tmp}/c", "--amount", "nan"), "--amount: amount:"),
-    (("report", "turn", "--amount", "5", "--out", "{tmp}/file/report"), "{tmp}/file/report: --out: cannot write"),
+    (("report", "--gait", "turn", "--amount", "5", "--out", "{tmp}/file/report"), "{tmp}/file/report: --out: cannot write"),
 ])
 def test_cli_bad_amount_or_output_is_one_line(cli, tmp_path, args, says):
     (tmp_path / "file").write_text("a file, not a folder")

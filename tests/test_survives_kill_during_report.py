@@ -67,7 +67,7 @@ def _cli(*args, **kw):
 
 
 def _new_report(log: Path, out: Path, kill_at: int):
-    return subprocess.run([sys.executable, "-c", KILL_AT, str(out.parent), str(kill_at), "report", "turn",
+    return subprocess.run([sys.executable, "-c", KILL_AT, str(out.parent), str(kill_at), "report", "--gait", "turn",
                            "--from-log", str(log), "--out", str(out), *NEW], cwd=ROOT, capture_output=True,
                           text=True, timeout=300)
 
@@ -81,12 +81,12 @@ def reports(tmp_path_factory):
     """A saved episode log, the old and new reports of it (each written whole by an unkilled run), and
     how many write operations writing the new over the old takes."""
     d = tmp_path_factory.mktemp("reports")
-    r = _cli("report", "turn", "--amount", 15, "--save-log", "--out", d / "episode")
+    r = _cli("report", "--gait", "turn", "--amount", 15, "--log", "--out", d / "episode")
     assert r.returncode == 0, r.stderr
     log = d / "log.npz"
     shutil.copy(d / "episode" / "episode.npz", log)
     for name, extra in (("old", ()), ("new", NEW)):
-        r = _cli("report", "turn", "--from-log", log, "--out", d / name, *extra)
+        r = _cli("report", "--gait", "turn", "--from-log", log, "--out", d / name, *extra)
         assert r.returncode == 0, r.stderr
     old, new = _tree(d / "old"), _tree(d / "new")
     assert old["report.json"] != new["report.json"] and old["report.md"] != new["report.md"]
@@ -113,7 +113,7 @@ def test_a_kill_during_the_write_leaves_the_old_report_or_the_new_one(moment, re
     got = _tree(out)
     assert got == old or got == new, f"a mix: {sorted(n for n in got if got[n] != old.get(n))} new, the rest old"
     # the next run finishes the job and leaves nothing beside the report or inside it
-    r = _cli("report", "turn", "--from-log", log, "--out", out, *NEW)
+    r = _cli("report", "--gait", "turn", "--from-log", log, "--out", out, *NEW)
     assert r.returncode == 0, r.stderr
     assert _tree(out) == new
     assert sorted(os.listdir(tmp_path)) == ["report"]
@@ -125,7 +125,7 @@ def test_a_folder_holding_other_files_is_refused_before_the_simulation_and_left_
     (out / "notes.txt").write_text("mine")
     (out / "report.md").write_text("an old report")
     t0 = time.monotonic()
-    r = _cli("report", "turn", "--amount", 90, "--out", out)
+    r = _cli("report", "--gait", "turn", "--amount", 90, "--out", out)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     line, = r.stderr.strip().splitlines()
     assert f"{out}: --out: holds 'notes.txt'" in line
@@ -138,7 +138,7 @@ def test_a_report_from_the_log_in_its_own_folder_keeps_that_log(reports, tmp_pat
     out = tmp_path / "report"
     out.mkdir()
     shutil.copy(log, out / "episode.npz")
-    r = _cli("report", "turn", "--from-log", out / "episode.npz", "--out", out, *NEW)
+    r = _cli("report", "--gait", "turn", "--from-log", out / "episode.npz", "--out", out, *NEW)
     assert r.returncode == 0, r.stderr
     assert _tree(out) == {**new, "episode.npz": log.read_bytes()}
 
@@ -149,7 +149,7 @@ def test_a_symbolic_link_as_the_report_folder_is_refused_and_left_alone(tmp_path
     real.mkdir()
     link = tmp_path / "link"
     link.symlink_to(real)
-    r = _cli("report", "turn", "--amount", 90, "--out", link)
+    r = _cli("report", "--gait", "turn", "--amount", 90, "--out", link)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     line, = r.stderr.strip().splitlines()
     assert f"{link}: --out: is a symbolic link" in line

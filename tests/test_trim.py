@@ -80,7 +80,7 @@ def test_the_summary_s_recipe_reproduces_a_trimmed_episode(trimmed_and_not, tmp_
     r = run_cli("trim-turn", "--variants", f, "--variant", "sweep_rest", "--commanded-deg", AMOUNT,
                 "--measured-deg", episode["trim"]["achieved_deg"], "--out", gait_file)
     assert r.returncode == 0, r.stderr
-    r = run_cli("report", "turn", "--params", gait_file, "--scenario", 1, "--amount", AMOUNT, "--seed", 0,
+    r = run_cli("report", "--gait", "turn", "--params", gait_file, "--scenario", 1, "--amount", AMOUNT, "--seed", 0,
                 "--out", tmp_path / "rep")
     assert r.returncode == 0, r.stderr
     summary = json.loads((tmp_path / "rep" / "report.json").read_text())["summary"]

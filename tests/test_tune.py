@@ -15,7 +15,7 @@ from .conftest import run_cli
 def tiny_tune(tmp_path_factory):
     """One real 6-candidate search (about 30 s), shared: tests that edit it work on a copy."""
     out = tmp_path_factory.mktemp("tune") / "tuned"
-    r = run_cli("tune", "turn", "--out", out, "--budget", 6, "--scenarios", 1, "--amount", 15, "--no-progress")
+    r = run_cli("tune", "--gait", "turn", "--out", out, "--budget", 6, "--scenarios", 1, "--amount", 15, "--no-progress")
     assert r.returncode == 0, r.stderr
     # Budget 6 is below differential evolution's smallest population, and the command says so.
     candidates = search_plan(6)[2]
@@ -37,7 +37,7 @@ def test_tiny_search_end_to_end(cli, tmp_path, tiny_tune):
     md = (out / "report.md").read_text()
     assert "vs `thesis`" in md and "| body_shift_mm |" in md
     # and it drives the report like any gait file
-    rep = cli("report", "turn", "--params", out / "tuned.yaml", "--amount", 15, "--out", tmp_path / "rep")
+    rep = cli("report", "--gait", "turn", "--params", out / "tuned.yaml", "--amount", 15, "--out", tmp_path / "rep")
     assert rep.returncode in (0, 1), rep.stderr
 
 
@@ -65,12 +65,12 @@ def test_cost_is_zero_only_with_room():
 
 def test_tune_check_rerenders_without_simulating(cli, tiny_tune):
     out = tiny_tune  # in place: its report names its own folder
-    assert cli("tune", "turn", "--out", out, "--check").returncode == 0
+    assert cli("tune", "--gait", "turn", "--out", out, "--check").returncode == 0
     md = out / "report.md"
     text = md.read_text()
     md.write_text(text + "edited\n")
     try:
-        r = cli("tune", "turn", "--out", out, "--check")
+        r = cli("tune", "--gait", "turn", "--out", out, "--check")
     finally:
         md.write_text(text)
     assert r.returncode == 1 and "report.md: stale" in r.stderr
@@ -217,7 +217,7 @@ def test_the_square_stance_follows_leg_x_pos_only_when_leg_z_retracted_is_not_se
     ("leg_lift_mm=5:8", "leg_lift_mm: given twice"),
 ])
 def test_a_bad_search_box_is_refused_in_one_line_before_anything_runs(cli, tmp_path, spec, says):
-    r = cli("tune", "turn", "--out", tmp_path / "t", "--search", spec, "--search", "leg_lift_mm=10:20")
+    r = cli("tune", "--gait", "turn", "--out", tmp_path / "t", "--search", spec, "--search", "leg_lift_mm=10:20")
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"quadsim: error: --search: {says}"), r.stderr
@@ -226,7 +226,7 @@ def test_a_bad_search_box_is_refused_in_one_line_before_anything_runs(cli, tmp_p
 
 def test_a_search_box_from_the_command_line_is_searched_and_recorded(cli, tmp_path):
     out = tmp_path / "t"
-    r = cli("tune", "turn", "--out", out, "--variant", "sweep_steep", "--search", "turn_scale=0.95:1.0",
+    r = cli("tune", "--gait", "turn", "--out", out, "--variant", "sweep_steep", "--search", "turn_scale=0.95:1.0",
             "--budget", 5, "--scenarios", 1, "--amount", 15, "--workers", 1, "--no-progress")
     assert r.returncode == 0, r.stderr
     assert "--budget" not in r.stderr  # 5 candidates: differential evolution's smallest generation
@@ -235,7 +235,7 @@ def test_a_search_box_from_the_command_line_is_searched_and_recorded(cli, tmp_pa
     assert rec["start_variant"] == "sweep_steep" and 0.95 <= rec["params"]["turn_scale"] <= 1.0
     assert {k: v for k, v in rec["params"].items() if k != "turn_scale"} == \
         {k: v for k, v in rec["before_params"].items() if k != "turn_scale"}
-    assert cli("tune", "turn", "--out", out, "--check").returncode == 0
+    assert cli("tune", "--gait", "turn", "--out", out, "--check").returncode == 0
 
 
 def test_a_searched_parameter_that_changes_nothing_is_named():
@@ -247,7 +247,7 @@ def test_a_searched_parameter_that_changes_nothing_is_named():
 
 
 def test_the_command_line_warns_of_an_inert_search_and_searches_on(cli, tmp_path):
-    r = cli("tune", "straight", "--out", tmp_path / "t", "--search", "turn_scale=0.9:1.1", "--search",
+    r = cli("tune", "--gait", "straight", "--out", tmp_path / "t", "--search", "turn_scale=0.9:1.1", "--search",
             "leg_lift_mm=19:20", "--budget", 5, "--scenarios", 1, "--amount", 0.05, "--no-progress")
     assert r.returncode == 0, r.stderr
     assert ("tune: --search turn_scale: 0.9 and 1.1 command the same straight for this gait "

@@ -53,7 +53,7 @@ def test_the_installed_command_writes_the_committed_report_from_another_folder(i
     where = subprocess.run([venv / "bin" / "python", "-c", "import quadsim; print(quadsim.__file__)"], cwd=elsewhere,
                            check=True, capture_output=True, text=True).stdout
     assert where.startswith(str(venv)), where
-    r = subprocess.run([venv / "bin" / "quadsim", "report", "turn", "--variant", "thesis", "--out", "x"], cwd=elsewhere,
+    r = subprocess.run([venv / "bin" / "quadsim", "report", "--gait", "turn", "--variant", "thesis", "--out", "x"], cwd=elsewhere,
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
     for name in ("report.md", "report.json"):
