@@ -31,6 +31,13 @@ def add_robot_arg(p) -> None:
     p.add_argument("--robot", metavar="FILE", default=None, help="robot description YAML (default: urdf/robot.yaml)")
 
 
+def robot_path(args) -> str:
+    """--robot, or the packaged robot file's path when it was not given (for the commands that write from it)."""
+    from quadsim.model.robot import DEFAULT_ROBOT_FILE
+
+    return args.robot or str(DEFAULT_ROBOT_FILE)
+
+
 def add_gait_arg(p, *, old_positional: bool = False) -> None:
     """--gait turn|straight. ``old_positional``: also take it as the first positional argument, as
     `quadsim report turn` and `quadsim tune turn` once did (committed results still name them so);

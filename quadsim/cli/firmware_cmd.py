@@ -7,7 +7,7 @@ from quadsim.common.fileio import is_stale, write_atomic
 from quadsim.common.fileio import repo_relative
 from quadsim.common.resources import checkout_path
 from quadsim.firmware.codegen import DEFAULT_GAIT_FILE, regen_command, render_headers, render_vectors
-from quadsim.cli.common import add_robot_arg
+from quadsim.cli.common import add_robot_arg, robot_path
 
 
 def register(sub) -> None:
@@ -49,10 +49,10 @@ def _write_or_check(files: dict, check: bool, command: str) -> int:
 def run_regen(args) -> int:
     checkout_path("firmware", "quadsim firmware regen")
     # Render everything first: a bad input raises InputError before any file is touched.
-    return _write_or_check(render_headers(args.robot, args.params, args.variant, args.board), args.check,
+    return _write_or_check(render_headers(robot_path(args), args.params, args.variant, args.board), args.check,
                            regen_command(args.variant))
 
 
 def run_vectors(args) -> int:
     checkout_path("firmware", "quadsim firmware vectors")
-    return _write_or_check(render_vectors(args.robot), args.check, "quadsim firmware vectors")
+    return _write_or_check(render_vectors(robot_path(args)), args.check, "quadsim firmware vectors")

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import sys
 
-from quadsim.cli.common import add_robot_arg, add_variant_args, check_gait_stance, check_output_file, gait_params
+from quadsim.cli.common import add_robot_arg, add_variant_args, robot_path, check_gait_stance, check_output_file, gait_params
 
 
 def register(sub) -> None:
@@ -25,13 +25,13 @@ def run(args) -> int:
     from quadsim.common.fileio import write_atomic
     from quadsim.gait.walk import rest_stance
     from quadsim.model.leveling import check_heights, format_deg, level_offsets_rad, robot_text_with_offsets
-    from quadsim.model.robot import DEFAULT_ROBOT_FILE, LEG_NAMES, load_robot
+    from quadsim.model.robot import LEG_NAMES, load_robot
 
     heights = check_heights(args.heights, "--heights")
     check_output_file(args.out, "--out")
     params = gait_params(args)
     check_gait_stance(args, params)
-    robot_file = args.robot or DEFAULT_ROBOT_FILE
+    robot_file = robot_path(args)
     robot = load_robot(robot_file)
     correction_deg = np.degrees(level_offsets_rad(robot, rest_stance(params), heights))
     old_deg = np.degrees([robot.assembly[n].offset for n in LEG_NAMES])

@@ -6,7 +6,7 @@ import math
 
 from quadsim.model.robot import JOINT_NAMES, LEG_NAMES, load_robot
 from quadsim.model.summary import robot_summary
-from quadsim.cli.common import add_robot_arg
+from quadsim.cli.common import add_robot_arg, robot_path
 
 
 def register(sub) -> None:
@@ -17,7 +17,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    s = robot_summary(load_robot(args.robot))
+    s = robot_summary(load_robot(robot_path(args)))
     if args.json:
         print(json.dumps(s, indent=2, sort_keys=True))
         return 0

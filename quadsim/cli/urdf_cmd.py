@@ -6,7 +6,7 @@ from pathlib import Path
 
 from quadsim.common.fileio import is_stale, repo_relative, write_atomic
 from quadsim.model.urdfgen import URDF_FILE, render_urdf
-from quadsim.cli.common import add_robot_arg
+from quadsim.cli.common import add_robot_arg, robot_path
 
 
 def register(sub) -> None:
@@ -18,7 +18,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    text = render_urdf(args.robot)
+    text = render_urdf(robot_path(args))
     out = Path(args.out)
     if args.check:
         if is_stale(out, text):
