@@ -11,7 +11,7 @@ SYS_PKGS := liburdfdom-tools libcmocka-dev clang libclang-rt-14-dev gcc-arm-none
 SYS_PROBE := command -v check_urdf && command -v clang && command -v arm-none-eabi-gcc && command -v cmake \
 	&& test -f /usr/include/cmocka.h && test -d /usr/lib/arm-none-eabi/newlib
 
-.PHONY: all setup sysdeps browser report results test test-python firmware firmware-test firmware-arm flash fuzz urdf check clean
+.PHONY: all setup sysdeps browser report results test test-fast test-python firmware firmware-test firmware-arm flash fuzz urdf check clean
 
 all: test
 
@@ -96,6 +96,11 @@ test: setup browser firmware-test firmware-arm
 
 test-python: setup browser
 	$(PYTEST)
+
+# The quick subset: every test not marked slow (no physics-heavy episode, no C build, no browser), a
+# file per core; under a minute on two cores. Needs the test extras alone, no Debian package.
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not slow" -n $(PYTEST_WORKERS) --dist loadfile
 
 # Host firmware build (core, host HAL, cmocka tests, libquadsim_fw.so for the Python binding).
 FW_BUILD := firmware/build

@@ -22,6 +22,8 @@ def pytest_configure(config):
     # build directory at the same time (make test has built it already; then this is a no-op).
     if hasattr(config, "workerinput") or not getattr(config.option, "numprocesses", None):
         return
+    if "not slow" in (config.option.markexpr or ""):
+        return  # make test-fast: the tests that need the C build are all marked slow
     from quadsim.firmware.binding import build_library
 
     try:

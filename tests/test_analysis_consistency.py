@@ -59,6 +59,7 @@ def test_a_foot_is_only_charged_while_it_stands():
     assert np.all(inc[~STANCE] == 0.0) and inc.sum() > 0.0
 
 
+@pytest.mark.slow
 @given(st.integers(0, 2**32 - 1), st.integers(2, 4))
 @settings(max_examples=50, deadline=None)
 def test_the_batched_fit_is_the_fit_of_each_set(seed, k):

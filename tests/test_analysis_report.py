@@ -279,6 +279,7 @@ def test_markdown_banner_verdict_first():
     assert "t = 0.24 s, step 1 (RF lifts): LF slid 6.00 mm" in md
 
 
+@pytest.mark.slow
 def test_write_report_writes_everything_and_plots_are_deterministic(tmp_path):
     log = thesis_like_turn_log()
     r = build_report(log)
@@ -293,6 +294,7 @@ def test_write_report_writes_everything_and_plots_are_deterministic(tmp_path):
     assert not list((tmp_path / "out").glob(".*tmp"))
 
 
+@pytest.mark.slow
 def test_cli_from_log(tmp_path, cli):
     log = thesis_like_turn_log()
     log.save(tmp_path / "ep.npz")

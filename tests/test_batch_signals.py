@@ -24,6 +24,8 @@ from quadsim.common.errors import InputError
 
 from .conftest import ROOT
 
+pytestmark = pytest.mark.slow  # real batches, killed and resumed
+
 SMALL = {"variants": {"thesis": {"params": {}}, "shifted": {"base": "body_shift", "params": {}}}}
 AMOUNT = 15.0  # one short turn cycle: about a second an episode
 SCENARIOS = 3  # 6 episodes: a signal after the first leaves some to cancel

@@ -142,6 +142,7 @@ def test_regen_refuses_a_bad_board_with_one_line_and_writes_nothing(cli, tmp_pat
     assert _snapshot() == before
 
 
+@pytest.mark.slow  # needs the ARM toolchain
 def test_board_header_compiles_for_the_arm_target(tmp_path):
     src = tmp_path / "t.c"
     src.write_text('#include "board.h"\nstatic const board_pwm_pin_t s[12] = BOARD_SERVO_PINS;\n'
@@ -164,6 +165,7 @@ JUNK = st.one_of(st.none(), st.booleans(), st.integers(-10**9, 10**9), st.floats
                  st.lists(st.integers(), max_size=2), st.dictionaries(st.text(max_size=3), st.integers(), max_size=2))
 
 
+@pytest.mark.slow
 @settings(max_examples=150, deadline=None)
 @given(path=st.sampled_from(LEAVES), value=JUNK)
 def test_any_bad_leaf_is_an_input_error_or_a_valid_board(path, value):

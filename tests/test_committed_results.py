@@ -5,6 +5,8 @@ import pytest
 
 from .conftest import ROOT
 
+pytestmark = pytest.mark.slow  # each --check reruns an episode or reads a whole study
+
 
 @pytest.mark.parametrize("gait", ["turn", "straight"])
 def test_committed_thesis_report_is_current(cli, gait):

@@ -4,9 +4,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
+@pytest.mark.slow
 def test_a_small_search_prints_its_headline_last_and_finds_no_passing_gait():
     out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "feasibility.py"), "--samples", "32",
                           "--maxiter", "1"], capture_output=True, text=True, check=True).stdout.splitlines()

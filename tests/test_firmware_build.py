@@ -8,6 +8,8 @@ import pytest
 
 from quadsim.common.resources import REPO_ROOT
 
+pytestmark = pytest.mark.slow  # the C build
+
 # The core library's own ceiling against bloat (the image's budget is the board's, below).
 CORE_FLASH_BUDGET_BYTES = 20 * 1024
 CORE_RAM_BUDGET_BYTES = 2 * 1024

@@ -15,6 +15,8 @@ from quadsim.firmware.binding import FirmwareWalkScript, check_geometry, make_co
 from quadsim.model.robot import DEFAULT_ROBOT_FILE, default_robot, load_robot
 from quadsim.gait.variants import resolve_params
 
+pytestmark = pytest.mark.slow  # episodes with the C firmware in the loop
+
 TOL_RAD = 1e-3
 # float32 vs float64 commands (~1e-6 rad) must not change what the physics does by more than this.
 YAW_TOL_DEG = 1.0

@@ -129,6 +129,7 @@ def test_headers_carry_the_robot_file_numbers():
     assert "#define WALK_TURN_LEG_ORDER {1, 0, 2, 3}" in walk  # rb, rf, lf, lb
 
 
+@pytest.mark.slow  # needs a C compiler
 def test_headers_compile_standalone(tmp_path):
     src = tmp_path / "t.c"
     src.write_text('#include "robot_params.h"\n#include "walk_params.h"\n'

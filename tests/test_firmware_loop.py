@@ -13,6 +13,8 @@ from quadsim.common.resources import REPO_ROOT
 from quadsim.model.robot import default_robot
 from quadsim.gait.variants import resolve_params
 
+pytestmark = pytest.mark.slow  # the C firmware's host build (cffi)
+
 DT_S = 0.02
 TOL_RAD = 1e-3
 IDLE_TICKS_COMPARED = 3

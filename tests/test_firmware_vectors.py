@@ -16,6 +16,8 @@ from quadsim.firmware.binding import FirmwareWalkScript, kin_forward, kin_invers
 from quadsim.firmware.vectors import parse_protocol_vectors
 from quadsim.model.robot import LEG_NAMES, default_robot
 
+pytestmark = pytest.mark.slow  # the C firmware's host build (cffi)
+
 
 @pytest.fixture(scope="module")
 def proto_cases():

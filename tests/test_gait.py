@@ -242,6 +242,7 @@ def test_optional_parameters_default_and_stay_out_of_the_dict(tmp_path):
     assert WAVE.to_dict()["turn_wave"] is True
 
 
+@pytest.mark.slow
 @settings(max_examples=40, deadline=None)
 @given(phi_deg=st.floats(8.0, 45.0), x_mm=st.floats(70.0, 100.0), shift_mm=st.floats(5.0, 30.0),
        cycles=st.floats(0.05, 3.0), left=st.booleans())
@@ -366,6 +367,7 @@ def _floor_feet_during(ws, feet, action, s_values):
     return np.array(out)
 
 
+@pytest.mark.slow
 @settings(max_examples=30, deadline=None)
 @given(margin_mm=st.floats(15.0, 25.0), phi_deg=st.floats(8.0, 25.0),
        turns=st.lists(st.floats(-200.0, 200.0).filter(lambda a: abs(a) > 0.5), min_size=1, max_size=3),
@@ -406,6 +408,7 @@ def test_merged_sweep_ends_law(margin_mm, phi_deg, turns, walk_first):
     assert turned == pytest.approx(math.radians(sum(turns)), abs=1e-9)
 
 
+@pytest.mark.slow
 @settings(max_examples=25, deadline=None)
 @given(hover_mm=st.floats(1.0, 20.0), phi_deg=st.floats(8.0, 25.0), order=st.sampled_from(ROUND_ORDERS),
        commands=st.lists(st.one_of(st.floats(-200.0, 200.0).filter(lambda a: abs(a) > 0.5),
@@ -560,6 +563,7 @@ def test_turning_while_clear_needs_the_merged_sweep_and_vertical_step_ends(param
     assert "turn_body_while_clear" not in GaitParams().to_dict()
 
 
+@pytest.mark.slow
 @settings(max_examples=25, deadline=None)
 @given(h=st.floats(0.005, 0.25), v=st.sampled_from([0.0, 0.15]), sweep=st.booleans(), clear=st.booleans(),
        commands=st.lists(st.one_of(st.floats(-120.0, 120.0).filter(lambda a: abs(a) > 0.5),

@@ -6,6 +6,7 @@ import dataclasses
 import re
 
 import numpy as np
+import pytest
 
 from quadsim.firmware import codegen as firmware
 from quadsim.firmware.binding import INCLUDE_DIR, _ffi, library, params_struct
@@ -62,6 +63,7 @@ def test_schema_tables_come_from_the_fields():
         assert (f.metadata["bounds"] is not None) == (f.type == "float"), f.name
 
 
+@pytest.mark.slow  # needs the C host build
 def test_the_binding_struct_has_the_library_layout_and_every_value():
     lib = library()
     assert lib.fw_api_params_size() == _ffi.sizeof("ws_params_t")

@@ -20,6 +20,8 @@ from quadsim.model.robot import default_robot
 from stm32emu import Machine
 from stm32emu.pinmux import pin_signal
 
+pytestmark = pytest.mark.slow  # the ARM image on the emulated board
+
 BOOT_INSTRUCTIONS_MAX = 100_000  # reset to the main loop's first sleep (measured: 16,490, 2.1 ms)
 BOARD_H = REPO_ROOT / "firmware" / "board" / "board.h"
 

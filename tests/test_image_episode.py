@@ -20,6 +20,8 @@ from quadsim.link.client import Client
 
 from .conftest import ROOT
 
+pytestmark = pytest.mark.slow  # episodes with the ARM image in the loop
+
 STARTUP_LIMIT_S = 60.0
 
 

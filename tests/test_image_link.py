@@ -13,6 +13,8 @@ from quadsim.firmware import protocol
 from quadsim.firmware.binding import FirmwareWalkScript
 from quadsim.firmware.image import ImageBoard, ImageController, default_image
 
+pytestmark = pytest.mark.slow  # the ARM image behind the link
+
 @pytest.fixture(scope="module")
 def elf():
     return default_image()

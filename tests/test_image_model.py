@@ -13,7 +13,8 @@ import pytest
 from stm32emu import EmulationError, ImageError, Machine
 from stm32emu.machine import is_fp_instruction
 
-pytestmark = pytest.mark.skipif(shutil.which("arm-none-eabi-gcc") is None, reason="needs arm-none-eabi-gcc")
+pytestmark = [pytest.mark.skipif(shutil.which("arm-none-eabi-gcc") is None, reason="needs arm-none-eabi-gcc"),
+              pytest.mark.slow]  # builds and runs ARM images
 
 LINKER = """
 ENTRY(Reset_Handler)

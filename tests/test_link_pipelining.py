@@ -25,6 +25,8 @@ from quadsim.gait.variants import resolve_params
 
 from .conftest import ROOT
 
+pytestmark = pytest.mark.slow  # the simulated robot and the C firmware behind a pty
+
 STARTUP_LIMIT_S = 60.0
 GETS = 10_000
 REPLY_BYTES = 1 + 48  # GET_JOINTS: the command byte, then 12 float32

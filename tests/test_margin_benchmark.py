@@ -5,6 +5,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
+pytestmark = pytest.mark.slow  # the benchmark's two-scenario run takes about a minute
+
 ROOT = Path(__file__).resolve().parent.parent
 
 

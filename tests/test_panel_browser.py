@@ -27,6 +27,8 @@ from quadsim.panel.screenshot import (SETTLE_MS, browser, chromium_path, dismiss
 
 from .conftest import ROOT, run_cli  # noqa: E402
 
+pytestmark = pytest.mark.slow  # a browser against a served robot
+
 STARTUP_LIMIT_S = 60.0
 WAIT_MS = 10_000  # what a panel action may take to show in the page (a reply is ms; the page is slower)
 GOLDEN = ROOT / "docs" / "panel.png"

@@ -113,6 +113,7 @@ def test_a_bad_replay_path_is_one_line_naming_it(tmp_path):
         load_replay(tmp_path / "d")
 
 
+@pytest.mark.slow
 def test_the_committed_episode_log_is_what_quadsim_run_makes(tmp_path):
     fresh = tmp_path / "episode.npz"
     r = run_cli(*EPISODE_ARGS, fresh)

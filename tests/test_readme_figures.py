@@ -83,6 +83,7 @@ def test_the_readme_picture_is_current():
     assert r.stdout.splitlines()[-1].startswith("slip_ratio_thesis_over_sweep_hold: ")
 
 
+@pytest.mark.slow
 def test_the_readme_python_example_runs_and_prints_the_committed_figures(tmp_path):
     code = re.search(r"```python\n(.*?)```", README, flags=re.S).group(1)
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=300)

@@ -55,6 +55,7 @@ def test_scenario_ranges_factor_given_twice(cli, tmp_path):
     assert not (tmp_path / "e.npz").exists()
 
 
+@pytest.mark.slow
 def test_thresholds_name_given_twice(cli, tmp_path):
     f = write(tmp_path, "pass.yaml", "max_tilt_deg: 5\nmax_tilt_deg: 50\n")
     assert_refused(cli("report", "--gait", "turn", "--thresholds", f, "--out", tmp_path / "rep"), f, "max_tilt_deg",

@@ -5,6 +5,7 @@ import pytest
 from .refusals import assert_refused, write
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("how,name,value", [
     ("file", "max_tilt_deg", "1000"),
     ("file", "min_stability_margin_mm", "5000"),

@@ -3,6 +3,8 @@ import pytest
 
 from analysis.report import PLOT_FILES, build_report
 
+pytestmark = pytest.mark.slow  # full episodes in pybullet
+
 episode = pytest.importorskip("quadsim.sim.episode")
 
 

@@ -29,6 +29,8 @@ from quadsim.gait.variants import resolve_params
 
 from .conftest import ROOT
 
+pytestmark = pytest.mark.slow  # the simulated robot and the C firmware behind a pty
+
 STARTUP_LIMIT_S = 60.0  # a hung server fails the test instead of hanging it
 FRAME_TIMEOUT_WAIT_S = 0.15  # the protocol drops a partial frame after 100 ms; wait past that
 ROBOT = default_robot()

@@ -5,10 +5,14 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from quadsim.model import kinematics, sag
 from quadsim.studies.batch import VARIANTS_FILE, load_variants_file
 from quadsim.gait.walk import plan_command
 from quadsim.model.robot import default_robot
+
+pytestmark = pytest.mark.slow  # the benchmark over every variant's plan takes seconds
 
 ROOT = Path(__file__).resolve().parent.parent
 

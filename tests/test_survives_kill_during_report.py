@@ -57,6 +57,8 @@ import atexit
 atexit.register(lambda: print(f"write operations: {n}", file=sys.stderr))
 sys.argv = ["quadsim"] + sys.argv[3:]
 from quadsim.cli.main import main
+
+pytestmark = pytest.mark.slow  # reports killed mid-write, episodes in pybullet
 sys.exit(main())
 """
 

@@ -3,6 +3,8 @@ import importlib.util
 import subprocess
 import sys
 
+import pytest
+
 from .conftest import ROOT
 
 
@@ -13,6 +15,7 @@ def _study():
     return mod
 
 
+@pytest.mark.slow
 def test_committed_timestep_study_is_current():
     """Reruns the study (8 thesis 90 deg turns, 500-4000 Hz, both contact rules) and compares the text."""
     r = subprocess.run([sys.executable, "benchmarks/timestep_study.py", "--check"], cwd=ROOT, capture_output=True,

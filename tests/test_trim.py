@@ -48,6 +48,7 @@ def trimmed_and_not(tmp_path_factory):
                         {"plain": (), "trimmed": ("--trim-turn", AMOUNT)})
 
 
+@pytest.mark.slow
 def test_compare_trims_each_robot_from_its_own_calibration_turn(trimmed_and_not):
     f, common, plain_dir, trim_dir = trimmed_and_not
     plain, trimmed = read_results(plain_dir / EPISODES_FILE), read_results(trim_dir / EPISODES_FILE)
@@ -65,6 +66,7 @@ def test_compare_trims_each_robot_from_its_own_calibration_turn(trimmed_and_not)
     assert "## Per-robot turn trim" not in (plain_dir / "summary.md").read_text()
 
 
+@pytest.mark.slow
 def test_a_trimmed_comparison_checks_as_such(trimmed_and_not):
     f, common, plain_dir, trim_dir = trimmed_and_not
     assert run_cli(*common, "--out", trim_dir, "--trim-turn", AMOUNT, "--check").returncode == 0
@@ -73,6 +75,7 @@ def test_a_trimmed_comparison_checks_as_such(trimmed_and_not):
     assert run_cli(*common, "--out", plain_dir, "--trim-turn", AMOUNT, "--check").returncode == 1
 
 
+@pytest.mark.slow
 def test_the_summary_s_recipe_reproduces_a_trimmed_episode(trimmed_and_not, tmp_path):
     f, common, plain_dir, trim_dir = trimmed_and_not
     episode = read_results(trim_dir / EPISODES_FILE)["sweep_rest#1"]

@@ -94,6 +94,7 @@ def test_loads_in_pybullet():
         p.disconnect(cid)
 
 
+@pytest.mark.slow  # not slow, but needs a Debian package (liburdfdom-tools), which make test-fast does not install
 def test_check_urdf_accepts_it():
     exe = shutil.which("check_urdf")
     assert exe, "check_urdf missing: `make test` installs liburdfdom-tools"
@@ -110,6 +111,7 @@ def test_committed_urdf_is_current(cli):
     assert str(ROOT) not in text  # the same bytes in every clone
 
 
+@pytest.mark.slow
 def test_check_fails_when_stale(cli, tmp_path):
     stale = tmp_path / "q.urdf"
     stale.write_text(URDF_FILE.read_text().replace("0.157", "0.158"))

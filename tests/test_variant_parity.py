@@ -13,6 +13,8 @@ from quadsim.gait.walk import TURN_PLANNERS, WalkScript, turn_planner_name
 from quadsim.model.robot import default_robot
 from quadsim.gait.variants import load_variants, resolve_params
 
+pytestmark = pytest.mark.slow  # every variant through the C firmware's host build
+
 DT_S = 0.02
 # float32 (C) against float64 (Python): the feet and the joints commanded from them agree to rounding.
 FEET_TOL_MM = 1e-2
