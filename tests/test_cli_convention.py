@@ -166,6 +166,13 @@ def test_variants_command_lists_every_registered_variant_and_marks_the_recommend
     assert all(len(line) <= 100 for line in lines)
 
 
+def test_the_readme_names_the_registrys_recommended_turn():
+    from quadsim.gait.variants import recommended_turn
+
+    readme = (ROOT / "README.md").read_text()
+    assert f"`{recommended_turn()}`, the recommended turn" in " ".join(readme.split())
+
+
 def test_the_recommended_turn_is_stored_once_and_checked(tmp_path):
     from quadsim.common.errors import InputError
     from quadsim.gait.variants import load_variants, load_variants_file
