@@ -47,6 +47,7 @@ def reference(tmp_path_factory):
     return f, out, r
 
 
+@pytest.mark.slow
 def test_small_comparison_rows(reference):
     f, out, r = reference
     rows = (out / "summary.csv").read_text().splitlines()
@@ -64,6 +65,7 @@ def test_small_comparison_rows(reference):
     assert "episode" in r.stderr  # the progress bar
 
 
+@pytest.mark.slow
 def test_same_command_twice_same_summary(reference, tmp_path):
     f, out, _ = reference
     out2 = tmp_path / "again"
@@ -73,6 +75,7 @@ def test_same_command_twice_same_summary(reference, tmp_path):
     assert (out2 / "summary.md").read_bytes() == (out / "summary.md").read_bytes()
 
 
+@pytest.mark.slow
 def test_rerun_skips_finished_episodes(reference):
     f, out, _ = reference
     before = (out / EPISODES_FILE).read_bytes()
@@ -81,6 +84,7 @@ def test_rerun_skips_finished_episodes(reference):
     assert (out / EPISODES_FILE).read_bytes() == before
 
 
+@pytest.mark.slow
 def test_resume_after_sigkill(reference, tmp_path):
     f, ref_out, _ = reference
     out = tmp_path / "killed"
@@ -108,6 +112,7 @@ def test_resume_after_sigkill(reference, tmp_path):
     assert (out / "summary.csv").read_bytes() == (ref_out / "summary.csv").read_bytes()
 
 
+@pytest.mark.slow
 def test_reuse_copies_matching_episodes_from_another_folder_and_runs_only_the_rest(reference, tmp_path):
     """A bigger comparison reuses the reference's 4 episodes (same key and hash) and runs the 2 new
     ones; its summary is an uninterrupted run's. Episodes of other inputs are not reused."""
@@ -173,6 +178,7 @@ def test_torn_last_line_is_dropped(tmp_path):
     assert p.read_text().endswith("\n")
 
 
+@pytest.mark.slow
 def test_diverged_or_raising_episode_is_recorded_and_batch_goes_on(small_file, tmp_path, monkeypatch):
     import quadsim.sim.episode as episode
 
@@ -217,6 +223,7 @@ def test_a_plan_that_raises_is_a_failed_episode_not_a_failed_batch(small_file, t
     assert res["thesis#0"]["status"] == "ok"
 
 
+@pytest.mark.slow
 def test_dask_path_gives_the_same_summary(reference, tmp_path):
     distributed = pytest.importorskip("distributed", reason="optional extra quadsim[cluster]")
     f, ref_out, _ = reference
@@ -312,6 +319,7 @@ def test_bad_scenario_ranges_file_is_refused_before_anything_runs(small_file, tm
     assert r.returncode == 2 and r.stderr.strip() == line and not out.exists()
 
 
+@pytest.mark.slow
 def test_check_mode_runs_nothing_and_catches_staleness(reference, tmp_path):
     import shutil
 

@@ -12,6 +12,8 @@ from quadsim.model.scenarios import draw_scenarios, scenario_at
 
 from .conftest import ROOT
 
+pytestmark = pytest.mark.slow  # comparisons and tunes whose printed commands are rerun
+
 AMOUNT = 15.0
 VARIANTS = {"include": ["wave_turn"],
             "grids": [{"name": "shift", "base": "thesis", "params": {"body_shift_mm": [8.0, 12.0]}}]}

@@ -138,6 +138,7 @@ def leveled_and_not(tmp_path_factory):
                         {"plain": (), "leveled": ("--level-feet", 0.1)})
 
 
+@pytest.mark.slow
 def test_compare_levels_each_robot_from_its_own_feet(leveled_and_not):
     f, common, plain_dir, level_dir = leveled_and_not
     plain, leveled = read_results(plain_dir / EPISODES_FILE), read_results(level_dir / EPISODES_FILE)
@@ -153,6 +154,7 @@ def test_compare_levels_each_robot_from_its_own_feet(leveled_and_not):
     assert "## Per-robot foot leveling" not in (plain_dir / "summary.md").read_text()
 
 
+@pytest.mark.slow
 def test_a_leveled_comparison_checks_as_such(leveled_and_not):
     f, common, plain_dir, level_dir = leveled_and_not
     assert run_cli(*common, "--out", level_dir, "--level-feet", 0.1, "--check").returncode == 0
@@ -160,6 +162,7 @@ def test_a_leveled_comparison_checks_as_such(leveled_and_not):
     assert run_cli(*common, "--out", level_dir, "--check").returncode == 1
 
 
+@pytest.mark.slow
 def test_report_with_level_feet_reproduces_a_leveled_episode(leveled_and_not, tmp_path):
     f, common, plain_dir, level_dir = leveled_and_not
     episode = read_results(level_dir / EPISODES_FILE)["sweep_hold#1"]

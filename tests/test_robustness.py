@@ -10,6 +10,8 @@ from quadsim.model.scenarios import RANGES, draw_scenarios
 
 from .conftest import ROOT
 
+pytestmark = pytest.mark.slow  # a comparison per factor group
+
 SMALL = {"variants": {"thesis": {"params": {}}, "shifted": {"base": "body_shift", "params": {}}}}
 ARGS = ("--gait", "turn", "--amount", 15, "--scenarios", 2, "--no-progress")
 

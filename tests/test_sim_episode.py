@@ -17,6 +17,7 @@ def episodes():
     return {(g, mu): run_episode(gait=g, friction=mu) for g in ("straight", "turn") for mu in (HIGH_MU, None)}
 
 
+@pytest.mark.slow
 def test_high_friction_straight_walks_one_decimetre(episodes):
     s = summarize_episode(episodes[("straight", HIGH_MU)])
     assert 80.0 <= s["achieved"] <= 120.0, s
@@ -24,6 +25,7 @@ def test_high_friction_straight_walks_one_decimetre(episodes):
     assert not s["fell"] and s["body_contact_ticks"] == 0
 
 
+@pytest.mark.slow
 def test_high_friction_turn_achieves_90_deg(episodes):
     s = summarize_episode(episodes[("turn", HIGH_MU)])
     assert 75.0 <= s["achieved"] <= 105.0, s
@@ -33,6 +35,7 @@ def test_high_friction_turn_achieves_90_deg(episodes):
 # Pinned at the default friction (0.4) and rate (1 kHz), so a regression shows. Measured with the
 # compliant servo model with its deadband: straight 103.6 mm; turn 78.8 deg (the feet slip: the thesis' turn
 # under-turns).
+@pytest.mark.slow
 @pytest.mark.parametrize("gait,value,tol", [("straight", 103.6, 3.0), ("turn", 78.8, 3.0)])
 def test_default_friction_results_are_pinned(episodes, gait, value, tol):
     s = summarize_episode(episodes[(gait, None)])
@@ -40,6 +43,7 @@ def test_default_friction_results_are_pinned(episodes, gait, value, tol):
     assert not s["fell"] and s["body_contact_ticks"] == 0
 
 
+@pytest.mark.slow
 def test_log_fills_every_array_of_the_contract(episodes):
     log = episodes[("turn", None)]
     n = len(log.t_s)
@@ -84,6 +88,7 @@ def test_same_seed_same_log_bit_for_bit(tmp_path):
     assert c.meta == a.meta and all(np.array_equal(c.arrays[k], a.arrays[k]) for k in ARRAY_FIELDS)
 
 
+@pytest.mark.slow
 def test_scenario_knobs_apply_and_are_deterministic():
     scn = {"friction": 0.6, "mass_scale": 1.2, "com_offset_mm": [3.0, 0.0, 5.0],
            "assembly_error_rad": np.full((4, 3), 0.02).tolist(), "torque_scale": 0.9, "backlash_deg": 1.0,
@@ -149,6 +154,7 @@ def test_physics_steps_per_tick_add_up():
         assert sum(n) == round(500 * hz / CONTROL_HZ) and max(n) - min(n) <= 1
 
 
+@pytest.mark.slow
 def test_cli_run_prints_summary_and_writes_log_and_gif(cli, tmp_path):
     r = cli("run", "--gait", "turn", "--amount", "30", "--log", tmp_path / "e.npz", "--record", tmp_path / "e.gif")
     assert r.returncode == 0, r.stderr

@@ -128,7 +128,7 @@ def test_only_the_adapter_imports_pybullet():
     offenders = []
     for folder in ("quadsim", "analysis"):
         for path in (ROOT / folder).rglob("*.py"):
-            if path.name != "sim.py" and pat.search(path.read_text()):
+            if path.name != "pybullet_engine.py" and pat.search(path.read_text()):
                 offenders.append(str(path.relative_to(ROOT)))
     assert offenders == []
 

@@ -22,6 +22,8 @@ import pytest
 
 from .conftest import ROOT
 
+pytestmark = pytest.mark.slow  # reports killed mid-write, episodes in pybullet
+
 NEW = ("--threshold", "min_stability_margin_mm=20")  # the new report differs from the old in json and md
 
 # argv: the folder's parent, the operation to die before (0: none), then the quadsim arguments.
@@ -57,8 +59,6 @@ import atexit
 atexit.register(lambda: print(f"write operations: {n}", file=sys.stderr))
 sys.argv = ["quadsim"] + sys.argv[3:]
 from quadsim.cli.main import main
-
-pytestmark = pytest.mark.slow  # reports killed mid-write, episodes in pybullet
 sys.exit(main())
 """
 

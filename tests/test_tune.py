@@ -10,6 +10,8 @@ from quadsim.studies.tune import (SEARCH_BOUNDS, budget_notice, episode_cost, pa
 
 from .conftest import run_cli
 
+pytestmark = pytest.mark.slow  # differential evolution over real episodes
+
 
 @pytest.fixture(scope="module")
 def tiny_tune(tmp_path_factory):
