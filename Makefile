@@ -97,10 +97,16 @@ test: setup browser firmware-test firmware-arm
 test-python: setup browser
 	$(PYTEST)
 
-# The quick subset: every test not marked slow (no physics-heavy episode, no C build, no browser), a
-# file per core; under a minute on two cores. Needs the test extras alone, no Debian package.
+# The quick subset: the tests of the pure layers (model, gait, analysis, the generators, the command
+# line's parsing) not marked slow, a file per core: no physics-heavy episode, no C build, no browser,
+# none of the end-to-end refusal suites (`make test` runs those). About 60 s of CPU, so under a minute on
+# two cores; needs the test extras alone, no Debian package.
+FAST_TESTS := $(addprefix tests/test_,$(addsuffix .py,analysis_consistency analysis_report analysis_slip \
+	analysis_slip_rolling analysis_stability analysis_support analysis_thresholds analysis_tipping kinematics gait \
+	gait_schema servo sag leveling robot_file variants yamlio trim urdf board firmware_headers cli_convention \
+	import_layers docs_links readme_figures))
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest -q -m "not slow" -n $(PYTEST_WORKERS) --dist loadfile
+	$(BIN)/python -m pytest -q -m "not slow" -n $(PYTEST_WORKERS) --dist loadfile $(FAST_TESTS)
 
 # Host firmware build (core, host HAL, cmocka tests, libquadsim_fw.so for the Python binding).
 FW_BUILD := firmware/build
