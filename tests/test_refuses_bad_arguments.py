@@ -95,7 +95,11 @@ def test_gait_the_robot_cannot_stand_in(cli, tmp_path, argv):
     (["robustness", "gaits/robustness.yaml", "--amount", 10, "--physics-hz", 10, "--scenarios", 1, "--out", "{tmp}/r",
       "--no-progress"], "--physics-hz"),
     (["run", "--amount", 10, "--scenario", 10**20], "--scenario"),
-], ids=["compare_physics_nan", "robustness_physics_10", "run_scenario_1e20"])
+    (["serve", "--tcp", 0, "--physics-hz", "nan", "--no-realtime"], "--physics-hz"),
+    (["tune", "--out", "{tmp}/t", "--physics-hz", 30, "--budget", 1, "--no-progress"], "--physics-hz"),
+    (["report", "turn", "--gait", "straight", "--out", "{tmp}/rep"], "--gait"),
+], ids=["compare_physics_nan", "robustness_physics_10", "run_scenario_1e20", "serve_physics_nan", "tune_physics_30",
+        "report_gait_given_twice"])
 def test_batch_or_scenario_argument_no_episode_can_take(cli, tmp_path, argv, flag):
     """Refused at once, not recorded as failed episodes or drawn for hours."""
     args = [str(a).format(tmp=tmp_path) for a in argv]
