@@ -100,6 +100,16 @@ def test_pure_layers_never_import_an_engine(layer):
             assert not {t.split(".")[0] for t in targets} & set(ENGINES), name
 
 
+# Each engine has one adapter module, and it alone imports the engine.
+ADAPTERS = {"pybullet": "quadsim.sim.pybullet_engine", "mujoco": "quadsim.sim.mujoco_engine"}
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_only_the_engine_adapter_imports_its_engine(engine):
+    importers = sorted(n for n, ts in GRAPH.items() if engine in {t.split(".")[0] for t in ts})
+    assert importers in ([], [ADAPTERS[engine]])
+
+
 def test_importing_the_pure_layers_loads_no_engine():
     """What the source says, checked at run time too: no engine module ends up in sys.modules."""
     mods = [n for n in MODULES if _layer(n) in PURE]

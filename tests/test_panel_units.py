@@ -119,8 +119,9 @@ def test_the_committed_episode_log_is_what_quadsim_run_makes(tmp_path):
     assert r.returncode == 0, r.stderr
     a, b = EpisodeLog.load(EPISODE), EpisodeLog.load(fresh)
     for name in ARRAY_FIELDS:
-        np.testing.assert_array_equal(a.arrays[name], b.arrays[name],
-                                      err_msg=f"{name}: regenerate with `quadsim {' '.join(EPISODE_ARGS)} {EPISODE.name}`")
+        # Equal bit for bit on one machine; across CPUs numpy's vectorised sums may round the CoM apart by 1e-17 m.
+        np.testing.assert_allclose(a.arrays[name], b.arrays[name], rtol=0, atol=1e-12,
+                                   err_msg=f"{name}: regenerate with `quadsim {' '.join(EPISODE_ARGS)} {EPISODE.name}`")
     assert a.meta == b.meta
 
 

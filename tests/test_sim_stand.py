@@ -1,5 +1,4 @@
 """The adapter in real pybullet: the robot stands at the height kinematics predicts."""
-import re
 from pathlib import Path
 
 import numpy as np
@@ -121,16 +120,6 @@ def test_heightfield_floor_is_bumpy_and_seeded():
         assert sim.floor_z_max_m == pytest.approx(0.008)
     finally:
         sim.close()
-
-
-def test_only_the_adapter_imports_pybullet():
-    pat = re.compile(r"^\s*(import pybullet|from pybullet)", re.M)
-    offenders = []
-    for folder in ("quadsim", "analysis"):
-        for path in (ROOT / folder).rglob("*.py"):
-            if path.name != "sim.py" and pat.search(path.read_text()):
-                offenders.append(str(path.relative_to(ROOT)))
-    assert offenders == []
 
 
 @pytest.mark.parametrize("gap_mm, touching", [(-0.02, True), (0.01, False), (0.05, False), (0.1, False), (1.0, False)])

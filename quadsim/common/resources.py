@@ -27,7 +27,7 @@ def checkout_path(relative: str, what: str) -> Path:
     if not IN_CHECKOUT:
         from quadsim.common.errors import InputError
 
-        raise InputError(f"{what} needs the quadsim source checkout ({relative} is not in the installed package); "
+        raise InputError(what, relative, "needs the quadsim source checkout (it is not in the installed package); "
                          "run it from a clone of the repository")
     return REPO_ROOT / relative
 
