@@ -54,8 +54,11 @@ def _run(args, compare) -> int:
                    progress=not args.no_progress, thresholds_file=args.thresholds,
                    ranges_file=args.scenario_ranges, contact_sampling=args.contact_sampling, reuse=args.reuse,
                    trim_turn_deg=args.trim_turn, level_feet_mm=args.level_feet)
+    from analysis.passrate import percent_range
+
     for r in rows:
-        print(f"{r['rank']:>3}  {r['variant']:<40} pass {r['passed']}/{r['episodes']}  "
+        print(f"{r['rank']:>3}  {r['variant']:<40} pass {r['passed']}/{r['episodes']} "
+              f"({percent_range((r['pass_rate_low'], r['pass_rate_high']))})  "
               f"worst margin {r['worst_margin_mm']:.1f} mm  worst slip/step {r['worst_slip_per_step_mm']:.2f} mm")
     print(f"wrote {args.out}/summary.csv and summary.md", file=sys.stderr)
     return 0

@@ -23,6 +23,7 @@ COMMAND_MODULES = (
     "quadsim.cli.serve_cmd",
     "quadsim.cli.trim_cmd",
     "quadsim.cli.level_cmd",
+    "quadsim.cli.validate_cmd",
     "quadsim.cli.panel_cmd",
 )
 

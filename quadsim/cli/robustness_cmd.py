@@ -26,6 +26,7 @@ def run(args) -> int:
 
 
 def _run(args) -> int:
+    from analysis.passrate import percent_range
     from quadsim.studies.robustness import GROUPS, robustness, stale_robustness
 
     check_batch_inputs(args)
@@ -39,8 +40,8 @@ def _run(args) -> int:
                           progress=not args.no_progress, reuse=args.reuse, **common)
     for row in by_group["all"]:
         v = row["variant"]
-        cells = "  ".join(f"{g} {next(r for r in by_group[g] if r['variant'] == v)['passed']}/{row['episodes']}"
-                          for g in GROUPS)
+        cells = "  ".join(f"{g} {r['passed']}/{r['episodes']} ({percent_range((r['pass_rate_low'], r['pass_rate_high']))})"
+                          for g in GROUPS for r in by_group[g] if r["variant"] == v)
         print(f"{v:<24} {cells}")
     print(f"wrote {args.out}/summary.csv and summary.md", file=sys.stderr)
     return 0

@@ -67,22 +67,28 @@ def load_ranges(path: str | Path | None) -> dict:
     if not isinstance(data, Mapping):
         raise InputError(src, "(top level)", "must be a mapping of scenario factor to [low, high]")
     for key, value in data.items():
-        if key not in RANGES:
-            raise InputError(src, str(key), f"unknown scenario factor; known: {', '.join(RANGES)}")
-        ok = (isinstance(value, (list, tuple)) and len(value) == 2
-              and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value))
-        if not ok:
-            raise InputError(src, key, f"must be [low, high], two numbers, got {shown(value)}")
-        lo, hi = (float(v) for v in value)
-        if not (np.isfinite(lo) and np.isfinite(hi)):
-            raise InputError(src, key, "must be finite")
-        if lo > hi:
-            raise InputError(src, key, f"low {lo:g} is above high {hi:g}")
-        a, b = RANGE_LIMITS[key]
-        if lo < a or hi > b:
-            raise InputError(src, key, f"[{lo:g}, {hi:g}] is outside its bounds [{a:g}, {b:g}]")
-        ranges[key] = (lo, hi)
+        ranges[key] = check_range(src, key, value)
     return ranges
+
+
+def check_range(src: str, key, value) -> tuple[float, float]:
+    """One factor's ``[low, high]`` as floats, low <= high inside :data:`RANGE_LIMITS`; else an InputError
+    naming ``src`` and the factor."""
+    if key not in RANGES:
+        raise InputError(src, str(key), f"unknown scenario factor; known: {', '.join(RANGES)}")
+    ok = (isinstance(value, (list, tuple)) and len(value) == 2
+          and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value))
+    if not ok:
+        raise InputError(src, key, f"must be [low, high], two numbers, got {shown(value)}")
+    lo, hi = (float(v) for v in value)
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        raise InputError(src, key, "must be finite")
+    if lo > hi:
+        raise InputError(src, key, f"low {lo:g} is above high {hi:g}")
+    a, b = RANGE_LIMITS[key]
+    if lo < a or hi > b:
+        raise InputError(src, key, f"[{lo:g}, {hi:g}] is outside its bounds [{a:g}, {b:g}]")
+    return lo, hi
 
 
 def describe_ranges(ranges: dict) -> str:

@@ -31,6 +31,8 @@ from quadsim.common.interrupt import Interrupted, signals_deferred, stop_on_sign
 from quadsim.model.leveling import check_level_resolution, level_scenario
 from quadsim.model.robot import default_robot, load_robot
 from quadsim.model.scenarios import describe, describe_ranges, draw_scenarios, load_ranges
+from quadsim.studies.seeds import load_seed_registry
+from analysis.passrate import CONFIDENCE, overlap, percent_range, wilson_interval
 # One variants loader, in variants.py; imported here where the batch code and its callers find it.
 from quadsim.gait.variants import VARIANTS_FILE, Variant, find_variant, load_variants_file  # noqa: F401
 
@@ -52,7 +54,8 @@ GENERATOR = "quadsim compare"
 def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, amount: float, seed: int,
                physics_hz: float | None = None, robot_file: str | None = None,
                thresholds: dict | None = None, contact_sampling: str | None = None,
-               trim_turn_deg: float | None = None, level_feet_mm: float | None = None) -> list[dict]:
+               trim_turn_deg: float | None = None, level_feet_mm: float | None = None,
+               seed_in_key: bool = False) -> list[dict]:
     """One task per (variant, scenario), each with a key and a hash of everything that shapes it
     (``thresholds``: Thresholds fields as a dict, None for the report's defaults), the controller's
     whole plan included, so a code change that alters a plan makes its episodes stale.
@@ -61,7 +64,8 @@ def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, am
     of the tasks that follow it, and no others. ``trim_turn_deg``: each robot's turn is first trimmed
     by a calibration turn of that many degrees (see :func:`run_task`); None: no trim, and no key.
     ``level_feet_mm``: each robot's feet are first leveled, their heights read to +-that many mm (see
-    :func:`run_task`); None: no leveling, and no key."""
+    :func:`run_task`); None: no leveling, and no key. ``seed_in_key``: keys ``VARIANT@SEED#K`` instead of
+    ``VARIANT#K``, for one folder of several draws (``quadsim validate``)."""
     from quadsim.sim.episode import commands_digest, contact_rule
 
     rule = contact_rule(contact_sampling, "--contact-sampling")
@@ -78,7 +82,7 @@ def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, am
                 t["trim_turn_deg"] = float(trim_turn_deg)
             if level_feet_mm is not None:
                 t["level_feet_mm"] = float(level_feet_mm)
-            t["key"] = f"{v.name}#{s['index']}"
+            t["key"] = f"{v.name}@{seed}#{s['index']}" if seed_in_key else f"{v.name}#{s['index']}"
             t["hash"] = hashlib.sha256(json.dumps(t, sort_keys=True).encode()).hexdigest()[:16]
             tasks.append(t)
     return tasks
@@ -443,14 +447,16 @@ def _goal_error(summary: dict) -> float:
 
 
 def summarise(results: list[dict], variants: list[Variant]) -> list[dict]:
-    """One row per variant: pass rate, worst and median of each figure; ranked best first."""
+    """One row per variant: pass rate and its 95 % Wilson interval (``pass_rate_low``, ``pass_rate_high``),
+    worst and median of each figure; ranked best first."""
     rows = []
     for v in variants:
         mine = [r for r in results if r["variant"] == v.name]
         ok = [r for r in mine if r["status"] == "ok"]
         passed = sum(1 for r in ok if r["summary"]["verdict"] == "pass")
+        low, high = wilson_interval(passed, len(mine))
         row = {"variant": v.name, "episodes": len(mine), "passed": passed,
-               "pass_rate": passed / len(mine) if mine else 0.0,
+               "pass_rate": passed / len(mine) if mine else 0.0, "pass_rate_low": low, "pass_rate_high": high,
                "errors": len(mine) - len(ok),
                "belly_contact": sum(1 for r in ok if r["summary"]["belly_contact"]),
                "tipped": sum(1 for r in ok if r["summary"]["tipped"])}
@@ -474,6 +480,27 @@ def summarise(results: list[dict], variants: list[Variant]) -> list[dict]:
     return rows
 
 
+def _interval(row: dict) -> tuple[float, float]:
+    return row["pass_rate_low"], row["pass_rate_high"]
+
+
+def _versus(row: dict, after: dict | None) -> str:
+    """``overlaps`` or ``apart``: the row's pass-rate interval against the next-ranked row's ("-" for the last)."""
+    if after is None:
+        return "-"
+    return "overlaps" if overlap(_interval(row), _interval(after)) else "apart"
+
+
+def _not_told_apart(rows: list[dict]) -> list[str]:
+    """A line naming the variants whose pass-rate intervals overlap the first-ranked one's (none: no line)."""
+    if len(rows) < 2:
+        return []
+    tied = [f"`{r['variant']}`" for r in rows[1:] if overlap(_interval(r), _interval(rows[0]))]
+    if not tied:
+        return ["", f"`{rows[0]['variant']}`'s interval overlaps no other variant's."]
+    return ["", f"The draw does not tell `{rows[0]['variant']}` apart from {', '.join(tied)} (their intervals overlap)."]
+
+
 def _fmt(v, nd):
     if isinstance(v, float):
         return "nan" if not math.isfinite(v) else f"{v:.{nd}f}"
@@ -481,14 +508,15 @@ def _fmt(v, nd):
 
 
 def summary_csv(rows: list[dict]) -> str:
-    cols = ["rank", "variant", "episodes", "passed", "pass_rate", "errors", "belly_contact", "tipped"]
+    cols = ["rank", "variant", "episodes", "passed", "pass_rate", "pass_rate_low", "pass_rate_high", "errors",
+            "belly_contact", "tipped"]
     for _, col, _, _ in FIGURES:
         cols += [f"worst_{col}", f"median_{col}"]
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(cols)
     for r in rows:
-        w.writerow([_fmt(r[c], 3 if c == "pass_rate" else 3) for c in cols])
+        w.writerow([_fmt(r[c], 3) for c in cols])
     return buf.getvalue()
 
 
@@ -588,25 +616,29 @@ def _level_table(rows: list[dict], scenarios: list[dict], results: list[dict], l
 def summary_md(rows: list[dict], variants: list[Variant], scenarios: list[dict], gait: str, amount: float,
                results: list[dict], source: str, thresholds_file=None, ranges_file=None,
                reproduce: str | None = None, trim_turn_deg: float | None = None,
-               level_feet_mm: float | None = None) -> str:
+               level_feet_mm: float | None = None, seed: int = 0) -> str:
     unit = "deg" if gait == "turn" else "dm"
     crit = (f"pass criteria from `{Path(thresholds_file).name}`" if thresholds_file is not None
             else "the report's default pass criteria")
     lines = [f"<!-- DO NOT EDIT: generated by `{GENERATOR}` from {source}. -->", "",
              f"# {gait} gait: {len(variants)} variants x {len(scenarios)} scenarios ({amount:g} {unit})", "",
-             f"Verdicts use {crit}.", "",
-             "| rank | variant | pass rate | worst margin mm | median margin mm | worst slip/step mm | "
+             f"Verdicts use {crit}. {load_seed_registry().development_note(seed, len(scenarios))}", "",
+             f"Pass rate: passed/episodes and its {100 * CONFIDENCE:g} % Wilson interval. Ranked by pass rate, then worst "
+             "margin, then median total slip; *vs next*: `overlaps` when the variant's interval overlaps the next "
+             "one's (the draw does not tell the two apart: their order is the tie-break's), `apart` when not.", "",
+             "| rank | variant | pass rate | 95 % interval | vs next | worst margin mm | median margin mm | worst slip/step mm | "
              "worst slip/stance phase mm | median slip/stance phase mm | worst total slip mm | worst friction use | "
              "worst goal error | belly | tipped | errors |",
-             "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
-    for r in rows:
+             "|---:|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r, after in zip(rows, [*rows[1:], None]):
         lines.append(f"| {r['rank']} | `{r['variant']}` | {r['passed']}/{r['episodes']} | "
+                     f"{percent_range(_interval(r))} | {_versus(r, after)} | "
                      f"{_fmt(r['worst_margin_mm'], 1)} | {_fmt(r['median_margin_mm'], 1)} | "
                      f"{_fmt(r['worst_slip_per_step_mm'], 2)} | {_fmt(r['worst_slip_per_phase_mm'], 2)} | "
                      f"{_fmt(r['median_slip_per_phase_mm'], 2)} | {_fmt(r['worst_total_slip_mm'], 1)} | "
                      f"{_fmt(r['worst_friction_use'], 2)} | {_fmt(r['worst_goal_error'], 1)} | "
                      f"{r['belly_contact']} | {r['tipped']} | {r['errors']} |")
-    lines += ["", "Goal error: |achieved - commanded| (deg for a turn, mm for a straight walk).", "",
+    lines += [*_not_told_apart(rows), "", "Goal error: |achieved - commanded| (deg for a turn, mm for a straight walk).", "",
               "## Variants", ""]
     for v in variants:
         ov = ", ".join(f"{k}={v.overrides[k]}" for k in sorted(v.overrides)) or "defaults"
@@ -632,6 +664,21 @@ def summary_md(rows: list[dict], variants: list[Variant], scenarios: list[dict],
     return "\n".join(lines) + "\n"
 
 
+def check_preparation(gait: str, trim_turn_deg, level_feet_mm, trim_source: str = "--trim-turn",
+                      level_source: str = "--level-feet") -> tuple[float | None, float | None]:
+    """The calibration turn (deg) and the leveling resolution (mm) a robot is prepared with, checked (None:
+    not done); a bad one is an InputError naming ``trim_source`` or ``level_source``."""
+    if trim_turn_deg is not None:
+        if gait != "turn":
+            raise InputError(trim_source, "trim_turn", "trims a turn; it needs --gait turn")
+        trim_turn_deg = check_amount("turn", trim_turn_deg, trim_source)
+        if trim_turn_deg == 0.0:
+            raise InputError(trim_source, "trim_turn", "a calibration turn of 0 deg measures nothing")
+    if level_feet_mm is not None:
+        level_feet_mm = check_level_resolution(level_feet_mm, level_source)
+    return trim_turn_deg, level_feet_mm
+
+
 def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, thresholds_file, ranges_file=None,
              contact_sampling=None, trim_turn_deg=None, level_feet_mm=None):
     variants = load_variants_file(variants_file)
@@ -642,14 +689,7 @@ def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, threshold
         th = load_thresholds(thresholds_file).as_dict()
     amount = check_amount(gait, (90.0 if gait == "turn" else 1.0) if amount is None else amount)
     scns = draw_scenarios(scenarios, seed, load_ranges(ranges_file))
-    if trim_turn_deg is not None:
-        if gait != "turn":
-            raise InputError("--trim-turn", "trim_turn", "trims a turn; it needs --gait turn")
-        trim_turn_deg = check_amount("turn", trim_turn_deg, "--trim-turn")
-        if trim_turn_deg == 0.0:
-            raise InputError("--trim-turn", "trim_turn", "a calibration turn of 0 deg measures nothing")
-    if level_feet_mm is not None:
-        level_feet_mm = check_level_resolution(level_feet_mm, "--level-feet")
+    trim_turn_deg, level_feet_mm = check_preparation(gait, trim_turn_deg, level_feet_mm)
     tasks = make_tasks(variants, scns, gait, float(amount), seed, physics_hz, thresholds=th,
                        contact_sampling=contact_sampling, trim_turn_deg=trim_turn_deg, level_feet_mm=level_feet_mm)
     return variants, float(amount), scns, tasks
@@ -669,7 +709,7 @@ def _summary_files(rows, variants, scns, gait, amount, results, variants_file, t
                  f"{trim_turn_deg:g} --measured-deg YAW --out TRIMMED.yaml` (YAW from the trim table), then `{again}")
     return {"summary.csv": summary_csv(rows),
             "summary.md": summary_md(rows, variants, scns, gait, amount, results, Path(variants_file).name,
-                                     thresholds_file, ranges_file, again, trim_turn_deg, level_feet_mm)}
+                                     thresholds_file, ranges_file, again, trim_turn_deg, level_feet_mm, seed)}
 
 
 def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount: float | None = None,

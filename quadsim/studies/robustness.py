@@ -22,6 +22,8 @@ from quadsim.common.errors import InputError
 from quadsim.common.fileio import is_stale, write_atomic
 from quadsim.model.robot import default_robot
 from quadsim.model.scenarios import RANGES, load_ranges
+from quadsim.studies.seeds import load_seed_registry
+from analysis.passrate import CONFIDENCE, percent_range
 
 GENERATOR = "quadsim robustness"
 # Factor group -> the RANGES keys it draws; the others stay nominal.
@@ -78,7 +80,7 @@ def robustness(variants_file, gait: str, out_dir, *, amount=None, scenarios: int
         by_group = _run_groups(variants_file, gait, out_dir, amount, scenarios, seed, workers, scheduler,
                                physics_hz, progress, thresholds_file, ranges_file, contact_sampling, reuse)
         for name, text in summary_files(by_group, gait, scenarios, variants_file, thresholds_file, ranges_file,
-                                        contact_sampling).items():
+                                        contact_sampling, seed).items():
             write_atomic(Path(out_dir) / name, text)
     return by_group
 
@@ -115,23 +117,25 @@ def stale_robustness(variants_file, gait: str, out_dir, *, amount=None, scenario
         by_group[group] = rows
     if why:
         return why
-    files = summary_files(by_group, gait, scenarios, variants_file, thresholds_file, ranges_file, contact_sampling)
+    files = summary_files(by_group, gait, scenarios, variants_file, thresholds_file, ranges_file, contact_sampling,
+                          seed)
     return [f"{Path(out_dir) / n}: differs from its groups' episodes" for n, t in files.items()
             if is_stale(Path(out_dir) / n, t)]
 
 
 def summary_files(by_group: dict, gait: str, scenarios: int, variants_file, thresholds_file, ranges_file,
-                  contact_sampling=None) -> dict:
+                  contact_sampling=None, seed: int = 0) -> dict:
     names = [r["variant"] for r in by_group["all"]]
     cell = {(g, r["variant"]): r for g, rows in by_group.items() for r in rows}
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["variant", "group", "passed", "episodes", "worst_margin_mm", "worst_slip_per_phase_mm",
-                "median_slip_per_phase_mm", "worst_goal_error"])
+    w.writerow(["variant", "group", "passed", "episodes", "pass_rate_low", "pass_rate_high", "worst_margin_mm",
+                "worst_slip_per_phase_mm", "median_slip_per_phase_mm", "worst_goal_error"])
     for v in names:
         for g in GROUPS:
             r = cell[(g, v)]
-            w.writerow([v, g, r["passed"], r["episodes"], _fmt(r["worst_margin_mm"], 2),
+            w.writerow([v, g, r["passed"], r["episodes"], _fmt(r["pass_rate_low"], 3), _fmt(r["pass_rate_high"], 3),
+                        _fmt(r["worst_margin_mm"], 2),
                         _fmt(r["worst_slip_per_phase_mm"], 2), _fmt(r["median_slip_per_phase_mm"], 2),
                         _fmt(r["worst_goal_error"], 2)])
     crit = f"`{Path(thresholds_file).name}`" if thresholds_file is not None else "the report's defaults"
@@ -140,16 +144,19 @@ def summary_files(by_group: dict, gait: str, scenarios: int, variants_file, thre
              f"# Robustness of the {gait} gait: one scenario factor at a time", "",
              f"Pass rate over {scenarios} scenarios (scenario 0 nominal) when only that factor group is drawn "
              f"(within {src}) and every other factor is nominal; `all` draws every factor. Pass criteria: {crit}. "
-             "Each cell: passed/episodes, then worst slip per stance phase (mm) and worst stability margin (mm)."
+             f"Each cell: passed/episodes and its {100 * CONFIDENCE:g} % Wilson interval, then worst slip per stance "
+             "phase (mm) and worst stability margin (mm)."
              + (f" Slip and belly contact read with the `{rule}` contact rule (`--contact-sampling {rule}`)."
-                if (rule := normal_contact_sampling(contact_sampling)) else ""),
+                if (rule := normal_contact_sampling(contact_sampling)) else "")
+             + " " + load_seed_registry().development_note(seed, scenarios),
              "", "| variant | " + " | ".join(f"`{g}`" for g in GROUPS) + " |",
              "|---|" + "---:|" * len(GROUPS)]
     for v in names:
         cells = []
         for g in GROUPS:
             r = cell[(g, v)]
-            cells.append(f"{r['passed']}/{r['episodes']} ({_fmt(r['worst_slip_per_phase_mm'], 1)}, "
+            cells.append(f"{r['passed']}/{r['episodes']} [{percent_range((r['pass_rate_low'], r['pass_rate_high']))}] "
+                         f"({_fmt(r['worst_slip_per_phase_mm'], 1)}, "
                          f"{_fmt(r['worst_margin_mm'], 1)})")
         lines.append(f"| `{v}` | " + " | ".join(cells) + " |")
     lines += ["", "Groups: " + "; ".join(f"`{g}` = {', '.join(keys)}" for g, keys in GROUPS.items() if g != "all")

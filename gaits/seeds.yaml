@@ -1,0 +1,33 @@
+# The seeds of the scenario draws, and what each was used for (read by quadsim.studies.seeds).
+#
+# development: a draw something was chosen on (a gait, its parameters, the recommended turn, the
+#   leveling and the trim of the recipe). Its pass rates flatter what was chosen on it, so they are no
+#   estimate for a fresh robot: `quadsim compare`, `robustness` and `tune` say so in their summaries,
+#   and `quadsim validate` refuses these seeds.
+# validation: fresh draws kept for `quadsim validate` (the Makefile's `validate` and `friction-bands`
+#   targets). Once a validation's result changes a choice, move its seed to development.
+#
+# A seed draws scenario i from its own stream (seed, i); scenario 0 is the nominal robot in every draw.
+development:
+  - seed: 0
+    scenarios: 20
+    chose:
+      - the registered turns and their parameters, and the recommended one, sweep_hold (results/compare-turn, results/compare-turn-calibrated, results/compare-turn-servo-errors, results/robustness-turn)
+      - the tuned gait, tuned (results/tuned-turn, differential evolution seeded 0 on scenarios 0-2)
+      - trimming each robot's turn by a 360 deg calibration turn (results/compare-turn*-trimmed)
+      - the servo calibration a turn needs (results/compare-turn-1deg*, results/compare-turn-2deg; benchmarks/calibration_tolerance.py)
+      - leveling the feet, read to +-0.1 mm, and +-0.3 mm being as good (results/compare-turn-leveled*; benchmarks/leveling.py)
+      - the experiments tried and not kept (docs/results.md), measured on its scenarios
+validation:
+  - seed: 2026
+    scenarios: 20
+    use: the validation of the recipe, gaits/recipe.yaml (make validate)
+  - seed: 2027
+    scenarios: 20
+    use: the validation of the recipe, gaits/recipe.yaml (make validate)
+  - seed: 2028
+    scenarios: 20
+    use: the validation of the recipe, gaits/recipe.yaml (make validate)
+  - seed: 2029
+    scenarios: 20
+    use: the recipe across bands of floor friction (make friction-bands)
