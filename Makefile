@@ -87,6 +87,25 @@ results: setup report
 	$(BIN)/quadsim robustness $(ROBUSTNESS_ARGS)
 	$(BIN)/python benchmarks/timestep_study.py
 
+# The recipe (gaits/recipe.yaml) on fresh draws, seeds nothing was chosen on (gaits/seeds.yaml): 20 robots
+# each, 60 episodes at about 66 s of CPU each (leveled, a 360 deg calibration turn, then the turn), about
+# 35 minutes on 2 cores. Not part of `results`: run it once, with the final recipe.
+.PHONY: validate friction-bands
+VALIDATION_SEEDS := 2026 2027 2028
+validate: $(CORE_STAMP)
+	$(BIN)/quadsim validate --seeds $(VALIDATION_SEEDS) --scenarios 20 --out results/validate-turn
+
+# The recipe across bands of floor friction (docs/on-the-robot.md, the tilt test): the same 20 robots of
+# one fresh seed in every band, only their floor's friction redrawn within it; about 70 minutes on 2 cores.
+FRICTION_SEED := 2029
+FRICTION_BANDS := 0.2-0.3 0.3-0.4 0.4-0.5 0.5-0.6 0.6-0.7 0.7-0.8
+friction-bands: $(CORE_STAMP)
+	@for band in $(FRICTION_BANDS); do \
+	  echo "friction $$band"; \
+	  $(BIN)/quadsim validate --seeds $(FRICTION_SEED) --scenarios 20 --friction-range $${band%-*} $${band#*-} \
+	    --out results/friction-$$band || exit $$?; \
+	done
+
 # C tests first (seconds), then every pytest test, a test file per core (pytest-xdist; a file's
 # module fixtures run once). PYTEST_WORKERS=0 runs them in this process.
 PYTEST_WORKERS ?= auto

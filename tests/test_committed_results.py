@@ -98,8 +98,10 @@ def test_committed_leveled_comparisons_match_their_inputs(cli, folder, args):
     assert r.returncode == 0, r.stderr
 
 
-def test_the_leveled_and_trimmed_turn_passes_90_percent_of_issue_5s_draw():
-    """The turn's bar (90 % of the default draw), on that draw (+-3 deg servo errors and the rest), for robots leveled and trimmed."""
+def test_the_leveled_and_trimmed_turn_passes_90_percent_of_the_development_draw():
+    """The turn's bar (90 % of the default draw), on that draw (+-3 deg servo errors and the rest), for robots
+    leveled and trimmed. The development draw chose this recipe, so this is no estimate for a fresh robot:
+    that is `quadsim validate`'s (results/validate-turn, the Makefile's `validate` target)."""
     import json
 
     rows = (ROOT / "results" / "compare-turn-leveled-trimmed" / "summary.csv").read_text().splitlines()
@@ -133,3 +135,29 @@ def test_committed_tuned_gait_is_current_and_passes_on_the_nominal_robot(cli):
     assert nominal["verdict"] == "pass" and rec["amount"] == 360.0
     assert nominal["min_stability_margin_mm"] >= 15.0 and nominal["max_slip_mm_per_stance_phase"] <= 1.0
     assert abs(nominal["yaw_error_deg"]) <= 5.0 and not nominal["belly_contact"]
+
+
+def _validation_runs():
+    """The Makefile's `validate` and `friction-bands` runs: (folder, the arguments after `quadsim validate`)."""
+    import re
+
+    make = (ROOT / "Makefile").read_text()
+    seeds = re.search(r"VALIDATION_SEEDS := ([\d ]+)", make).group(1).split()
+    runs = [("validate-turn", ("--seeds", *seeds, "--scenarios", 20))]
+    friction_seed = re.search(r"FRICTION_SEED := (\d+)", make).group(1)
+    for band in re.search(r"FRICTION_BANDS := ([\d. -]+)", make).group(1).split():
+        lo, hi = band.split("-")
+        runs.append((f"friction-{band}", ("--seeds", friction_seed, "--scenarios", 20, "--friction-range", lo, hi)))
+    return runs
+
+
+@pytest.mark.parametrize("folder,args", _validation_runs(), ids=[f for f, _ in _validation_runs()])
+def test_committed_validations_match_their_inputs(cli, folder, args):
+    """results/validate-turn and results/friction-*: the recipe on fresh draws, once `make validate` and
+    `make friction-bands` have run (the lead runs them with the final recipe; until then there is nothing
+    to check)."""
+    out = ROOT / "results" / folder
+    if not out.exists():
+        pytest.skip(f"results/{folder} not made yet (make validate / make friction-bands)")
+    r = cli("validate", *args, "--out", out, "--check")
+    assert r.returncode == 0, r.stderr
