@@ -16,6 +16,7 @@ from quadsim.studies.seeds import load_seed_registry
 from quadsim.studies.validate import load_recipe, plan
 
 from .conftest import ROOT
+from .refusals import assert_refused
 
 MAKEFILE = (ROOT / "Makefile").read_text()
 
@@ -92,19 +93,25 @@ def test_a_friction_band_redraws_only_the_friction():
     assert [t["key"] for t in band.tasks] == [f"sweep_hold@2026#{i}" for i in range(1, 7)]
 
 
+BAD_RECIPE = "variant: sweep_hold\nturn_deg: 360\nlevel_feet_mm: 0.1\ntrim_turn_deg: 0\nthresholds: null\n"
+
+
 @pytest.mark.parametrize("args,message", [
     (("--seeds", 2026, 0), "--seeds: seeds: seed 0 is a development seed (gaits/seeds.yaml"),
     (("--seeds", 2026, 2026), "--seeds: seeds: seed 2026 is given twice"),
     (("--seeds", 2026, "--friction-range", 0.01, 0.3), "--friction-range: friction: [0.01, 0.3] is outside"),
     (("--seeds", 2026, "--scenarios", 0), "--scenarios: scenarios: must be >= 1"),
+    (("--seeds", 2026, "--variant", "sweep_hol"), "variant: unknown variant 'sweep_hol'"),
+    (("--seeds", 2026, "--recipe", "RECIPE"), "recipe.yaml: trim_turn_deg: trim_turn: a calibration turn of 0 deg"),
 ])
 def test_refused_in_one_line_and_nothing_written(cli, tmp_path, args, message):
     out = tmp_path / "v"
+    (tmp_path / "recipe.yaml").write_text(BAD_RECIPE)
+    args = [tmp_path / "recipe.yaml" if a == "RECIPE" else a for a in args]
     for check in ((), ("--check",)):
         r = cli("validate", *args, "--out", out, *check)
-        assert r.returncode == 2 and r.stdout == ""
-        assert r.stderr.count("\n") == 1 and message in r.stderr, r.stderr
-        assert not out.exists()
+        assert_refused(r, message)
+        assert r.stdout == "" and not out.exists()
 
 
 @pytest.mark.slow

@@ -143,8 +143,10 @@ class Plan:
 
 def plan(recipe: Recipe, seeds: list[int], scenarios: int = 20, *, variants_file=None, ranges_file=None,
          friction_range=None, physics_hz=None, contact_sampling=None, registry: SeedRegistry | None = None,
-         yes: bool = False) -> Plan:
-    """Every episode of a validation, checked before anything runs (InputError on bad input)."""
+         yes: bool = False, **task_options) -> Plan:
+    """Every episode of a validation, checked before anything runs (InputError on bad input).
+    ``task_options``: further keyword arguments of :func:`quadsim.studies.batch.make_tasks` (an option a
+    comparison's tasks take, e.g. another engine), passed to every seed's tasks."""
     registry = load_seed_registry() if registry is None else registry
     seeds = check_seeds(seeds, registry)
     if scenarios < 1:
@@ -170,7 +172,7 @@ def plan(recipe: Recipe, seeds: list[int], scenarios: int = 20, *, variants_file
         draws[seed] = draw_scenarios(scenarios + 1, seed, ranges)[1:]
         tasks += make_tasks([variant], draws[seed], "turn", turn_deg, seed, physics_hz, thresholds=th,
                             contact_sampling=contact_sampling, trim_turn_deg=trim, level_feet_mm=level,
-                            seed_in_key=True)
+                            seed_in_key=True, **task_options)
     return Plan(recipe, variants_file, seeds, scenarios, ranges, draws, tasks, registry, physics_hz,
                 contact_sampling)
 
@@ -261,6 +263,15 @@ def _rerun(p: Plan, out: Path) -> str:
     return cmd
 
 
+def _registered(p: Plan) -> str:
+    """Whether the drawn seeds are the registry's validation seeds, as a clause."""
+    unregistered = [str(x) for x in p.seeds if x not in p.registry.validation]
+    if not unregistered:
+        return " (validation seeds of the registry)"
+    return f" ({', '.join(unregistered)} not in the registry: list {'it' if len(unregistered) == 1 else 'them'} " \
+           "under `validation` before committing this)"
+
+
 def summary_md(p: Plan, s: dict, out: Path) -> str:
     pooled = s["pooled"]
     crit = (f"pass criteria from `{repo_relative(p.recipe.thresholds_file)}`" if p.recipe.thresholds_file is not None
@@ -274,7 +285,7 @@ def summary_md(p: Plan, s: dict, out: Path) -> str:
              f"{describe_ranges(p.ranges)}. Scenario 0, the nominal robot, is the same in every draw and the robot "
              "the gaits were developed on, so it is left out.", "",
              f"Development seeds avoided (`{s['seed_registry']}`): {avoided}. Seeds drawn: "
-             f"{', '.join(str(x) for x in p.seeds)}.", "",
+             f"{', '.join(str(x) for x in p.seeds)}{_registered(p)}.", "",
              f"**Pooled: {pooled['passed']}/{pooled['episodes']} pass, {100 * CONFIDENCE:g} % Wilson interval "
              f"{percent_range((pooled['wilson95_low'], pooled['wilson95_high']))}.**", "",
              "| seed | passed | 95 % interval |", "|---:|---:|---:|"]
