@@ -34,15 +34,20 @@ class SeedRegistry:
     validation: dict[int, SeedUse]
     source: str
 
-    def development_note(self, seed: int, scenarios: int) -> str:
-        """One sentence for a study's summary: whether its draw is a development draw."""
+    def development_note(self, seed: int, scenarios: int, chooses: bool = False) -> str:
+        """One sentence for a study's summary: whether its draw is a development draw. ``chooses``: the
+        study itself chooses on its draw (a tune), which makes any draw one."""
         where = f"`{self.source}`"
         if seed in self.development:
             return (f"Development draw: seed {seed}, {scenarios} scenarios: a draw the gaits and the recipe were "
                     f"chosen on ({where}), so these pass rates flatter what was chosen on it; fresh draws: "
                     "`quadsim validate`.")
-        kind = "a validation seed" if seed in self.validation else "not a registered seed"
-        return f"Draw: seed {seed}, {scenarios} scenarios ({kind} in {where}; no development draw)."
+        if chooses:
+            return (f"Development draw: seed {seed}, {scenarios} scenarios: this search chose on it, and it is not "
+                    f"yet among the development seeds of {where}.")
+        kind = "a validation seed of" if seed in self.validation else "not in"
+        return (f"Draw: seed {seed}, {scenarios} scenarios, {kind} {where}: a study that chooses anything on it "
+                "makes it a development seed.")
 
 
 def load_seed_registry(path: str | Path | None = None) -> SeedRegistry:

@@ -395,7 +395,7 @@ def tune_report_md(record: dict, scenarios: list[dict], tuned_file=None) -> str:
              f"Pass (gaits/turn_pass.yaml) = min margin >= {th['min_stability_margin_mm']:g} mm, slip per stance phase <= "
              f"{th['max_slip_mm_per_stance_phase']:g} mm, yaw within {th['max_yaw_error_deg']:g} deg, "
              "no body contact, no tipping.", "",
-             load_seed_registry().development_note(record["seed"], record["scenarios"]), "",
+             load_seed_registry().development_note(record["seed"], record["scenarios"], chooses=True), "",
              *([f"Scenarios drawn within {describe_ranges(_ranges_of(record))}.", ""]
                if record.get("scenario_ranges") else []),
              *([f"Each robot's feet leveled first, their heights read to +-{record['level_feet_mm']:g} mm "
