@@ -147,3 +147,13 @@ def test_a_tiny_validation_end_to_end(cli, tmp_path):
     assert r.returncode == 1 and "summary.md: differs from its episodes" in r.stderr
     r = cli(*args[:-2], "--scenarios", 3, "--out", out, "--check")
     assert r.returncode == 1 and "sweep_hold@2027#3 missing" in r.stderr
+
+
+def test_the_ranking_says_which_neighbours_the_draw_does_not_tell_apart():
+    from quadsim.studies.batch import _not_told_apart, _versus
+
+    rows = [{"variant": v, "pass_rate_low": lo, "pass_rate_high": hi}
+            for v, (lo, hi) in zip("abc", (wilson_interval(19, 20), wilson_interval(15, 20), wilson_interval(4, 20)))]
+    assert [_versus(r, nxt) for r, nxt in zip(rows, [*rows[1:], None])] == ["overlaps", "apart", "-"]
+    assert _not_told_apart(rows) == ["", "The draw does not tell `a` apart from `b` (their intervals overlap)."]
+    assert _not_told_apart([rows[0], rows[2]]) == ["", "`a`'s interval overlaps no other variant's."]
