@@ -16,7 +16,7 @@ pytestmark = pytest.mark.slow
 
 DATA = ["quadsim/data/urdf/robot.yaml", "quadsim/data/urdf/quadruped.urdf.xacro", "quadsim/data/urdf/quadruped.urdf",
         "quadsim/data/gaits/default.yaml", "quadsim/data/gaits/variants.yaml", "quadsim/data/gaits/turn_pass.yaml",
-        "quadsim/data/results/tuned-turn/tuned.yaml"]
+        "quadsim/data/gaits/recipe.yaml", "quadsim/data/gaits/seeds.yaml", "quadsim/data/results/tuned-turn/tuned.yaml"]
 
 
 @pytest.fixture(scope="module")
@@ -67,3 +67,15 @@ def test_the_installed_command_says_what_needs_a_checkout(installed):
     assert r.returncode == 2 and "source checkout" in r.stderr and "Traceback" not in r.stderr, r.stderr
     v = subprocess.run([venv / "bin" / "quadsim", "--version"], cwd=tmp, capture_output=True, text=True)
     assert v.returncode == 0 and v.stdout.strip() == f"quadsim {__import__('quadsim').__version__}"
+
+
+def test_the_installed_validation_reads_its_recipe_and_seed_registry(installed):
+    """Outside the checkout the recipe and the seed registry come from the package: a development seed
+    is refused naming the registry, and --check of an empty folder names the recipe's first episode."""
+    _, venv, tmp = installed
+    r = subprocess.run([venv / "bin" / "quadsim", "validate", "--seeds", "0", "--out", "v"], cwd=tmp,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "seed 0 is a development seed (gaits/seeds.yaml" in r.stderr, r.stderr
+    r = subprocess.run([venv / "bin" / "quadsim", "validate", "--seeds", "2026", "--out", "v", "--check"], cwd=tmp,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 1 and "episode sweep_hold@2026#1 missing" in r.stderr, r.stderr
