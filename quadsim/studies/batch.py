@@ -282,10 +282,10 @@ def check_batch_size(variants_file: str | Path, scenarios: int, groups: int = 1,
 
 def run_batch(tasks: list[dict], out_dir: str | Path, *, workers: int = 2, scheduler: str | None = None,
               progress: bool = True, runner: Callable[[dict], dict] = run_task,
-              reuse: dict[tuple[str, str], dict] | None = None) -> list[dict]:
+              reuse: dict[tuple[str, str], dict] | None = None, label: str = "compare") -> list[dict]:
     """Run every task not yet in ``out_dir``; returns all results in task order. ``reuse``: results by
     (key, hash) (:func:`reusable_results`); a pending task's is copied into ``out_dir`` instead of run,
-    as a resume would keep it.
+    as a resume would keep it. ``label``: the progress bar's name (the command).
 
     The folder is locked for the run (:func:`folder_lock`). SIGINT or SIGTERM stops the run at once:
     every finished episode is already recorded, the running ones are cancelled (their workers killed),
@@ -307,7 +307,7 @@ def run_batch(tasks: list[dict], out_dir: str | Path, *, workers: int = 2, sched
         if progress:
             from tqdm import tqdm
 
-            bar = tqdm(total=len(tasks), initial=len(tasks) - len(pending), unit="episode", desc="compare",
+            bar = tqdm(total=len(tasks), initial=len(tasks) - len(pending), unit="episode", desc=label,
                        dynamic_ncols=True)
         keys = {t["key"] for t in tasks}
         try:

@@ -183,7 +183,7 @@ def validate(p: Plan, out_dir, *, workers: int = 2, scheduler=None, progress: bo
     try:
         with folder_lock(out_dir) as out:
             results = run_batch(p.tasks, out, workers=workers, scheduler=scheduler, progress=progress,
-                                runner=runner)
+                                runner=runner, label="validate")
             files = summary_files(p, results, out)
             for name, text in files.items():
                 write_atomic(out / name, text)
