@@ -65,6 +65,11 @@ def test_the_recipe_file_is_the_readme_s_recipe():
     assert r.thresholds_file.name == "turn_pass.yaml"
     for page in ("README.md", "docs/on-the-robot.md", "docs/studies.md"):
         assert "gaits/recipe.yaml" in (ROOT / page).read_text(), page
+    # The pages' step-by-step commands are the recipe's.
+    readme, robot = (ROOT / "README.md").read_text(), (ROOT / "docs" / "on-the-robot.md").read_text()
+    assert f"quadsim firmware regen --variant {r.variant}" in readme and f"quadsim level --variant {r.variant}" in readme
+    assert f"quadsim trim-turn --variant {r.variant} --commanded-deg {r.trim_turn_deg:g}" in robot
+    assert f"quadsim level --variant {r.variant}" in robot
 
 
 def test_the_registry_and_the_recipe_refuse_what_is_wrong(tmp_path):
