@@ -162,3 +162,36 @@ def test_the_ranking_says_which_neighbours_the_draw_does_not_tell_apart():
     assert [_versus(r, nxt) for r, nxt in zip(rows, [*rows[1:], None])] == ["overlaps", "apart", "-"]
     assert _not_told_apart(rows) == ["", "The draw does not tell `a` apart from `b` (their intervals overlap)."]
     assert _not_told_apart([rows[0], rows[2]]) == ["", "`a`'s interval overlaps no other variant's."]
+
+
+@pytest.mark.slow
+def test_a_stopped_validation_keeps_its_episodes_and_the_same_command_resumes(tmp_path):
+    """SIGTERM while the first seed's robots run: one line, exit 143, the finished episodes kept and no
+    summary; the same command then runs only the rest."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "v"
+    args = ["validate", "--seeds", "2026", "2028", "--scenarios", "1", "--amount", "30", "--trim-turn", "30",
+            "--level-feet", "0.3", "--workers", "1", "--no-progress", "--out", str(out)]
+    proc = subprocess.Popen([sys.executable, "-m", "quadsim", *args], cwd=ROOT, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    jsonl, deadline = out / EPISODES_FILE, time.monotonic() + 240
+    while not (jsonl.exists() and jsonl.read_bytes().count(b"\n") >= 1):
+        assert proc.poll() is None and time.monotonic() < deadline, proc.stderr.read() if proc.poll() is not None else ""
+        time.sleep(0.02)
+    os.kill(proc.pid, signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143
+    line, = err.strip().splitlines()
+    assert line.startswith("quadsim: interrupted by SIGTERM: ") and "the same command runs the rest" in line
+    kept = read_results(jsonl)
+    assert len(kept) == 1 and not (out / "summary.md").exists()
+    r = subprocess.run([sys.executable, "-m", "quadsim", *args], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    done = read_results(jsonl)
+    assert sorted(done) == ["sweep_hold@2026#1", "sweep_hold@2028#1"] and all(done[k] == v for k, v in kept.items())
+    assert json.loads((out / "summary.json").read_text())["pooled"]["episodes"] == 2
