@@ -41,6 +41,7 @@ from .fileio import repo_relative, write_atomic
 from .gait import WalkScript, check_amount
 from .robot import DEFAULT_ROBOT_FILE, default_robot, load_robot
 from .servo import ServoBank, ServoParams
+from .engine import check_engine, make_sim
 from .sim import CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING, DEFAULT_PHYSICS_HZ, FloorSpec, Sim, quat_to_rpy
 from .variants import resolve_params, variant_label
 
@@ -312,7 +313,7 @@ def contact_rule(contact_sampling: str | None, source: str = "run_episode") -> s
 
 def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", params_file=None, friction=None,
                 seed=0, physics_hz=None, controller="python", scenario=None, gui=False, record=None,
-                params=None, contact_sampling=None) -> EpisodeLog:
+                params=None, contact_sampling=None, engine=None) -> EpisodeLog:
     """Simulate one command and return its :class:`EpisodeLog` (see :mod:`quadsim.episode_log`).
 
     ``gait``: "turn" (``amount`` degrees, positive = left, default 90) or "straight" (``amount``
@@ -320,7 +321,8 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
     ``record``: path of a GIF to write. ``params``: a :class:`~quadsim.gait.GaitParams` to run instead of
     resolving ``variant`` over ``params_file`` (``variant`` then only names it). ``contact_sampling``:
     "instant" or "interval" (default: :data:`quadsim.sim.DEFAULT_CONTACT_SAMPLING`), see
-    :meth:`quadsim.sim.Sim.contacts`. Raises :class:`EpisodeDiverged` if the physics explodes and
+    :meth:`quadsim.sim.Sim.contacts`. ``engine``: "pybullet" (None: the default) or "mujoco"
+    (:mod:`quadsim.engine`). Raises :class:`EpisodeDiverged` if the physics explodes and
     :class:`InputError` on bad arguments.
     """
     if gait not in DEFAULT_AMOUNT:
@@ -337,6 +339,7 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
     if not (math.isfinite(physics_hz) and CONTROL_HZ <= physics_hz <= 20000.0):
         raise InputError("run_episode", "physics_hz", f"must be in [{CONTROL_HZ:g}, 20000], got {physics_hz}")
     contact_sampling = contact_rule(contact_sampling)
+    engine = check_engine(engine, "run_episode")
     mu = friction if friction is not None else _scenario_value(scn, "friction", robot.floor_friction, positive=True)
     mu = float(mu)
     if not (math.isfinite(mu) and mu > 0):
@@ -355,13 +358,13 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
     bank = ServoBank.from_robot(robot, servo, _scenario_value(scn, "assembly_error_rad", None, shape=(4, 3)),
                                 _scenario_value(scn, "offset_correction_rad", None, shape=(4, 3)))
 
-    sim = Sim(robot, urdf_text=urdf_text, physics_hz=physics_hz, floor=floor, gui=gui, servo=servo,
+    sim = make_sim(engine, robot, urdf_text=urdf_text, physics_hz=physics_hz, floor=floor, gui=gui, servo=servo,
               mass_scale=_scenario_value(scn, "mass_scale", 1.0, positive=True),
               com_offset_mm=_scenario_value(scn, "com_offset_mm", np.zeros(3), shape=(3,)),
               contact_sampling=contact_sampling)
     meta = {
         "robot_file": repo_relative(robot_file or DEFAULT_ROBOT_FILE), "total_mass_kg": sim.total_mass_kg, "friction": mu,
-        "physics_hz": physics_hz, "contact_sampling": contact_sampling, "control_hz": CONTROL_HZ, "seed": int(seed), "gait": gait, "amount": amount,
+        "engine": engine, "physics_hz": physics_hz, "contact_sampling": contact_sampling, "control_hz": CONTROL_HZ, "seed": int(seed), "gait": gait, "amount": amount,
         "variant": label, "params": params.to_dict(), "link_names": list(sim.other_link_names),
         "commanded": amount if gait == "turn" else amount * 100.0, "scenario": _jsonable(scenario) if scenario else None,
         "controller": controller, "settle_before_s": SETTLE_BEFORE_S, "settle_after_s": SETTLE_AFTER_S,

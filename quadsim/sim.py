@@ -46,29 +46,9 @@ from .urdfgen import URDF_FILE
 DEFAULT_PHYSICS_HZ = 1000.0
 SUPPORTED_PHYSICS_HZ = (1000.0, 2000.0, 4000.0)  # the explicit servo law needs <= 1 ms steps
 SOLVER_ITERATIONS = 100
-# What slip and belly contact see of a control tick (Sim ``contact_sampling``): its last physics step,
-# or every physics step of its interval (what touched at any of them); support always sees the last.
-# The interval is the default: the slip it reads does not depend on the physics step (timestep study).
-CONTACT_SAMPLING = ("instant", "interval")
-DEFAULT_CONTACT_SAMPLING = "interval"
-# Heightfield floor: grid cell size and extent (m); the bumps are smooth random hills.
-HEIGHTFIELD_CELL_M = 0.01
-HEIGHTFIELD_SIZE_M = 2.0
-
-
-@dataclass(frozen=True)
-class FloorSpec:
-    """The floor: Coulomb friction (lateral, spinning, rolling) and optional bumps (heightfield)."""
-
-    friction: float
-    spinning_friction: float
-    rolling_friction: float
-    bump_height_mm: float = 0.0
-    bump_seed: int = 0
-
-
-# A foot's floor gap (m) when pybullet reports no point for it: it reports them only up to ~0.1 mm away.
-NO_FLOOR_GAP_M = 1e-3
+# The contact rules, the floor, the contact record and the heightfield are the engines' common ones.
+from .engine import (CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING, HEIGHTFIELD_CELL_M, HEIGHTFIELD_SIZE_M,  # noqa: E402
+                     NO_FLOOR_GAP_M, FloorSpec, FootContacts, heightfield_heights, shift_base_com)
 
 
 def _touches(cp) -> bool:
@@ -77,36 +57,8 @@ def _touches(cp) -> bool:
     return cp[8] <= 0.0 or cp[9] > 0.0
 
 
-@dataclass(frozen=True)
-class FootContacts:
-    """Per-foot contact state at one instant, leg order RF RB LF LB."""
-
-    contact: np.ndarray        # (4,) bool
-    point_m: np.ndarray        # (4, 3) normal-force weighted mean contact point on the floor; foot xy, z=0 if none
-    normal_force_n: np.ndarray  # (4,) sum of normal forces
-    friction_n: np.ndarray     # (4, 3) sum of both lateral friction force vectors (force on the foot)
-    floor_gap_m: np.ndarray    # (4,) least contactDistance of its reported points (< 0: in it); NO_FLOOR_GAP_M: none
-    touched: np.ndarray        # (4,) bool: ``contact``, or ("interval" sampling) touched at any physics step of the tick
-    touch_point_m: np.ndarray  # (4, 3) ``point_m``, or the point of its last touching step if only ``touched``
-
-
-def heightfield_heights(bump_height_mm: float, seed: int, n: int) -> np.ndarray:
-    """(n, n) floor heights (m) in [0, bump_height]: smoothed uniform noise from a seeded Generator."""
-    rng = np.random.default_rng(int(seed))
-    raw = rng.random((n, n))
-    # Smooth with a separable box filter (about 5 cm hills), then rescale to [0, h].
-    k = 5
-    ker = np.ones(k) / k
-    for axis in (0, 1):
-        raw = np.apply_along_axis(lambda v: np.convolve(np.pad(v, k, mode="wrap"), ker, mode="same")[k:-k], axis, raw)
-        raw = np.apply_along_axis(lambda v: np.convolve(np.pad(v, k, mode="wrap"), ker, mode="same")[k:-k], axis, raw)
-    lo, hi = raw.min(), raw.max()
-    h = (raw - lo) / (hi - lo if hi > lo else 1.0) * bump_height_mm / 1000.0
-    return h
-
-
 class Sim:
-    """One robot on one floor in a private pybullet client.
+    """One robot on one floor in a private pybullet client (the "pybullet" :class:`quadsim.engine.Engine`).
 
     Parameters: ``robot`` (the robot file), ``urdf_text`` (the URDF of that robot file; None: the
     generated ``urdf/quadruped.urdf``), ``physics_hz``, ``floor``, ``gui``, ``fixed_base`` (legs in
@@ -122,6 +74,7 @@ class Sim:
         if contact_sampling not in CONTACT_SAMPLING:
             raise ValueError(f"contact_sampling must be one of {CONTACT_SAMPLING}, got {contact_sampling!r}")
         self.robot = robot
+        self.engine = "pybullet"
         self.contact_sampling = contact_sampling
         self.physics_hz = float(physics_hz)
         self.dt = 1.0 / self.physics_hz
@@ -207,6 +160,7 @@ class Sim:
         self.other_links = [li for li in self.all_links if li not in self._foot_slot]
         names = {v: k for k, v in by_link.items()}
         names[-1] = "base_link"
+        self.link_names = [names[li] for li in self.all_links]
         self.other_link_names = [names[li] for li in self.other_links]
         self._other_slot = {li: i for i, li in enumerate(self.other_links)}
         self._child_links = list(range(pb.getNumJoints(b, physicsClientId=c)))
@@ -406,6 +360,11 @@ class Sim:
                 other[self._other_slot[li]] = True
         return FootContacts(touched, point, fn, ff, gap, seen, seen_point), other
 
+    def self_contacts(self) -> list:
+        """Link-link contacts of the last step, [(link_a, link_b, depth_mm)]: none, the robot is loaded
+        without self-collision."""
+        return []
+
     def render_rgb(self, width: int = 320, height: int = 240, target_m=None) -> np.ndarray:
         """(H, W, 3) uint8 frame from pybullet's TinyRenderer, camera looking at ``target_m``."""
         target = list(target_m) if target_m is not None else [0.0, 0.0, 0.0]
@@ -433,18 +392,6 @@ class Sim:
 def quat_to_rpy(quat) -> np.ndarray:
     """Roll, pitch, yaw (rad) of a quaternion xyzw (pybullet's convention)."""
     return np.array(pb.getEulerFromQuaternion(list(quat)))
-
-
-def shift_base_com(urdf_text: str, offset_mm) -> str:
-    """URDF text with base_link's inertial origin moved by ``offset_mm`` (thesis frame X, Y, Z mm)."""
-    X, Y, Z = (float(v) for v in offset_mm)
-    d = np.array([Z, -X, Y]) / 1000.0  # thesis frame to URDF: x = Z, y = -X, z = Y
-    pat = re.compile(r'(<link name="base_link">\s*<inertial>\s*<origin[^>]*xyz=")([^"]*)(")', re.S)
-    m = pat.search(urdf_text)
-    if m is None:
-        raise ValueError("base_link inertial origin not found in the URDF")
-    xyz = np.array([float(v) for v in m.group(2).split()]) + d
-    return urdf_text[:m.start(2)] + " ".join(repr(float(v)) for v in xyz) + urdf_text[m.end(2):]
 
 
 __all__ = ["Sim", "FloorSpec", "FootContacts", "DEFAULT_PHYSICS_HZ", "SUPPORTED_PHYSICS_HZ", "quat_to_rpy",

@@ -1,0 +1,168 @@
+"""The physics engines' common face: what an adapter provides, and how one is made by name.
+
+Two adapters, one module each, own their engine's calls: :class:`quadsim.sim.Sim` (PyBullet, the
+default) and :class:`quadsim.mujoco_engine.MujocoSim` (MuJoCo, the ``[mujoco]`` extra, imported only
+when asked for). Everything else (episode, serve, benchmarks, tests) uses only what :class:`Engine`
+names, so every verdict can be checked in both.
+
+Also here, engine-free: the floor (:class:`FloorSpec`), the per-foot contact record
+(:class:`FootContacts`), the heightfield's heights and the base CoM shift both adapters apply.
+
+World frame: URDF/REP-103 (x forward at the start, y left, z up), metres, kilograms, seconds, newtons.
+Joint arrays are (4, 3): leg order RF RB LF LB, joint order coxa, femur, tibia. Quaternions x y z w.
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from .errors import InputError
+
+ENGINES = ("pybullet", "mujoco")
+DEFAULT_ENGINE = "pybullet"
+MUJOCO_EXTRA_HINT = "pip install 'quadsim[mujoco]'"
+
+# What slip and belly contact see of a control tick: its last physics step ("instant"), or every
+# physics step of its interval (what touched at any of them); support always sees the last.
+CONTACT_SAMPLING = ("instant", "interval")
+DEFAULT_CONTACT_SAMPLING = "interval"
+# Heightfield floor: grid cell size and extent (m); the bumps are smooth random hills.
+HEIGHTFIELD_CELL_M = 0.01
+HEIGHTFIELD_SIZE_M = 2.0
+# A foot's floor gap (m) when the engine reports no point for it (pybullet: none beyond ~0.1 mm).
+NO_FLOOR_GAP_M = 1e-3
+
+
+@dataclass(frozen=True)
+class FloorSpec:
+    """The floor: Coulomb friction (lateral, spinning, rolling) and optional bumps (heightfield)."""
+
+    friction: float
+    spinning_friction: float
+    rolling_friction: float
+    bump_height_mm: float = 0.0
+    bump_seed: int = 0
+
+
+@dataclass(frozen=True)
+class FootContacts:
+    """Per-foot contact state at one instant, leg order RF RB LF LB."""
+
+    contact: np.ndarray        # (4,) bool
+    point_m: np.ndarray        # (4, 3) normal-force weighted mean contact point on the floor; foot xy, z=0 if none
+    normal_force_n: np.ndarray  # (4,) sum of normal forces
+    friction_n: np.ndarray     # (4, 3) sum of both lateral friction force vectors (force on the foot)
+    floor_gap_m: np.ndarray    # (4,) least contact distance of its reported points (< 0: in it); NO_FLOOR_GAP_M: none
+    touched: np.ndarray        # (4,) bool: ``contact``, or ("interval" sampling) touched at any physics step of the tick
+    touch_point_m: np.ndarray  # (4, 3) ``point_m``, or the point of its last touching step if only ``touched``
+
+
+@runtime_checkable
+class Engine(Protocol):
+    """One robot on one floor in one engine: what the episode, the link server, the benchmarks and
+    the tests use. Construction: ``make_sim(engine, robot, urdf_text=, physics_hz=, floor=, gui=,
+    fixed_base=, mass_scale=, com_offset_mm=, servo=, base_pos_m=, contact_sampling=)``."""
+
+    engine: str               # "pybullet" or "mujoco"
+    physics_hz: float
+    dt: float                 # physics step, s
+    contact_sampling: str
+    total_mass_kg: float
+    link_masses_kg: np.ndarray  # (L+1,) base first, then the links in URDF joint order
+    link_names: list           # names of link_masses_kg's entries
+    other_link_names: list     # the non-foot links, base first (order of contacts()' second value)
+    floor_z_max_m: float       # the floor's highest point (0 on a plane)
+
+    def reset_state(self, base_pos_m, base_yaw_rad: float, q) -> None:
+        """base_link's origin at ``base_pos_m`` (3,) m with yaw (rad), at rest, joints at ``q`` (4, 3) rad."""
+
+    def command_servos(self, target_rad, max_torque_nm) -> None:
+        """Servo targets (4, 3) rad and torque limits (4, 3) N m, held until the next call (50 Hz)."""
+
+    def step(self, n: int = 1) -> None:
+        """Advance ``n`` physics steps with :func:`quadsim.servo.servo_torque_nm` at every one."""
+
+    def base_state(self) -> tuple:
+        """(base_link origin (3,) m, quaternion xyzw (4,), CoM linear velocity (3,) m/s, angular (3,) rad/s)."""
+
+    def joint_state(self) -> tuple:
+        """(angles (4, 3) rad, velocities (4, 3) rad/s, servo torques of the last step (4, 3) N m)."""
+
+    def link_states(self) -> tuple:
+        """(whole-robot CoM (3,) m, foot origins (4, 3) m, foot velocities (4, 3) m/s, foot quaternions (4, 4))."""
+
+    def contacts(self, foot_pos_m=None) -> tuple:
+        """(:class:`FootContacts`, (L,) bool floor contact of each of ``other_link_names``)."""
+
+    def self_contacts(self) -> list:
+        """Link-link contacts of the last step: [(link_a, link_b, depth_mm)], depth > 0 in each other."""
+
+    def render_rgb(self, width: int = 320, height: int = 240, target_m=None) -> np.ndarray:
+        """(H, W, 3) uint8 frame of the robot, camera looking at ``target_m``."""
+
+    def close(self) -> None:
+        """Free the engine's resources; the object is unusable afterwards."""
+
+    def __enter__(self): ...
+
+    def __exit__(self, *exc): ...
+
+
+def check_engine(engine, source: str = "engine") -> str:
+    """``engine`` if it is one of :data:`ENGINES` (None: the default), else an InputError naming ``source``."""
+    name = DEFAULT_ENGINE if engine is None else engine
+    if name not in ENGINES:
+        raise InputError(source, "engine", f"unknown engine {name!r}; known: {', '.join(ENGINES)}")
+    if name == "mujoco":
+        mujoco_module(source)
+    return name
+
+
+def mujoco_module(source: str = "engine"):
+    """The MuJoCo adapter module, imported now; InputError naming the extra when mujoco is missing."""
+    try:
+        import mujoco  # noqa: F401 - only probes that the extra is installed
+    except ImportError:
+        raise InputError(source, "engine", f"mujoco is not installed; {MUJOCO_EXTRA_HINT}") from None
+    from . import mujoco_engine
+    return mujoco_engine
+
+
+def make_sim(engine, robot, **kw) -> Engine:
+    """The adapter of ``engine`` ("pybullet" or "mujoco"; None: pybullet) for ``robot`` (keywords: see :class:`Engine`)."""
+    name = check_engine(engine)
+    if name == "mujoco":
+        return mujoco_module().MujocoSim(robot, **kw)
+    from .sim import Sim
+    return Sim(robot, **kw)
+
+
+def heightfield_heights(bump_height_mm: float, seed: int, n: int) -> np.ndarray:
+    """(n, n) floor heights (m) in [0, bump_height]: smoothed uniform noise from a seeded Generator.
+    Row i is y = -1 m + i * cell, column j is x = -1 m + j * cell (both engines lay it so)."""
+    rng = np.random.default_rng(int(seed))
+    raw = rng.random((n, n))
+    # Smooth with a separable box filter (about 5 cm hills), then rescale to [0, h].
+    k = 5
+    ker = np.ones(k) / k
+    for axis in (0, 1):
+        raw = np.apply_along_axis(lambda v: np.convolve(np.pad(v, k, mode="wrap"), ker, mode="same")[k:-k], axis, raw)
+        raw = np.apply_along_axis(lambda v: np.convolve(np.pad(v, k, mode="wrap"), ker, mode="same")[k:-k], axis, raw)
+    lo, hi = raw.min(), raw.max()
+    h = (raw - lo) / (hi - lo if hi > lo else 1.0) * bump_height_mm / 1000.0
+    return h
+
+
+def shift_base_com(urdf_text: str, offset_mm) -> str:
+    """URDF text with base_link's inertial origin moved by ``offset_mm`` (thesis frame X, Y, Z mm)."""
+    X, Y, Z = (float(v) for v in offset_mm)
+    d = np.array([Z, -X, Y]) / 1000.0  # thesis frame to URDF: x = Z, y = -X, z = Y
+    pat = re.compile(r'(<link name="base_link">\s*<inertial>\s*<origin[^>]*xyz=")([^"]*)(")', re.S)
+    m = pat.search(urdf_text)
+    if m is None:
+        raise ValueError("base_link inertial origin not found in the URDF")
+    xyz = np.array([float(v) for v in m.group(2).split()]) + d
+    return urdf_text[:m.start(2)] + " ".join(repr(float(v)) for v in xyz) + urdf_text[m.end(2):]
