@@ -43,7 +43,7 @@ SOLVER_TOLERANCE = 1e-10
 SOLREF = (0.002, 1.0)
 SOLIMP = (0.95, 0.99, 0.0005, 0.5, 2.0)
 IMPRATIO = 1.0
-# Feet report the floor within this distance (m) without force (margin = gap): pybullet's near points.
+# Feet report the floor within this distance (m) without force (the pair's gap): pybullet's near points.
 FOOT_PROBE_M = NO_FLOOR_GAP_M
 HEIGHTFIELD_BASE_M = 0.01  # the heightfield's solid thickness below its lowest point
 
@@ -192,10 +192,11 @@ class MujocoSim:
         for g in spec.geoms:
             g.solref = list(solref)
             g.solimp = list(solimp)
+        feet = []
         for leg in LEG_NAMES:
-            for g in spec.body(f"{leg}_foot").geoms:
-                g.margin = FOOT_PROBE_M
-                g.gap = FOOT_PROBE_M
+            (g,) = spec.body(f"{leg}_foot").geoms
+            g.name = f"{leg}_foot_sphere"
+            feet.append(g.name)
         world = spec.worldbody
         if f.bump_height_mm > 0.0:
             n = int(round(HEIGHTFIELD_SIZE_M / HEIGHTFIELD_CELL_M)) + 1
@@ -216,6 +217,13 @@ class MujocoSim:
         floor_geom.priority = 1
         floor_geom.solref = list(solref)
         floor_geom.solimp = list(solimp)
+        # Foot-floor contacts are explicit pairs: detected up to FOOT_PROBE_M away (gap, MuJoCo's extra
+        # detection buffer), force-free until they touch (margin 0), as pybullet's near points are.
+        for leg, name in zip(LEG_NAMES, feet):
+            spec.add_exclude(bodyname1="world", bodyname2=f"{leg}_foot")
+            spec.add_pair(geomname1="floor", geomname2=name, condim=condim, margin=0.0, gap=FOOT_PROBE_M,
+                          friction=[f.friction, f.friction, f.spinning_friction, f.rolling_friction, f.rolling_friction],
+                          solref=list(solref), solimp=list(solimp))
         return spec
 
     def _index(self, fixed_base: bool) -> None:
