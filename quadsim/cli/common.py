@@ -20,6 +20,14 @@ def add_contact_sampling_arg(p) -> None:
                         "(instant) or of any step in it (interval); default: see quadsim.sim.pybullet_engine")
 
 
+def add_engine_arg(p) -> None:
+    """--engine (run, report, compare, robustness, tune); its choices are quadsim.sim.engine.ENGINES."""
+    from quadsim.sim.engine import ENGINES
+
+    p.add_argument("--engine", choices=ENGINES, default=None,
+                   help="physics engine (default pybullet); mujoco needs the extra: pip install 'quadsim[mujoco]'")
+
+
 def add_batch_args(p, out_help: str, scenarios_default: int, scenarios_help: str) -> None:
     """The arguments of a batch of (variant, scenario) episodes: compare and robustness."""
     p.add_argument("variants_file", metavar="VARIANTS.yaml", help="variants by list or grid (see gaits/variants.yaml)")
@@ -31,6 +39,7 @@ def add_batch_args(p, out_help: str, scenarios_default: int, scenarios_help: str
     p.add_argument("--seed", type=seed_arg, default=0, help="seed of the scenario draw and the episodes")
     p.add_argument("--physics-hz", type=float, default=None)
     add_contact_sampling_arg(p)
+    add_engine_arg(p)
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
                    help="send the episodes to a Dask distributed scheduler (extra quadsim[cluster])")
     p.add_argument("--thresholds", metavar="FILE", default=None,

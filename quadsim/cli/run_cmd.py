@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import sys
 
-from quadsim.cli.common import (add_contact_sampling_arg, add_episode_source_args, add_robot_arg, check_output_file,
+from quadsim.cli.common import (add_contact_sampling_arg, add_engine_arg, add_episode_source_args, add_robot_arg, check_output_file,
                      check_source_stance, episode_source, seed_arg)
 
 
@@ -12,7 +12,7 @@ CONTACT_WORDS = {"interval": ", contacts over each control interval", "instant":
 
 
 def register(sub) -> None:
-    p = sub.add_parser("run", help="simulate one walk or turn in pybullet and print what it achieved")
+    p = sub.add_parser("run", help="simulate one walk or turn (pybullet or mujoco) and print what it achieved")
     add_robot_arg(p)
     p.add_argument("--gait", choices=("turn", "straight"), default="turn", help="turn in place or walk straight")
     p.add_argument("--amount", type=float, default=None,
@@ -24,6 +24,7 @@ def register(sub) -> None:
                    help="floor lateral friction (default: the robot file's floor.friction)")
     p.add_argument("--physics-hz", type=float, default=None, metavar="HZ", help="physics rate (default: see quadsim.sim.pybullet_engine)")
     add_contact_sampling_arg(p)
+    add_engine_arg(p)
     p.add_argument("--seed", type=seed_arg, default=0)
     p.add_argument("--controller", choices=("python", "firmware", "image", "image_pwm"), default="python",
                    help="python: the WalkScript port; firmware: the C firmware (host build); image: the ARM "
@@ -54,7 +55,7 @@ def run(args) -> int:
     try:
         log = run_episode(robot_file=args.robot, gait=args.gait, amount=args.amount, friction=args.friction,
                           seed=args.seed, physics_hz=args.physics_hz, controller=args.controller, gui=args.gui,
-                          record=args.record, contact_sampling=args.contact_sampling, **source)
+                          record=args.record, contact_sampling=args.contact_sampling, engine=args.engine, **source)
     except EpisodeDiverged as exc:
         print(f"quadsim: episode diverged: {exc}")
         if args.log and exc.log is not None:
@@ -68,7 +69,7 @@ def run(args) -> int:
     s = summarize_episode(log)
     m = log.meta
     print(f"{s['gait']} {m['amount']:g} {'deg' if s['gait'] == 'turn' else 'dm'}, variant {m['variant']}, "
-          f"controller {m['controller']}, friction {s['friction']:g}, physics {s['physics_hz']:g} Hz"
+          f"controller {m['controller']}, friction {s['friction']:g}, {m.get('engine', 'pybullet')} at {s['physics_hz']:g} Hz"
           f"{CONTACT_WORDS.get(m.get('contact_sampling'), '')}, "
           f"mass {s['total_mass_kg'] * 1000:.1f} g")
     if m.get("scenario") and "index" in m["scenario"]:

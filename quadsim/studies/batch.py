@@ -52,7 +52,8 @@ GENERATOR = "quadsim compare"
 def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, amount: float, seed: int,
                physics_hz: float | None = None, robot_file: str | None = None,
                thresholds: dict | None = None, contact_sampling: str | None = None,
-               trim_turn_deg: float | None = None, level_feet_mm: float | None = None) -> list[dict]:
+               trim_turn_deg: float | None = None, level_feet_mm: float | None = None,
+               engine: str | None = None) -> list[dict]:
     """One task per (variant, scenario), each with a key and a hash of everything that shapes it
     (``thresholds``: Thresholds fields as a dict, None for the report's defaults), the controller's
     whole plan included, so a code change that alters a plan makes its episodes stale.
@@ -61,10 +62,13 @@ def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, am
     of the tasks that follow it, and no others. ``trim_turn_deg``: each robot's turn is first trimmed
     by a calibration turn of that many degrees (see :func:`run_task`); None: no trim, and no key.
     ``level_feet_mm``: each robot's feet are first leveled, their heights read to +-that many mm (see
-    :func:`run_task`); None: no leveling, and no key."""
+    :func:`run_task`); None: no leveling, and no key. ``engine``: the physics engine (None: pybullet); a
+    task names it only when it is not pybullet, so every PyBullet task keeps its hash."""
+    from quadsim.sim.engine import DEFAULT_ENGINE, check_engine
     from quadsim.sim.episode import commands_digest, contact_rule
 
     rule = contact_rule(contact_sampling, "--contact-sampling")
+    engine = check_engine(engine, "--engine")
     tasks = []
     for v in variants:
         commands = commands_digest(robot_file, v.params, gait, amount)
@@ -78,6 +82,8 @@ def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, am
                 t["trim_turn_deg"] = float(trim_turn_deg)
             if level_feet_mm is not None:
                 t["level_feet_mm"] = float(level_feet_mm)
+            if engine != DEFAULT_ENGINE:
+                t["engine"] = engine
             t["key"] = f"{v.name}#{s['index']}"
             t["hash"] = hashlib.sha256(json.dumps(t, sort_keys=True).encode()).hexdigest()[:16]
             tasks.append(t)
@@ -148,7 +154,8 @@ def _episode(task: dict, params, amount: float, scenario: dict):
         return run_episode(robot_file=task["robot_file"], gait=task["gait"], amount=amount,
                            variant="thesis", params_file=gait_file, seed=task["seed"],
                            physics_hz=task["physics_hz"], scenario=scenario,
-                           contact_sampling=task.get("contact_sampling", UNNAMED_CONTACT_SAMPLING))
+                           contact_sampling=task.get("contact_sampling", UNNAMED_CONTACT_SAMPLING),
+                           engine=task.get("engine"))
 
 
 def read_results(path: Path) -> dict[str, dict]:
@@ -493,7 +500,7 @@ def summary_csv(rows: list[dict]) -> str:
 
 
 def report_command(gait: str, amount: float, seed: int, gait_args: str, thresholds_file=None, ranges: str | None = None,
-                   physics_hz=None, contact_sampling=None, level_feet_mm=None) -> str:
+                   physics_hz=None, contact_sampling=None, level_feet_mm=None, engine=None) -> str:
     """The ``quadsim report`` command that reruns one episode (scenario K) of a comparison or a tune with
     its full report: the same task, so the same summary, bit for bit. ``gait_args`` picks the gait
     (``--variants F --variant VARIANT``, ``--params F``); ``ranges`` is what follows --scenario-ranges;
@@ -509,6 +516,8 @@ def report_command(gait: str, amount: float, seed: int, gait_args: str, threshol
         parts.append(f"--contact-sampling {contact_sampling}")
     if level_feet_mm is not None:
         parts.append(f"--level-feet {level_feet_mm:g}")
+    if engine is not None and engine != "pybullet":
+        parts.append(f"--engine {engine}")
     return " ".join(parts + ["--out DIR"])
 
 
@@ -633,7 +642,7 @@ def summary_md(rows: list[dict], variants: list[Variant], scenarios: list[dict],
 
 
 def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, thresholds_file, ranges_file=None,
-             contact_sampling=None, trim_turn_deg=None, level_feet_mm=None):
+             contact_sampling=None, trim_turn_deg=None, level_feet_mm=None, engine=None):
     variants = load_variants_file(variants_file)
     th = None
     if thresholds_file is not None:
@@ -651,19 +660,20 @@ def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, threshold
     if level_feet_mm is not None:
         level_feet_mm = check_level_resolution(level_feet_mm, "--level-feet")
     tasks = make_tasks(variants, scns, gait, float(amount), seed, physics_hz, thresholds=th,
-                       contact_sampling=contact_sampling, trim_turn_deg=trim_turn_deg, level_feet_mm=level_feet_mm)
+                       contact_sampling=contact_sampling, trim_turn_deg=trim_turn_deg, level_feet_mm=level_feet_mm,
+                       engine=engine)
     return variants, float(amount), scns, tasks
 
 
 def _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file,
                    ranges_file=None, seed=0, physics_hz=None, contact_sampling=None, trim_turn_deg=None,
-                   level_feet_mm=None) -> dict:
+                   level_feet_mm=None, engine=None) -> dict:
     gait_args = f"--variants {repo_relative(variants_file)} --variant VARIANT"
     if trim_turn_deg is not None:
         gait_args = "--params TRIMMED.yaml"
     again = report_command(gait, amount, seed, gait_args, thresholds_file,
                            None if ranges_file is None else repo_relative(ranges_file), physics_hz,
-                           normal_contact_sampling(contact_sampling), level_feet_mm)
+                           normal_contact_sampling(contact_sampling), level_feet_mm, engine)
     if trim_turn_deg is not None:
         again = (f"quadsim trim-turn --variants {repo_relative(variants_file)} --variant VARIANT --commanded-deg "
                  f"{trim_turn_deg:g} --measured-deg YAW --out TRIMMED.yaml` (YAW from the trim table), then `{again}")
@@ -677,17 +687,18 @@ def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount
             physics_hz: float | None = None, progress: bool = True, runner=run_task,
             thresholds_file: str | Path | None = None, ranges_file: str | Path | None = None,
             contact_sampling: str | None = None, reuse: Iterable[str | Path] = (),
-            trim_turn_deg: float | None = None, level_feet_mm: float | None = None) -> list[dict]:
+            trim_turn_deg: float | None = None, level_feet_mm: float | None = None,
+            engine: str | None = None) -> list[dict]:
     """The whole ``quadsim compare`` job; returns the ranked summary rows. ``ranges_file``: scenario
     ranges (see :func:`quadsim.model.scenarios.load_ranges`), None for the default ranges. ``contact_sampling``: see
     :func:`quadsim.sim.episode.run_episode`. ``reuse``: other results folders whose episodes of the same
     task (key and hash) are copied in instead of run. ``trim_turn_deg``: trim each robot's turn by a
     calibration turn of that many degrees first; ``level_feet_mm``: level each robot's feet first, their
-    heights read to +-that many mm (:func:`run_task`)."""
+    heights read to +-that many mm (:func:`run_task`). ``engine``: the physics engine (None: pybullet)."""
     try:
         return _compare(variants_file, gait, out_dir, amount, scenarios, seed, workers, scheduler, physics_hz,
                         progress, runner, thresholds_file, ranges_file, contact_sampling, reuse, trim_turn_deg,
-                        level_feet_mm)
+                        level_feet_mm, engine)
     except Interrupted as exc:
         if exc.detail:
             raise
@@ -697,10 +708,11 @@ def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount
 
 
 def _compare(variants_file, gait, out_dir, amount, scenarios, seed, workers, scheduler, physics_hz, progress,
-             runner, thresholds_file, ranges_file, contact_sampling, reuse, trim_turn_deg, level_feet_mm):
+             runner, thresholds_file, ranges_file, contact_sampling, reuse, trim_turn_deg, level_feet_mm,
+             engine=None):
     variants, amount, scns, tasks = _prepare(variants_file, gait, amount, scenarios, seed, physics_hz,
                                              thresholds_file, ranges_file, contact_sampling, trim_turn_deg,
-                                             level_feet_mm)
+                                             level_feet_mm, engine)
     reused = reusable_results(reuse)
     # Locked from the first episode to the last summary: a second compare into DIR is refused.
     with folder_lock(out_dir) as out:
@@ -709,7 +721,7 @@ def _compare(variants_file, gait, out_dir, amount, scenarios, seed, workers, sch
         rows = summarise(results, variants)
         for name, text in _summary_files(rows, variants, scns, gait, amount, results, variants_file,
                                          thresholds_file, ranges_file, seed, physics_hz, contact_sampling,
-                                         trim_turn_deg, level_feet_mm).items():
+                                         trim_turn_deg, level_feet_mm, engine).items():
             write_atomic(out / name, text)
     return rows
 
@@ -718,24 +730,24 @@ def stale_compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, 
                   scenarios: int = 1, seed: int = 0, physics_hz: float | None = None,
                   thresholds_file: str | Path | None = None, ranges_file: str | Path | None = None,
                   contact_sampling: str | None = None, trim_turn_deg: float | None = None,
-                  level_feet_mm: float | None = None) -> list[str]:
+                  level_feet_mm: float | None = None, engine: str | None = None) -> list[str]:
     """Why a committed comparison is stale, without running anything: episodes missing or made from
     other inputs (a variant, scenario, threshold or the code's task hash changed), or summaries that
     differ from the episodes'. Empty when current."""
     return check_compare(variants_file, gait, out_dir, amount=amount, scenarios=scenarios, seed=seed,
                          physics_hz=physics_hz, thresholds_file=thresholds_file, ranges_file=ranges_file,
                          contact_sampling=contact_sampling, trim_turn_deg=trim_turn_deg,
-                         level_feet_mm=level_feet_mm)[0]
+                         level_feet_mm=level_feet_mm, engine=engine)[0]
 
 
 def check_compare(variants_file, gait, out_dir, *, amount=None, scenarios=1, seed=0, physics_hz=None,
                   thresholds_file=None, ranges_file=None, contact_sampling=None,
-                  trim_turn_deg=None, level_feet_mm=None) -> tuple[list[str], list[dict] | None]:
+                  trim_turn_deg=None, level_feet_mm=None, engine=None) -> tuple[list[str], list[dict] | None]:
     """:func:`stale_compare`'s reasons, and the ranked summary rows of the committed episodes (None
     when some are missing or stale)."""
     variants, amount, scns, tasks = _prepare(variants_file, gait, amount, scenarios, seed, physics_hz,
                                              thresholds_file, ranges_file, contact_sampling, trim_turn_deg,
-                                             level_feet_mm)
+                                             level_feet_mm, engine)
     out = Path(out_dir)
     done = read_results(out / EPISODES_FILE) if (out / EPISODES_FILE).exists() else {}
     why = [f"{out / EPISODES_FILE}: episode {t['key']} missing or made from other inputs"
@@ -745,5 +757,5 @@ def check_compare(variants_file, gait, out_dir, *, amount=None, scenarios=1, see
     results = [done[t["key"]] for t in tasks]
     rows = summarise(results, variants)
     files = _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file, ranges_file,
-                           seed, physics_hz, contact_sampling, trim_turn_deg, level_feet_mm)
+                           seed, physics_hz, contact_sampling, trim_turn_deg, level_feet_mm, engine)
     return [f"{out / n}: differs from its episodes" for n, text in files.items() if is_stale(out / n, text)], rows
