@@ -460,6 +460,8 @@ def build_report(log, thresholds: Thresholds | None = None) -> dict:
         "controller": meta.get("controller"),
         "seed": _jsonable(meta.get("seed")),
         "physics_hz": _jsonable(meta.get("physics_hz")),
+        # Named only when not pybullet, so the reports made before there was a choice stay as they are.
+        **({"engine": meta["engine"]} if meta.get("engine", "pybullet") != "pybullet" else {}),
         "contact_sampling": meta.get("contact_sampling", "instant"),
         "control_hz": _jsonable(meta.get("control_hz")),
         "scenario": _jsonable(meta.get("scenario")),
@@ -734,7 +736,8 @@ def report_markdown(report: dict) -> str:
     lines += [
         f"Commanded {s['commanded']:g} {unit}, achieved {_fmt(s['achieved'])} {unit}. "
         f"Robot {_num(report['robot']['total_mass_kg'] * 1000, _KG - 3)} g, floor friction mu = {report['friction']}, "
-        f"controller {report['controller']}, seed {report['seed']}."
+        f"controller {report['controller']}, seed {report['seed']}"
+        + (f", engine {report['engine']}." if report.get("engine") else ".")
         + _scenario_line(report.get("scenario")),
         "",
         "| quantity | value | limit |",

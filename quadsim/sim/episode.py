@@ -313,7 +313,7 @@ def contact_rule(contact_sampling: str | None, source: str = "run_episode") -> s
 
 def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", params_file=None, friction=None,
                 seed=0, physics_hz=None, controller="python", scenario=None, gui=False, record=None,
-                params=None, contact_sampling=None, engine=None) -> EpisodeLog:
+                params=None, contact_sampling=None, engine=None, engine_options=None) -> EpisodeLog:
     """Simulate one command and return its :class:`EpisodeLog` (see :mod:`quadsim.sim.log`).
 
     ``gait``: "turn" (``amount`` degrees, positive = left, default 90) or "straight" (``amount``
@@ -322,7 +322,8 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
     resolving ``variant`` over ``params_file`` (``variant`` then only names it). ``contact_sampling``:
     "instant" or "interval" (default: :data:`quadsim.sim.pybullet_engine.DEFAULT_CONTACT_SAMPLING`), see
     :meth:`quadsim.sim.pybullet_engine.Sim.contacts`. ``engine``: "pybullet" (None: the default) or "mujoco"
-    (:mod:`quadsim.sim.engine`). Raises :class:`EpisodeDiverged` if the physics explodes and
+    (:mod:`quadsim.sim.engine`); ``engine_options``: more keywords for its adapter (solver settings, for
+    the solver studies). Raises :class:`EpisodeDiverged` if the physics explodes and
     :class:`InputError` on bad arguments.
     """
     if gait not in DEFAULT_AMOUNT:
@@ -361,7 +362,7 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
     sim = make_sim(engine, robot, urdf_text=urdf_text, physics_hz=physics_hz, floor=floor, gui=gui, servo=servo,
               mass_scale=_scenario_value(scn, "mass_scale", 1.0, positive=True),
               com_offset_mm=_scenario_value(scn, "com_offset_mm", np.zeros(3), shape=(3,)),
-              contact_sampling=contact_sampling)
+              contact_sampling=contact_sampling, **(engine_options or {}))
     meta = {
         "robot_file": repo_relative(robot_file or DEFAULT_ROBOT_FILE), "total_mass_kg": sim.total_mass_kg, "friction": mu,
         "engine": engine, "physics_hz": physics_hz, "contact_sampling": contact_sampling, "control_hz": CONTROL_HZ, "seed": int(seed), "gait": gait, "amount": amount,
@@ -370,6 +371,8 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
         "controller": controller, "settle_before_s": SETTLE_BEFORE_S, "settle_after_s": SETTLE_AFTER_S,
         "stand_height_mm": stand_z_m * 1000.0, "floor_seed": floor_seed, "foot_radius_mm": robot.foot_radius_mm,
     }
+    if engine_options:
+        meta["engine_options"] = _jsonable(dict(engine_options))
     rec = {k: [] for k in ARRAY_FIELDS}
     frames = []
     try:

@@ -42,7 +42,8 @@ Arrays (N = number of control ticks; sample k is taken at the end of tick k, tim
     planned_stance         (N,4)      bool, the controller's stance feet (not stepping)
     foot_target_mm         (N,4,3)    controller's foot targets, thesis frame, body-relative
 
-``meta`` (JSON-serialisable dict): ``robot_file``, ``total_mass_kg``, ``friction``, ``physics_hz``,
+``meta`` (JSON-serialisable dict): ``robot_file``, ``total_mass_kg``, ``friction``, ``engine`` ("pybullet" or
+"mujoco"; a log without it is pybullet's), ``physics_hz``,
 ``contact_sampling`` ("instant" or "interval"), ``control_hz``, ``seed``, ``gait`` ("turn"/"straight"),
 ``amount`` (deg or dm), ``variant``, ``params`` (gait parameters dict), ``link_names`` (the L non-foot links), ``commanded`` (deg for
 turn, mm for straight), ``scenario`` (dict or None), ``controller`` ("python" or "firmware"),

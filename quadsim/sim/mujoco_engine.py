@@ -44,6 +44,7 @@ SOLVER_TOLERANCE = 1e-10
 SOLREF = (0.002, 1.0)
 SOLIMP = (0.95, 0.99, 0.0005, 0.5, 2.0)
 IMPRATIO = 1.0
+NOSLIP_ITERATIONS = 0
 # Feet report the floor within this distance (m) without force (the pair's gap): pybullet's near points.
 FOOT_PROBE_M = NO_FLOOR_GAP_M
 HEIGHTFIELD_BASE_M = 0.01  # the heightfield's solid thickness below its lowest point
@@ -135,7 +136,8 @@ class MujocoSim:
                  mass_scale: float = 1.0, com_offset_mm=(0.0, 0.0, 0.0), servo: ServoParams | None = None,
                  base_pos_m=(0.0, 0.0, 0.5), solver_iterations: int = SOLVER_ITERATIONS,
                  contact_sampling: str = DEFAULT_CONTACT_SAMPLING, solref=SOLREF, solimp=SOLIMP,
-                 impratio: float = IMPRATIO):
+                 impratio: float = IMPRATIO, noslip_iterations: int = NOSLIP_ITERATIONS, contact_dims=None,
+                 self_collision: bool = True):
         if contact_sampling not in CONTACT_SAMPLING:
             raise ValueError(f"contact_sampling must be one of {CONTACT_SAMPLING}, got {contact_sampling!r}")
         if gui:
@@ -150,7 +152,7 @@ class MujocoSim:
         self.servo = servo or ServoParams.from_robot(robot)
         self._lib, self._ffi = tick_library()
         spec = self._spec(urdf_text, com_offset_mm, base_pos_m, fixed_base, mass_scale, solver_iterations,
-                          solref, solimp, impratio)
+                          solref, solimp, impratio, noslip_iterations, contact_dims, self_collision)
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
         self._index(fixed_base)
@@ -158,7 +160,7 @@ class MujocoSim:
 
     # ---- construction --------------------------------------------------------------------------
     def _spec(self, urdf_text, com_offset_mm, base_pos_m, fixed_base, mass_scale, iterations, solref, solimp,
-              impratio) -> "mujoco.MjSpec":
+              impratio, noslip_iterations, contact_dims, self_collision) -> "mujoco.MjSpec":
         text = urdf_text if urdf_text is not None else URDF_FILE.read_text()
         off = np.asarray(com_offset_mm, dtype=float)
         if np.any(off != 0.0):
@@ -174,6 +176,7 @@ class MujocoSim:
         opt.impratio = float(impratio)
         opt.iterations = int(iterations)
         opt.tolerance = SOLVER_TOLERANCE
+        opt.noslip_iterations = int(noslip_iterations)
         opt.integrator = mujoco.mjtIntegrator.mjINT_EULER  # the law is explicit, as in pybullet
         base = spec.body("base_link")
         base.pos = list(base_pos_m)
@@ -191,10 +194,12 @@ class MujocoSim:
             if j.type == mujoco.mjtJoint.mjJNT_HINGE:
                 j.armature = arm
         f = self.floor
-        condim = 6 if f.rolling_friction > 0 else (4 if f.spinning_friction > 0 else 3)
+        condim = (6 if f.rolling_friction > 0 else (4 if f.spinning_friction > 0 else 3)) if contact_dims is None else contact_dims
         for g in spec.geoms:
             g.solref = list(solref)
             g.solimp = list(solimp)
+            if not self_collision:  # robot geoms meet the floor only: contype 2 & conaffinity 1 is 0
+                g.contype, g.conaffinity = 2, 1
         feet = []
         for leg in LEG_NAMES:
             (g,) = spec.body(f"{leg}_foot").geoms
