@@ -72,12 +72,14 @@ class Engine(Protocol):
     contact_sampling: str
     total_mass_kg: float
     link_masses_kg: np.ndarray  # (L+1,) base first, then the links in URDF joint order
-    link_names: list           # names of link_masses_kg's entries
+    link_names: dict           # {engine's link index: name}, in link_masses_kg's order
     other_link_names: list     # the non-foot links, base first (order of contacts()' second value)
+    self_pair_names: list      # [(link_a, link_b)]: the link pairs that may touch (not parent and child)
     floor_z_max_m: float       # the floor's highest point (0 on a plane)
 
-    def reset_state(self, base_pos_m, base_yaw_rad: float, q) -> None:
-        """base_link's origin at ``base_pos_m`` (3,) m with yaw (rad), at rest, joints at ``q`` (4, 3) rad."""
+    def reset_state(self, base_pos_m, base_yaw_rad: float, q, base_lin_vel_m_s=(0.0, 0.0, 0.0)) -> None:
+        """base_link's origin at ``base_pos_m`` (3,) m with yaw (rad), joints at ``q`` (4, 3) rad at rest,
+        the base moving at ``base_lin_vel_m_s`` (3,) m/s without turning."""
 
     def command_servos(self, target_rad, max_torque_nm) -> None:
         """Servo targets (4, 3) rad and torque limits (4, 3) N m, held until the next call (50 Hz)."""
@@ -98,7 +100,8 @@ class Engine(Protocol):
         """(:class:`FootContacts`, (L,) bool floor contact of each of ``other_link_names``)."""
 
     def self_contacts(self) -> list:
-        """Link-link contacts of the last step: [(link_a, link_b, depth_mm)], depth > 0 in each other."""
+        """Link-link contacts: [(link_a, link_b, depth_mm)], one per touching pair in ``self_pair_names``
+        order, the deepest penetration (mm, >= 0) of the tick (its last step with "instant" sampling)."""
 
     def render_rgb(self, width: int = 320, height: int = 240, target_m=None) -> np.ndarray:
         """(H, W, 3) uint8 frame of the robot, camera looking at ``target_m``."""

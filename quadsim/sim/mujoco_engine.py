@@ -55,7 +55,7 @@ BUILD_DIR = (REPO_ROOT / "build" / "mujoco" if IN_CHECKOUT
              else Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "quadsim" / "mujoco")
 COMPILER_BLOCK = ('<mujoco><compiler discardvisual="true" fusestatic="false" balanceinertia="true" '
                   'angle="radian" strippath="false"/></mujoco>')
-_CONSTANTS = {"QS_NJ": 12, "QS_NFOOT": 4, "QS_MAXOTHER": 64, "QS_MAXSELF": 64}
+_CONSTANTS = {"QS_NJ": 12, "QS_NFOOT": 4, "QS_MAXOTHER": 64, "QS_MAXPAIR": 256}
 
 _ffi = FFI()
 _lib = None
@@ -144,6 +144,7 @@ class MujocoSim:
             raise InputError("mujoco", "gui", "the mujoco engine has no viewer here; use --engine pybullet for --gui")
         self.robot = robot
         self.engine = "mujoco"
+        self.self_collision = bool(self_collision)
         self.contact_sampling = contact_sampling
         self.physics_hz = float(physics_hz)
         self.dt = 1.0 / self.physics_hz
@@ -239,12 +240,20 @@ class MujocoSim:
         bid = lambda name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)  # noqa: E731
         self.base_id = bid("base_link")
         robot_bodies = list(range(self.base_id, m.nbody))  # the robot is the world's only subtree
-        self.link_names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) for b in robot_bodies]
+        names = {b: mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) for b in robot_bodies}
+        self.link_names = names  # {body id: link name}, base first, URDF order
         self.link_masses_kg = np.array([m.body_mass[b] for b in robot_bodies])
         self.total_mass_kg = float(self.link_masses_kg.sum())
         self.foot_bodies = [bid(f"{leg}_foot") for leg in LEG_NAMES]
         others = [b for b in robot_bodies if b not in self.foot_bodies]
-        self.other_link_names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) for b in others]
+        self.other_link_names = [names[b] for b in others]
+        # Link pairs that may touch: every pair but a link and its parent, in link order (base first).
+        parent = {b: int(m.body_parentid[b]) for b in robot_bodies}
+        self.self_pairs = [(a, b) for i, a in enumerate(robot_bodies) for b in robot_bodies[i + 1:]
+                           if parent[b] != a and parent[a] != b]
+        self.self_pair_names = [(names[a], names[b]) for a, b in self.self_pairs]
+        if len(self.self_pairs) > _CONSTANTS["QS_MAXPAIR"]:
+            raise ValueError(f"{len(self.self_pairs)} link pairs: the C loop holds {_CONSTANTS['QS_MAXPAIR']}")
         if len(others) > _CONSTANTS["QS_MAXOTHER"]:
             raise ValueError(f"{len(others)} links: the C loop holds {_CONSTANTS['QS_MAXOTHER']}")
         joints = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{leg}_{jn}_joint")
@@ -264,6 +273,11 @@ class MujocoSim:
         self._geom_other = ffi.new("int[]", [other_of.get(int(b), -1) for b in body])
         self._geom_floor = ffi.new("int[]", [1 if int(b) == 0 else 0 for b in body])
         s.geom_foot, s.geom_other, s.geom_floor = self._geom_foot, self._geom_other, self._geom_floor
+        slot = np.full((m.nbody, m.nbody), -1, dtype=np.int32)
+        for k, (a, b) in enumerate(self.self_pairs):
+            slot[a, b] = slot[b, a] = k
+        self._pair_slot = ffi.new("int[]", slot.reshape(-1).tolist())
+        s.pair_slot, s.nbody, s.npair = self._pair_slot, m.nbody, len(self.self_pairs)
         sv = self.servo
         s.td = sv.derivative_time_s
         s.hdb = 0.5 * sv.deadband_rad
@@ -279,14 +293,16 @@ class MujocoSim:
         self._v = {name: v(name) for name in (
             "target", "tau_max", "seen_foot", "seen_point", "seen_other", "last_tau", "q", "qd", "base_pos",
             "base_quat", "base_lin", "base_ang", "com", "foot_pos", "foot_vel", "foot_quat", "contact", "point",
-            "normal_force", "friction", "gap", "other", "self_body", "self_depth")}
+            "normal_force", "friction", "gap", "other", "seen_self", "self_now")}
+        self._v["seen_self"][:] = -1.0
         self._free = not fixed_base
         mujoco.mj_forward(m, self.data)
         self._lib.qs_read(self._maddr, self._daddr, s)
 
     # ---- state setting -------------------------------------------------------------------------
-    def reset_state(self, base_pos_m, base_yaw_rad: float, q) -> None:
-        """Place base_link's origin at ``base_pos_m`` with yaw, zero velocity, joints at ``q`` (4, 3)."""
+    def reset_state(self, base_pos_m, base_yaw_rad: float, q, base_lin_vel_m_s=(0.0, 0.0, 0.0)) -> None:
+        """Place base_link's origin at ``base_pos_m`` with yaw, joints at ``q`` (4, 3) at rest, the base
+        moving at ``base_lin_vel_m_s`` (3,) m/s without turning."""
         m, d, s = self.model, self.data, self._s
         mujoco.mj_resetData(m, d)
         if self._free:
@@ -297,9 +313,12 @@ class MujocoSim:
         qa = [s.qadr[k] for k in range(12)]
         d.qpos[qa] = np.asarray(q, dtype=float).reshape(-1)
         d.qvel[:] = 0.0
+        if self._free:
+            d.qvel[int(m.jnt_dofadr[0]):int(m.jnt_dofadr[0]) + 3] = np.asarray(base_lin_vel_m_s, dtype=float)
         self._v["last_tau"][:] = 0.0
         self._v["seen_foot"][:] = 0
         self._v["seen_other"][:] = 0
+        self._v["seen_self"][:] = -1.0
         mujoco.mj_forward(m, d)
         self._lib.qs_read(self._maddr, self._daddr, s)
 
@@ -357,11 +376,41 @@ class MujocoSim:
         return fc, other
 
     def self_contacts(self) -> list:
-        """Link-link contacts of the last step: [(link_a, link_b, depth_mm)], depth > 0 in each other."""
-        n, v, m = int(self._s.nself), self._v, self.model
-        name = lambda b: mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(b))  # noqa: E731
-        return [(name(v["self_body"][2 * i]), name(v["self_body"][2 * i + 1]), float(v["self_depth"][i]) * 1000.0)
-                for i in range(n)]
+        """Link-link contacts: [(link_a, link_b, depth_mm)], one per touching pair, in ``self_pair_names``
+        order, depth the deepest penetration (mm, >= 0). With ``contact_sampling`` "interval", a pair
+        that touched at any physics step of the last :meth:`step` call, at its deepest; with "instant",
+        at the last physics step. Empty without ``self_collision``."""
+        n, v = len(self.self_pairs), self._v
+        depth = v["self_now"][:n]
+        if self.contact_sampling == "interval":
+            depth = np.maximum(depth, v["seen_self"][:n])
+        return [(*self.self_pair_names[k], 1000.0 * float(depth[k])) for k in np.flatnonzero(depth >= 0.0)]
+
+    def self_clearance_mm(self, within_mm: float = 20.0) -> np.ndarray:
+        """(P,) least distance (mm) between the collision shapes of each pair of ``self_pair_names`` at
+        the current state (< 0: penetration depth), ``within_mm`` where they are farther apart than
+        that. A geometric query: it works whether or not ``self_collision`` simulates the contacts."""
+        m, d, lim = self.model, self.data, float(within_mm) / 1000.0
+        geoms = {b: [g for g in range(m.ngeom) if m.geom_bodyid[g] == b] for b in self.link_names}
+        out = np.full(len(self.self_pairs), float(within_mm))
+        for i, (a, b) in enumerate(self.self_pairs):
+            best = min((mujoco.mj_geomDistance(m, d, ga, gb, lim, None) for ga in geoms[a] for gb in geoms[b]),
+                       default=lim)
+            if best < lim:
+                out[i] = 1000.0 * best
+        return out
+
+    def set_pose(self, base_pos_m, base_quat_xyzw, q) -> None:
+        """Put the robot in a pose without stepping: base_link origin (3,) m, orientation (4,) xyzw,
+        joints ``q`` (4, 3) rad (URDF joint positions), for geometric queries of a logged state."""
+        m, d, s = self.model, self.data, self._s
+        if self._free:
+            adr = int(m.jnt_qposadr[0])
+            x, y, z, w = (float(v) for v in base_quat_xyzw)
+            d.qpos[adr:adr + 3] = np.asarray(base_pos_m, dtype=float)
+            d.qpos[adr + 3:adr + 7] = [w, x, y, z]
+        d.qpos[[s.qadr[k] for k in range(12)]] = np.asarray(q, dtype=float).reshape(-1)
+        mujoco.mj_kinematics(m, d)
 
     def render_rgb(self, width: int = 320, height: int = 240, target_m=None) -> np.ndarray:
         """(H, W, 3) uint8 frame from MuJoCo's renderer (needs an OpenGL context: EGL or OSMesa)."""

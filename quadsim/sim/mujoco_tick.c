@@ -14,7 +14,7 @@
 #define QS_NJ 12
 #define QS_NFOOT 4
 #define QS_MAXOTHER 64
-#define QS_MAXSELF 64
+#define QS_MAXPAIR 256
 
 typedef struct {
     /* set once by Python */
@@ -25,6 +25,8 @@ typedef struct {
     const int *geom_foot;   /* (ngeom,) foot slot of a geom, -1 none */
     const int *geom_other;  /* (ngeom,) other-link slot of a geom, -1 none (floor, feet) */
     const int *geom_floor;  /* (ngeom,) 1 for the floor's geoms */
+    int nbody, npair;
+    const int *pair_slot;   /* (nbody * nbody,) slot of a body pair that may touch, -1 none (parent and child) */
     double td, hdb, ib, iw;
     int probe;              /* 1: note the touches of every physics step ("interval" sampling) */
     /* set per tick */
@@ -34,6 +36,7 @@ typedef struct {
     int seen_foot[QS_NFOOT];
     double seen_point[QS_NFOOT * 3];
     int seen_other[QS_MAXOTHER];
+    double seen_self[QS_MAXPAIR];  /* deepest link-link penetration (m) of each pair over the steps, -1 none */
     double last_tau[QS_NJ];
     /* outputs: the tick-end quantities (qs_read) */
     double q[QS_NJ], qd[QS_NJ];
@@ -43,9 +46,7 @@ typedef struct {
     double point[QS_NFOOT * 3], first[QS_NFOOT * 3], normal_force[QS_NFOOT], friction[QS_NFOOT * 3];
     double gap[QS_NFOOT];
     int other[QS_MAXOTHER];
-    int nself;
-    int self_body[QS_MAXSELF * 2];
-    double self_depth[QS_MAXSELF];
+    double self_now[QS_MAXPAIR];   /* the same at the last step */
 } qs_tick_t;
 
 /* The law for one joint; exported for the test against quadsim.model.servo.servo_torque_nm. */
@@ -65,6 +66,15 @@ static int touches(const mjModel *m, const mjData *d, const mjContact *c, double
     return c->dist <= 0.0 || f[0] > 0.0;
 }
 
+/* Note a link-link contact in ``depth`` (by pair slot): its penetration (m), the deepest of a pair's points. */
+static void note_self(const mjModel *m, const qs_tick_t *s, const mjContact *c, double *depth) {
+    int b1 = m->geom_bodyid[c->geom[0]], b2 = m->geom_bodyid[c->geom[1]];
+    int k = s->pair_slot[b1 * s->nbody + b2];
+    if (k < 0) return;
+    double dep = c->dist < 0.0 ? -c->dist : 0.0;
+    if (dep > depth[k]) depth[k] = dep;
+}
+
 /* The robot geom of a floor contact (its index), or -1 when the contact is not with the floor. */
 static int floor_partner(const qs_tick_t *s, const mjContact *c) {
     if (s->geom_floor[c->geom[0]]) return c->geom[1];
@@ -79,7 +89,11 @@ static void probe(const mjModel *m, const mjData *d, qs_tick_t *s) {
         const mjContact *c = d->contact + i;
         int g = floor_partner(s, c);
         double n;
-        if (g < 0 || !touches(m, d, c, &n)) continue;
+        if (g < 0) {
+            if (touches(m, d, c, &n)) note_self(m, s, c, s->seen_self);
+            continue;
+        }
+        if (!touches(m, d, c, &n)) continue;
         int k = s->geom_foot[g];
         if (k < 0) {
             int o = s->geom_other[g];
@@ -107,6 +121,7 @@ void qs_step(const mjModel *m, mjData *d, qs_tick_t *s, int n) {
     if (s->probe) {
         memset(s->seen_foot, 0, sizeof s->seen_foot);
         memset(s->seen_other, 0, sizeof s->seen_other);
+        for (int k = 0; k < s->npair; k++) s->seen_self[k] = -1.0;
     }
     for (int it = 0; it < n; it++) {
         if (s->law_on) {
@@ -166,18 +181,14 @@ void qs_read(const mjModel *m, mjData *d, qs_tick_t *s) {
     memset(s->normal_force, 0, sizeof s->normal_force);
     memset(s->point, 0, sizeof s->point);
     memset(s->friction, 0, sizeof s->friction);
-    s->nself = 0;
+    for (int k = 0; k < s->npair; k++) s->self_now[k] = -1.0;
     for (int k = 0; k < QS_NFOOT; k++) s->gap[k] = -1.0; /* -1: no reported point (Python fills the default) */
     for (int i = 0; i < d->ncon; i++) {
         const mjContact *c = d->contact + i;
         int g = floor_partner(s, c);
         if (g < 0) {
-            if (c->dist < 0.0 && s->nself < QS_MAXSELF) {
-                s->self_body[2 * s->nself] = m->geom_bodyid[c->geom[0]];
-                s->self_body[2 * s->nself + 1] = m->geom_bodyid[c->geom[1]];
-                s->self_depth[s->nself] = -c->dist;
-                s->nself++;
-            }
+            double fn;
+            if (touches(m, d, c, &fn)) note_self(m, s, c, s->self_now);
             continue;
         }
         int k = s->geom_foot[g];

@@ -160,10 +160,16 @@ class Sim:
         self.other_links = [li for li in self.all_links if li not in self._foot_slot]
         names = {v: k for k, v in by_link.items()}
         names[-1] = "base_link"
-        self.link_names = [names[li] for li in self.all_links]
         self.other_link_names = [names[li] for li in self.other_links]
         self._other_slot = {li: i for i, li in enumerate(self.other_links)}
         self._child_links = list(range(pb.getNumJoints(b, physicsClientId=c)))
+        # Link pairs that may touch: every pair but a link and its parent, in link order (base first).
+        self.link_names = {li: names[li] for li in self.all_links}
+        parent = {j: pb.getJointInfo(b, j, physicsClientId=c)[16] for j in self._child_links}
+        self.self_pairs = [(a, bb) for i, a in enumerate(self.all_links) for bb in self.all_links[i + 1:]
+                           if parent.get(bb) != a and parent.get(a) != bb]
+        self.self_pair_names = [(names[a], names[bb]) for a, bb in self.self_pairs]
+        self._pair_slot = {p: i for i, p in enumerate(self.self_pairs)}
 
     def _set_dynamics(self, mass_scale: float) -> None:
         c, b = self.cid, self.body
@@ -198,14 +204,15 @@ class Sim:
                                      forces=[0.0] * len(self._child_links), physicsClientId=c)
 
     # ---- state setting -------------------------------------------------------------------------
-    def reset_state(self, base_pos_m, base_yaw_rad: float, q) -> None:
-        """Place base_link's origin at ``base_pos_m`` with yaw, zero velocity, joints at ``q`` (4, 3)."""
+    def reset_state(self, base_pos_m, base_yaw_rad: float, q, base_lin_vel_m_s=(0.0, 0.0, 0.0)) -> None:
+        """Place base_link's origin at ``base_pos_m`` with yaw, joints at ``q`` (4, 3) at rest, the base
+        moving at ``base_lin_vel_m_s`` (3,) m/s without turning."""
         quat = pb.getQuaternionFromEuler([0.0, 0.0, float(base_yaw_rad)])
         rot = np.array(pb.getMatrixFromQuaternion(quat)).reshape(3, 3)
         # pybullet's base position is its inertial frame (CoM), not the URDF link origin.
         com = np.asarray(base_pos_m, dtype=float) + rot @ self._base_local_com
         pb.resetBasePositionAndOrientation(self.body, com.tolist(), quat, physicsClientId=self.cid)
-        pb.resetBaseVelocity(self.body, [0, 0, 0], [0, 0, 0], physicsClientId=self.cid)
+        pb.resetBaseVelocity(self.body, [float(v) for v in base_lin_vel_m_s], [0, 0, 0], physicsClientId=self.cid)
         for j, v in zip(self.joint_indices, np.asarray(q, dtype=float).reshape(-1)):
             pb.resetJointState(self.body, j, float(v), 0.0, physicsClientId=self.cid)
 
