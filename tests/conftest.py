@@ -28,6 +28,12 @@ def pytest_configure(config):
         build_library()
     except (OSError, subprocess.CalledProcessError):
         pass  # no cmake or a broken build: the firmware tests say so themselves
+    try:  # and the MuJoCo adapter's C loop, for the same reason
+        from quadsim.sim.mujoco_engine import build_tick_library
+
+        build_tick_library()
+    except (ImportError, OSError, RuntimeError):
+        pass  # no mujoco or no compiler: the engine's tests say so themselves
 
 
 def run_cli(*args, cwd=ROOT, timeout=600):

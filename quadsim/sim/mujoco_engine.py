@@ -206,6 +206,11 @@ class MujocoSim:
             (g,) = spec.body(f"{leg}_foot").geoms
             g.name = f"{leg}_foot_sphere"
             feet.append(g.name)
+        # A link never touches its parent (their shapes meet at the joint by construction). MuJoCo's own
+        # filter misses that when the base is fixed to the world, so every such pair is excluded by name.
+        for b in spec.bodies:
+            if b.name not in ("world", "base_link"):
+                spec.add_exclude(bodyname1=b.parent.name, bodyname2=b.name)
         world = spec.worldbody
         if f.bump_height_mm > 0.0:
             n = int(round(HEIGHTFIELD_SIZE_M / HEIGHTFIELD_CELL_M)) + 1
