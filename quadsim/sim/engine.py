@@ -5,59 +5,26 @@ default) and :class:`quadsim.sim.mujoco_engine.MujocoSim` (MuJoCo, the ``[mujoco
 when asked for). Everything else (episode, serve, benchmarks, tests) uses only what :class:`Engine`
 names, so every verdict can be checked in both.
 
-Also here, engine-free: the floor (:class:`FloorSpec`), the per-foot contact record
-(:class:`FootContacts`), the heightfield's heights and the base CoM shift both adapters apply.
+The floor, the contact record and the rest both adapters share are in :mod:`quadsim.sim.world`
+(also importable from here).
 
 World frame: URDF/REP-103 (x forward at the start, y left, z up), metres, kilograms, seconds, newtons.
 Joint arrays are (4, 3): leg order RF RB LF LB, joint order coxa, femur, tibia. Quaternions x y z w.
 """
 from __future__ import annotations
 
-import re
-from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
 from quadsim.common.errors import InputError
+from quadsim.sim.world import (CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING, HEIGHTFIELD_CELL_M,  # noqa: F401 - shared names
+                               HEIGHTFIELD_SIZE_M, NO_FLOOR_GAP_M, FloorSpec, FootContacts, heightfield_heights,
+                               shift_base_com)
 
 ENGINES = ("pybullet", "mujoco")
 DEFAULT_ENGINE = "pybullet"
 MUJOCO_EXTRA_HINT = "pip install 'quadsim[mujoco]'"
-
-# What slip and belly contact see of a control tick: its last physics step ("instant"), or every
-# physics step of its interval (what touched at any of them); support always sees the last.
-CONTACT_SAMPLING = ("instant", "interval")
-DEFAULT_CONTACT_SAMPLING = "interval"
-# Heightfield floor: grid cell size and extent (m); the bumps are smooth random hills.
-HEIGHTFIELD_CELL_M = 0.01
-HEIGHTFIELD_SIZE_M = 2.0
-# A foot's floor gap (m) when the engine reports no point for it (pybullet: none beyond ~0.1 mm).
-NO_FLOOR_GAP_M = 1e-3
-
-
-@dataclass(frozen=True)
-class FloorSpec:
-    """The floor: Coulomb friction (lateral, spinning, rolling) and optional bumps (heightfield)."""
-
-    friction: float
-    spinning_friction: float
-    rolling_friction: float
-    bump_height_mm: float = 0.0
-    bump_seed: int = 0
-
-
-@dataclass(frozen=True)
-class FootContacts:
-    """Per-foot contact state at one instant, leg order RF RB LF LB."""
-
-    contact: np.ndarray        # (4,) bool
-    point_m: np.ndarray        # (4, 3) normal-force weighted mean contact point on the floor; foot xy, z=0 if none
-    normal_force_n: np.ndarray  # (4,) sum of normal forces
-    friction_n: np.ndarray     # (4, 3) sum of both lateral friction force vectors (force on the foot)
-    floor_gap_m: np.ndarray    # (4,) least contact distance of its reported points (< 0: in it); NO_FLOOR_GAP_M: none
-    touched: np.ndarray        # (4,) bool: ``contact``, or ("interval" sampling) touched at any physics step of the tick
-    touch_point_m: np.ndarray  # (4, 3) ``point_m``, or the point of its last touching step if only ``touched``
 
 
 @runtime_checkable
@@ -141,31 +108,3 @@ def make_sim(engine, robot, **kw) -> Engine:
         return mujoco_module().MujocoSim(robot, **kw)
     from quadsim.sim.pybullet_engine import Sim
     return Sim(robot, **kw)
-
-
-def heightfield_heights(bump_height_mm: float, seed: int, n: int) -> np.ndarray:
-    """(n, n) floor heights (m) in [0, bump_height]: smoothed uniform noise from a seeded Generator.
-    Row i is y = -1 m + i * cell, column j is x = -1 m + j * cell (both engines lay it so)."""
-    rng = np.random.default_rng(int(seed))
-    raw = rng.random((n, n))
-    # Smooth with a separable box filter (about 5 cm hills), then rescale to [0, h].
-    k = 5
-    ker = np.ones(k) / k
-    for axis in (0, 1):
-        raw = np.apply_along_axis(lambda v: np.convolve(np.pad(v, k, mode="wrap"), ker, mode="same")[k:-k], axis, raw)
-        raw = np.apply_along_axis(lambda v: np.convolve(np.pad(v, k, mode="wrap"), ker, mode="same")[k:-k], axis, raw)
-    lo, hi = raw.min(), raw.max()
-    h = (raw - lo) / (hi - lo if hi > lo else 1.0) * bump_height_mm / 1000.0
-    return h
-
-
-def shift_base_com(urdf_text: str, offset_mm) -> str:
-    """URDF text with base_link's inertial origin moved by ``offset_mm`` (thesis frame X, Y, Z mm)."""
-    X, Y, Z = (float(v) for v in offset_mm)
-    d = np.array([Z, -X, Y]) / 1000.0  # thesis frame to URDF: x = Z, y = -X, z = Y
-    pat = re.compile(r'(<link name="base_link">\s*<inertial>\s*<origin[^>]*xyz=")([^"]*)(")', re.S)
-    m = pat.search(urdf_text)
-    if m is None:
-        raise ValueError("base_link inertial origin not found in the URDF")
-    xyz = np.array([float(v) for v in m.group(2).split()]) + d
-    return urdf_text[:m.start(2)] + " ".join(repr(float(v)) for v in xyz) + urdf_text[m.end(2):]

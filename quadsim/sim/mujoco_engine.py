@@ -29,7 +29,7 @@ import mujoco
 import numpy as np
 from cffi import FFI
 
-from quadsim.sim.engine import (CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING, HEIGHTFIELD_CELL_M, HEIGHTFIELD_SIZE_M,
+from quadsim.sim.world import (CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING, HEIGHTFIELD_CELL_M, HEIGHTFIELD_SIZE_M,
                                 NO_FLOOR_GAP_M, FloorSpec, FootContacts, heightfield_heights, shift_base_com)
 from quadsim.common.errors import InputError
 from quadsim.common.resources import IN_CHECKOUT, REPO_ROOT

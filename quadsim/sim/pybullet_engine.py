@@ -47,7 +47,7 @@ DEFAULT_PHYSICS_HZ = 1000.0
 SUPPORTED_PHYSICS_HZ = (1000.0, 2000.0, 4000.0)  # the explicit servo law needs <= 1 ms steps
 SOLVER_ITERATIONS = 100
 # The contact rules, the floor, the contact record and the heightfield are the engines' common ones.
-from quadsim.sim.engine import (CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING, HEIGHTFIELD_CELL_M, HEIGHTFIELD_SIZE_M,  # noqa: E402
+from quadsim.sim.world import (CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING, HEIGHTFIELD_CELL_M, HEIGHTFIELD_SIZE_M,  # noqa: E402
                      NO_FLOOR_GAP_M, FloorSpec, FootContacts, heightfield_heights, shift_base_com)
 
 
