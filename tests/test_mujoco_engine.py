@@ -140,7 +140,11 @@ def test_an_unknown_engine_is_refused_naming_the_known_ones():
 
 
 def test_without_mujoco_the_engine_is_refused_naming_the_extra(monkeypatch):
+    import quadsim.sim
+
     monkeypatch.setitem(sys.modules, "mujoco", None)  # what `import mujoco` meets without the extra
+    monkeypatch.delitem(sys.modules, "quadsim.sim.mujoco_engine")  # so that the adapter is imported afresh
+    monkeypatch.delattr(quadsim.sim, "mujoco_engine")
     with pytest.raises(InputError, match=r"mujoco is not installed; pip install 'quadsim\[mujoco\]'"):
         check_engine("mujoco")
     assert MUJOCO_EXTRA_HINT == "pip install 'quadsim[mujoco]'"

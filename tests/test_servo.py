@@ -1,4 +1,4 @@
-"""The SG-90 servo model: the pure-Python bank, and the step response in real pybullet at every rate."""
+"""The SG-90 servo model: the pure-Python bank, and the step response in both real engines at every rate."""
 import math
 
 import numpy as np
@@ -6,7 +6,8 @@ import pytest
 
 from quadsim.model.robot import default_robot
 from quadsim.model.servo import ServoBank, ServoParams, proportional_band_rad, servo_torque_nm
-from quadsim.sim.pybullet_engine import SUPPORTED_PHYSICS_HZ, Sim
+from quadsim.sim.engine import ENGINES, make_sim
+from quadsim.sim.pybullet_engine import SUPPORTED_PHYSICS_HZ
 
 
 def _params(**kw):
@@ -72,7 +73,8 @@ def test_backlash_floats_inside_the_gap():
     np.testing.assert_allclose(force, p.stall_torque_nm)
 
 
-def _step_response(hz: float, leg: int, joint: int, step_deg: float = 60.0, deadband: bool = False):
+def _step_response(hz: float, leg: int, joint: int, step_deg: float = 60.0, deadband: bool = False,
+                   engine: str = "pybullet"):
     """Joint angle (deg) after each physics step for a step command, robot hung in the air.
 
     The datasheet's step is the servo's dynamics; by default the deadband (a separate, +-0.5 deg
@@ -82,7 +84,7 @@ def _step_response(hz: float, leg: int, joint: int, step_deg: float = 60.0, dead
     servo = ServoParams.from_robot(robot)
     if not deadband:
         servo = ServoParams(**{**servo.__dict__, "deadband_rad": 0.0})
-    sim = Sim(robot, physics_hz=hz, fixed_base=True, base_pos_m=(0.0, 0.0, 0.5), servo=servo)
+    sim = make_sim(engine, robot, physics_hz=hz, fixed_base=True, base_pos_m=(0.0, 0.0, 0.5), servo=servo)
     try:
         q = np.zeros((4, 3))
         sim.reset_state([0.0, 0.0, 0.5], 0.0, q)
@@ -105,16 +107,17 @@ def _step_response(hz: float, leg: int, joint: int, step_deg: float = 60.0, dead
         sim.close()
 
 
+@pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("hz", SUPPORTED_PHYSICS_HZ)
 @pytest.mark.parametrize("leg,joint", [(0, 0), (3, 2)], ids=["rf_coxa", "lb_tibia"])
-def test_60_deg_step_reaches_90_percent_in_90_ms_without_overshoot(hz, leg, joint):
+def test_60_deg_step_reaches_90_percent_in_90_ms_without_overshoot(hz, leg, joint, engine):
     """The leg hung in the air; the tibia carries only the foot piece (the unloaded case).
 
     With the deadband on, the same step settles within half the deadband of the target.
 
     The femur, which swings the whole tibia, overshoots by under 1 deg and is not held to this.
     """
-    t, y = _step_response(hz, leg, joint)
+    t, y = _step_response(hz, leg, joint, engine=engine)
     t90 = t[np.argmax(y >= 54.0)]
     assert 0.07 <= t90 <= 0.11, f"t90 = {t90:.4f} s at {hz} Hz"
     assert y.max() <= 60.0 + 0.1, f"overshoot {y.max() - 60:.3f} deg at {hz} Hz"
@@ -126,19 +129,22 @@ def test_60_deg_step_reaches_90_percent_in_90_ms_without_overshoot(hz, leg, join
     assert 0.9 * w0 <= top <= 1.05 * w0
 
 
+@pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("leg,joint", [(0, 0), (3, 2)], ids=["rf_coxa", "lb_tibia"])
-def test_with_the_deadband_the_step_settles_within_half_of_it(leg, joint):
+def test_with_the_deadband_the_step_settles_within_half_of_it(leg, joint, engine):
     half_deg = math.degrees(default_robot().servo.deadband_rad) / 2
-    t, y = _step_response(1000.0, leg, joint, deadband=True)
+    t, y = _step_response(1000.0, leg, joint, deadband=True, engine=engine)
     assert 0.07 <= t[np.argmax(y >= 54.0)] <= 0.11
     assert abs(y[-1] - 60.0) <= half_deg + 0.1
     assert y.max() <= 60.0 + half_deg
 
 
-def test_the_simulator_applies_exactly_the_servo_law():
-    """Sim.step inlines servo_torque_nm for speed; both must give the same torques."""
+@pytest.mark.parametrize("engine", ENGINES)
+def test_the_simulator_applies_exactly_the_servo_law(engine):
+    """Each adapter inlines servo_torque_nm for speed (pybullet in Python, MuJoCo in C); both must give
+    its torques, from the state before each physics step."""
     robot = default_robot()
-    sim = Sim(robot, physics_hz=1000.0, fixed_base=True, base_pos_m=(0.0, 0.0, 0.5))
+    sim = make_sim(engine, robot, physics_hz=1000.0, fixed_base=True, base_pos_m=(0.0, 0.0, 0.5))
     try:
         sim.reset_state([0.0, 0.0, 0.5], 0.0, np.zeros((4, 3)))
         target = np.linspace(-0.3, 0.3, 12).reshape(4, 3)

@@ -1,4 +1,4 @@
-"""The adapter in real pybullet: the robot stands at the height kinematics predicts."""
+"""The adapters in both real engines: the robot stands at the height kinematics predicts."""
 import re
 from pathlib import Path
 
@@ -10,13 +10,14 @@ from quadsim.sim.episode import steps_in_tick
 from quadsim.gait.walk import home_stance
 from quadsim.model.robot import default_robot
 from quadsim.model.servo import ServoBank
+from quadsim.sim.engine import ENGINES, make_sim
 from quadsim.sim.pybullet_engine import DEFAULT_PHYSICS_HZ, NO_FLOOR_GAP_M, FloorSpec, Sim, heightfield_heights
 from quadsim.gait.variants import load_variants, resolve_params
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _stand(q, seconds=1.0, hz=DEFAULT_PHYSICS_HZ, **kw):
+def _stand(q, seconds=1.0, hz=DEFAULT_PHYSICS_HZ, engine="pybullet", **kw):
     """Spawn at the rigid kinematic height with the servos holding q (4, 3); state after ``seconds``.
 
     The predicted height is forward kinematics of the joints the servos settle at under the weight
@@ -27,7 +28,7 @@ def _stand(q, seconds=1.0, hz=DEFAULT_PHYSICS_HZ, **kw):
     rigid_mm = -feet[:, 1].mean() + robot.foot_radius_mm
     sagged = kinematics.feet_from_servos(robot, q - sag.expected_sag_rad(robot, q, feet, np.ones(4, dtype=bool)))
     predicted_mm = -sagged[:, 1].mean() + robot.foot_radius_mm
-    sim = Sim(robot, physics_hz=hz, **kw)
+    sim = make_sim(engine, robot, physics_hz=hz, **kw)
     try:
         sim.reset_state([0.0, 0.0, rigid_mm / 1000.0], 0.0, q)
         bank = ServoBank.from_robot(robot, sim.servo)
@@ -53,8 +54,9 @@ def _check_standing(s):
     assert np.linalg.norm(s["lin"]) < 1e-3
 
 
-def test_stands_with_servos_centred():
-    s = _stand(np.zeros((4, 3)))
+@pytest.mark.parametrize("engine", ENGINES)
+def test_stands_with_servos_centred(engine):
+    s = _stand(np.zeros((4, 3)), engine=engine)
     _check_standing(s)
     # The servos yield, so the body sits below the rigid prediction, by a few millimetres only.
     assert 0.5 < s["rigid_mm"] - s["z_mm"] < 8.0
@@ -62,23 +64,26 @@ def test_stands_with_servos_centred():
     np.testing.assert_allclose(s["feet"][:, 2] * 1000.0, default_robot().foot_radius_mm, atol=0.3)
 
 
+@pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("variant", sorted(load_variants()))
-def test_stands_in_the_home_stance(variant):
+def test_stands_in_the_home_stance(variant, engine):
     robot = default_robot()
     q = kinematics.servos_from_feet(robot, home_stance(resolve_params(variant)))
-    s = _stand(q)
+    s = _stand(q, engine=engine)
     _check_standing(s)
     # Symmetric robot, symmetric stance: the CoM is over the body centre.
     assert np.hypot(*(s["com"][:2] - s["pos"][:2])) * 1000.0 < 1.0
 
 
+@pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("hz", [1000.0, 2000.0])
-def test_stand_height_at_other_rates(hz):
-    _check_standing(_stand(np.zeros((4, 3)), seconds=0.6, hz=hz))
+def test_stand_height_at_other_rates(hz, engine):
+    _check_standing(_stand(np.zeros((4, 3)), seconds=0.6, hz=hz, engine=engine))
 
 
-def test_contacts_report_floor_friction_forces_and_points():
-    s = _stand(np.zeros((4, 3)))
+@pytest.mark.parametrize("engine", ENGINES)
+def test_contacts_report_floor_friction_forces_and_points(engine):
+    s = _stand(np.zeros((4, 3)), engine=engine)
     fc = s["fc"]
     # Contact points lie on the floor under the feet; friction stays inside the Coulomb cone.
     np.testing.assert_allclose(fc.point_m[:, 2], 0.0, atol=2e-4)
@@ -87,20 +92,23 @@ def test_contacts_report_floor_friction_forces_and_points():
     assert np.all(lateral <= default_robot().floor_friction * fc.normal_force_n + 1e-6)
 
 
-def test_mass_scale_and_com_offset():
+@pytest.mark.parametrize("engine", ENGINES)
+def test_mass_scale_and_com_offset(engine):
     robot = default_robot()
-    s = _stand(np.zeros((4, 3)), seconds=0.3, mass_scale=1.5, com_offset_mm=(0.0, 0.0, 10.0))
+    s = _stand(np.zeros((4, 3)), seconds=0.3, mass_scale=1.5, com_offset_mm=(0.0, 0.0, 10.0), engine=engine)
     assert s["mass"] == pytest.approx(1.5 * robot.total_mass_kg)
     base_share = 1.5 * robot.link_masses_g["base_link"] / 1000.0 / s["mass"]
     # Thesis Z forward = world x: the CoM moves forward by the base's share of 10 mm.
     assert (s["com"][0] - s["pos"][0]) * 1000.0 == pytest.approx(10.0 * base_share, abs=0.5)
 
 
-def test_two_sims_coexist_in_one_process():
+@pytest.mark.parametrize("engine", ENGINES)
+def test_two_sims_coexist_in_one_process(engine):
     robot = default_robot()
-    a, b = Sim(robot), Sim(robot)
+    a, b = make_sim(engine, robot), make_sim(engine, robot)
     try:
-        assert a.cid != b.cid
+        if engine == "pybullet":
+            assert a.cid != b.cid
         a.reset_state([0, 0, 0.3], 0.0, np.zeros((4, 3)))
         b.reset_state([1.0, 0, 0.3], 0.0, np.zeros((4, 3)))
         a.step(10)
@@ -116,31 +124,35 @@ def test_heightfield_floor_is_bumpy_and_seeded():
     np.testing.assert_array_equal(h1, h2)
     assert not np.array_equal(h1, h3)
     assert h1.min() == 0.0 and h1.max() == pytest.approx(0.008)
-    sim = Sim(default_robot(), floor=FloorSpec(0.4, 0.001, 0.0001, bump_height_mm=8.0, bump_seed=1))
-    try:
-        assert sim.floor_z_max_m == pytest.approx(0.008)
-    finally:
-        sim.close()
+    for engine in ENGINES:
+        sim = make_sim(engine, default_robot(), floor=FloorSpec(0.4, 0.001, 0.0001, bump_height_mm=8.0, bump_seed=1))
+        try:
+            assert sim.floor_z_max_m == pytest.approx(0.008)
+        finally:
+            sim.close()
 
 
-def test_only_the_adapter_imports_pybullet():
-    pat = re.compile(r"^\s*(import pybullet|from pybullet)", re.M)
+@pytest.mark.parametrize("engine", ENGINES)
+def test_only_the_adapter_imports_its_engine(engine):
+    pat = re.compile(rf"^\s*(import {engine}|from {engine})\b", re.M)
     offenders = []
     for folder in ("quadsim", "analysis"):
         for path in (ROOT / folder).rglob("*.py"):
-            if path.name != "sim.py" and pat.search(path.read_text()):
+            if path.name != f"{engine}_engine.py" and pat.search(path.read_text()):
                 offenders.append(str(path.relative_to(ROOT)))
     assert offenders == []
 
 
+@pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("gap_mm, touching", [(-0.02, True), (0.01, False), (0.05, False), (0.1, False), (1.0, False)])
-def test_a_foot_just_above_the_floor_is_not_in_contact(gap_mm, touching):
-    # pybullet reports contact points up to a fraction of a mm above the floor, with no force; the
-    # adapter must not read those as contact (a lifting foot's motion would count as slip).
+def test_a_foot_just_above_the_floor_is_not_in_contact(gap_mm, touching, engine):
+    # pybullet reports contact points up to a fraction of a mm above the floor, with no force (MuJoCo's
+    # feet do so by construction); the adapter must not read those as contact (a lifting foot's
+    # motion would count as slip).
     robot = default_robot()
     q = np.zeros((4, 3))
     z_mm = -kinematics.feet_from_servos(robot, q)[:, 1].mean() + robot.foot_radius_mm + gap_mm
-    sim = Sim(robot, fixed_base=True, base_pos_m=(0.0, 0.0, z_mm / 1000.0))
+    sim = make_sim(engine, robot, fixed_base=True, base_pos_m=(0.0, 0.0, z_mm / 1000.0))
     try:
         sim.reset_state([0.0, 0.0, z_mm / 1000.0], 0.0, q)
         sim.step(1)

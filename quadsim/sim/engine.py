@@ -94,10 +94,11 @@ def check_engine(engine, source: str = "engine") -> str:
 def mujoco_module(source: str = "engine"):
     """The MuJoCo adapter module, imported now; InputError naming the extra when mujoco is missing."""
     try:
-        import mujoco  # noqa: F401 - only probes that the extra is installed
-    except ImportError:
+        from quadsim.sim import mujoco_engine
+    except ImportError as exc:
+        if exc.name != "mujoco":
+            raise
         raise InputError(source, "engine", f"mujoco is not installed; {MUJOCO_EXTRA_HINT}") from None
-    from quadsim.sim import mujoco_engine
     return mujoco_engine
 
 

@@ -45,8 +45,9 @@ SOLREF = (0.002, 1.0)
 SOLIMP = (0.95, 0.99, 0.0005, 0.5, 2.0)
 IMPRATIO = 1.0
 NOSLIP_ITERATIONS = 0
-# Feet report the floor within this distance (m) without force (the pair's gap): pybullet's near points.
-FOOT_PROBE_M = NO_FLOOR_GAP_M
+# Feet report the floor within this distance (m) without force (the pair's gap), as pybullet reports
+# its near points (up to ~0.1 mm): beyond the analysis' contact gap (0.2 mm), short of NO_FLOOR_GAP_M.
+FOOT_PROBE_M = 0.5e-3
 HEIGHTFIELD_BASE_M = 0.01  # the heightfield's solid thickness below its lowest point
 
 TICK_SOURCE = Path(__file__).with_name("mujoco_tick.c")
