@@ -1,10 +1,15 @@
-"""Testbed overhead: the full episode against raw pybullet stepping of the same world.
+"""Testbed overhead in both engines, and the engines against each other, on the same episode.
 
-(a) raw: the same URDF and floor (built by quadsim.sim.pybullet_engine.Sim), driven directly with pybullet: each 50 Hz
-    physics step, the same joint read and torque call with the bare servo law inline (replaying the
-    testbed's commanded servo angles), then the step. (b) the testbed: run_episode (controller, IK, servo model, state queries,
-    contacts, CoM, logging) over the same simulated time. Prints physics steps/s for both and the
-    ratio of wall times b/a (goal <= 1.25). Best of several repeats. Last line ``testbed_over_raw: R``.
+PyBullet: (a) raw: the same URDF and floor (built by quadsim.sim.pybullet_engine.Sim), driven directly
+with pybullet: each physics step, the same joint read and torque call with the bare servo law inline
+(replaying the testbed's commanded servo angles), then the step. (b) the testbed: run_episode
+(controller, IK, servo model, state queries, contacts, CoM, logging) over the same simulated time.
+MuJoCo: (a) raw: the same model (built by quadsim.sim.mujoco_engine.MujocoSim) stepped by the
+adapter's compiled loop alone (the law and mj_step at each physics step, no contact probe, no
+tick-end reads), replaying the same servo targets; (b) the testbed: run_episode with engine="mujoco".
+Prints physics steps/s for each, the ratios of wall times b/a per engine (goal <= 1.25 for PyBullet)
+and PyBullet's testbed wall over MuJoCo's (goal >= 2). Best of several repeats, interleaved.
+Last lines: ``testbed_over_raw: R``, ``mujoco_testbed_over_raw: R``, ``pybullet_over_mujoco: R``.
 
     .venv/bin/python benchmarks/bench_sim.py
 """
@@ -24,6 +29,7 @@ from quadsim.model import kinematics  # noqa: E402
 from quadsim.sim.episode import run_episode, steps_in_tick  # noqa: E402
 from quadsim.model.robot import default_robot  # noqa: E402
 from quadsim.model.servo import proportional_band_rad  # noqa: E402
+from quadsim.sim.mujoco_engine import MujocoSim  # noqa: E402
 from quadsim.sim.pybullet_engine import DEFAULT_PHYSICS_HZ, Sim  # noqa: E402
 
 REPEATS = 5
@@ -62,23 +68,54 @@ def raw(targets: np.ndarray, hz: float, stand_q: np.ndarray) -> float:
         sim.close()
 
 
+def raw_mujoco(targets: np.ndarray, hz: float, stand_q: np.ndarray) -> float:
+    """Wall seconds to step the same MuJoCo world with the adapter's compiled loop alone, replaying
+    (N, 4, 3) servo targets at full stall torque: the law and mj_step at each physics step, nothing else."""
+    robot = default_robot()
+    sim = MujocoSim(robot, physics_hz=hz, contact_sampling="instant")
+    try:
+        feet = kinematics.feet_from_servos(robot, stand_q)
+        sim.reset_state([0, 0, (-feet[:, 1].mean() + robot.foot_radius_mm) / 1000.0], 0.0, stand_q)
+        lib, s, m, d = sim._lib, sim._s, sim._maddr, sim._daddr  # the loop itself, on purpose
+        force = np.full((4, 3), sim.servo.stall_torque_nm)
+        plan = [(t, steps_in_tick(k, hz)) for k, t in enumerate(targets)]
+        t0 = time.perf_counter()
+        for tgt, n in plan:
+            sim.command_servos(tgt, force)
+            lib.qs_advance(m, d, s, n)
+        return time.perf_counter() - t0
+    finally:
+        sim.close()
+
+
+def _testbed(hz: float, engine: str) -> float:
+    t0 = time.perf_counter()
+    run_episode(gait="turn", amount=90.0, physics_hz=hz, engine=engine)
+    return time.perf_counter() - t0
+
+
 def main() -> int:
     hz = DEFAULT_PHYSICS_HZ
     log = run_episode(gait="turn", amount=90.0, physics_hz=hz)
+    mj_log = run_episode(gait="turn", amount=90.0, physics_hz=hz, engine="mujoco")
     steps = sum(steps_in_tick(k, hz) for k in range(len(log.t_s)))
-    best_a = best_b = float("inf")
-    # Interleaved, best of each: other load on the machine hits both alike.
+    best = dict.fromkeys(("raw", "testbed", "mj_raw", "mj_testbed"), float("inf"))
+    # Interleaved, best of each: other load on the machine hits all alike.
     for _ in range(REPEATS):
-        best_a = min(best_a, raw(log.q_cmd_rad, hz, log.q_cmd_rad[0]))
-        t0 = time.perf_counter()
-        run_episode(gait="turn", amount=90.0, physics_hz=hz)
-        best_b = min(best_b, time.perf_counter() - t0)
+        best["raw"] = min(best["raw"], raw(log.q_cmd_rad, hz, log.q_cmd_rad[0]))
+        best["testbed"] = min(best["testbed"], _testbed(hz, "pybullet"))
+        best["mj_raw"] = min(best["mj_raw"], raw_mujoco(mj_log.q_cmd_rad, hz, mj_log.q_cmd_rad[0]))
+        best["mj_testbed"] = min(best["mj_testbed"], _testbed(hz, "mujoco"))
     sim_s = float(log.t_s[-1])
     print(f"default turn, {sim_s:.2f} s simulated at {hz:g} Hz ({steps} physics steps, {len(log.t_s)} control ticks)")
-    print(f"(a) raw pybullet:   {steps / best_a:9.0f} steps/s  ({best_a:.3f} s wall)")
-    print(f"(b) full testbed:   {steps / best_b:9.0f} steps/s  ({best_b:.3f} s wall, incl. setup)")
-    print(f"real-time factor of the testbed: {sim_s / best_b:.1f}x")
-    print(f"testbed_over_raw: {best_b / best_a:.3f}")
+    for label, key in (("(a) raw pybullet:  ", "raw"), ("(b) pybullet testbed:", "testbed"),
+                       ("(a) raw mujoco:    ", "mj_raw"), ("(b) mujoco testbed:", "mj_testbed")):
+        print(f"{label:22s} {steps / best[key]:9.0f} steps/s  ({best[key]:.3f} s wall"
+              + (", incl. setup)" if "testbed" in key else ")"))
+    print(f"real-time factor of the testbed: pybullet {sim_s / best['testbed']:.1f}x, mujoco {sim_s / best['mj_testbed']:.1f}x")
+    print(f"testbed_over_raw: {best['testbed'] / best['raw']:.3f}")
+    print(f"mujoco_testbed_over_raw: {best['mj_testbed'] / best['mj_raw']:.3f}")
+    print(f"pybullet_over_mujoco: {best['testbed'] / best['mj_testbed']:.3f}")
     return 0
 
 

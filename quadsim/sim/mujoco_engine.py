@@ -71,6 +71,7 @@ def _cdef() -> str:
         struct = struct.replace(k, str(v))
     return struct + """
 double qs_servo_torque(const qs_tick_t *s, double target, double q, double w, double tau_max);
+void qs_advance(void *m, void *d, qs_tick_t *s, int n);
 void qs_step(void *m, void *d, qs_tick_t *s, int n);
 void qs_read(void *m, void *d, qs_tick_t *s);
 """

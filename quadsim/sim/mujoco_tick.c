@@ -113,11 +113,12 @@ static void probe(const mjModel *m, const mjData *d, qs_tick_t *s) {
     }
 }
 
-/* Advance n physics steps, the law recomputed before each; then the tick-end quantities (qs_read). */
+void qs_advance(const mjModel *m, mjData *d, qs_tick_t *s, int n);
 void qs_step(const mjModel *m, mjData *d, qs_tick_t *s, int n);
 void qs_read(const mjModel *m, mjData *d, qs_tick_t *s);
 
-void qs_step(const mjModel *m, mjData *d, qs_tick_t *s, int n) {
+/* Advance n physics steps, the law recomputed before each (and the probe after each, if on). */
+void qs_advance(const mjModel *m, mjData *d, qs_tick_t *s, int n) {
     if (s->probe) {
         memset(s->seen_foot, 0, sizeof s->seen_foot);
         memset(s->seen_other, 0, sizeof s->seen_other);
@@ -134,6 +135,11 @@ void qs_step(const mjModel *m, mjData *d, qs_tick_t *s, int n) {
         mj_step(m, d);
         if (s->probe) probe(m, d, s);
     }
+}
+
+/* qs_advance, then the tick-end quantities (qs_read). */
+void qs_step(const mjModel *m, mjData *d, qs_tick_t *s, int n) {
+    qs_advance(m, d, s, n);
     qs_read(m, d, s);
 }
 
