@@ -36,6 +36,18 @@ def test_firmware_episode_commands_the_python_joints(gait, amount):
         assert s_fw["heading_change_deg"] > 180.0  # it really turned
 
 
+def test_the_same_firmware_in_the_loop_commands_the_same_joints_in_both_engines():
+    """The C firmware's plan is open loop: the same commanded joints, bit for bit, whatever engine runs
+    the physics; in MuJoCo too it turns as the Python controller does."""
+    fw = {e: run_episode(gait="turn", amount=90.0, controller="firmware", engine=e) for e in ("pybullet", "mujoco")}
+    np.testing.assert_array_equal(fw["pybullet"].q_cmd_rad, fw["mujoco"].q_cmd_rad)
+    assert fw["mujoco"].meta["engine"] == "mujoco" and fw["mujoco"].meta["controller"] == "firmware"
+    py = run_episode(gait="turn", amount=90.0, controller="python", engine="mujoco")
+    assert np.abs(fw["mujoco"].q_cmd_rad - py.q_cmd_rad).max() < TOL_RAD
+    yaw = {k: summarize_episode(v)["heading_change_deg"] for k, v in (("fw", fw["mujoco"]), ("py", py))}
+    assert abs(yaw["fw"] - yaw["py"]) < YAW_TOL_DEG and yaw["fw"] > 45.0, yaw
+
+
 # A tuned gait that uses the sag compensation (the brief's example).
 SAG_GAIT = dict(body_shift_mm=22.0, speed_steps_per_s=1.0, belly_y_mm=55.0, leg_x_pos_mm=80.0,
                 leg_z_retracted_mm=55.0, leg_lift_mm=12.0, max_turn_at_once_rad=math.radians(30.0),

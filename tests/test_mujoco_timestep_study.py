@@ -28,7 +28,7 @@ def test_check_catches_a_changed_study_and_writes_nothing(tmp_path, monkeypatch,
     """With canned figures (no physics): a file from other figures is stale and stays as it was."""
     mod = _study()
     base = {"yaw_deg": 80.0, "slip_mm": 210.0, "total_slip_mm": 205.0, "phase_slip_mm": 49.0,
-            "p995_torque_nm": 0.076, "penetration_um": 8.4, "slide_0.4": 0.99, "slide_0.8": 0.8}
+            "p995_torque_nm": 0.076, "penetration_um": 8.4, "standing_slip_mm": 0.0, "slide_0.4": 0.99, "slide_0.8": 0.8}
     monkeypatch.setattr(mod, "measure", lambda hz, **o: {"hz": hz, "options": o, **base})
     monkeypatch.setattr(mod, "OUT", tmp_path / "results" / "mujoco_timestep_study.md")
     monkeypatch.setattr(mod, "ROOT", tmp_path)

@@ -1,4 +1,4 @@
-"""The report on real (pybullet) episodes: short runs, checked against what the geometry predicts."""
+"""The report on real episodes (both engines): short runs, checked against what the geometry predicts."""
 import pytest
 
 from analysis.report import PLOT_FILES, build_report
@@ -6,14 +6,14 @@ from analysis.report import PLOT_FILES, build_report
 episode = pytest.importorskip("quadsim.sim.episode")
 
 
-@pytest.fixture(scope="module")
-def standing():
-    return build_report(episode.run_episode(gait="turn", amount=0.0))
+@pytest.fixture(scope="module", params=("pybullet", "mujoco"))
+def standing(request):
+    return build_report(episode.run_episode(gait="turn", amount=0.0, engine=request.param))
 
 
-@pytest.fixture(scope="module")
-def thesis_turn_45():
-    return build_report(episode.run_episode(gait="turn", amount=45.0, variant="thesis"))
+@pytest.fixture(scope="module", params=("pybullet", "mujoco"))
+def thesis_turn_45(request):
+    return build_report(episode.run_episode(gait="turn", amount=45.0, variant="thesis", engine=request.param))
 
 
 def test_a_standing_robot_has_a_margin_and_no_slip(standing):

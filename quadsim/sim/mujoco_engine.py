@@ -43,7 +43,7 @@ SOLVER_TOLERANCE = 1e-10
 # Contact softness: solref time constant (s) and damping ratio, solimp (d0, dwidth, width m, midpoint, power).
 SOLREF = (0.002, 1.0)
 SOLIMP = (0.95, 0.99, 0.0005, 0.5, 2.0)
-IMPRATIO = 10.0
+IMPRATIO = 100.0
 NOSLIP_ITERATIONS = 0
 # Feet report the floor within this distance (m) without force (the pair's gap), as pybullet reports
 # its near points (up to ~0.1 mm): beyond the analysis' contact gap (0.2 mm), short of NO_FLOOR_GAP_M.
