@@ -25,9 +25,12 @@ import sys
 import tempfile
 from pathlib import Path
 
-import mujoco
+# Headless rendering (GIF frames) by default, as pybullet's TinyRenderer: EGL needs no display.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import mujoco  # noqa: E402
 import numpy as np
-from cffi import FFI
+from cffi import FFI  # noqa: E402
 
 from quadsim.sim.world import (CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING, HEIGHTFIELD_CELL_M, HEIGHTFIELD_SIZE_M,
                                 NO_FLOOR_GAP_M, FloorSpec, FootContacts, heightfield_heights, shift_base_com)
@@ -228,6 +231,8 @@ class MujocoSim:
             self.floor_z_max_m = 0.0
         # The floor's friction governs every contact with it (priority), as pybullet's combination
         # with friction-1 feet does.
+        floor_geom.rgba = [0.75, 0.75, 0.72, 1.0]
+        world.add_light(pos=[0.0, 0.0, 2.0], dir=[0.0, 0.0, -1.0])  # for GIF frames only
         floor_geom.friction = [f.friction, f.spinning_friction, f.rolling_friction]
         floor_geom.condim = condim
         floor_geom.priority = 1
