@@ -185,7 +185,19 @@ def test_a_batch_task_names_its_engine_only_when_not_pybullet():
     assert mj["engine"] == "mujoco" and mj["hash"] != plain["hash"]
 
 
-def test_cli_run_in_mujoco_names_the_engine():
-    r = run_cli("run", "--engine", "mujoco", "--amount", "10")
+def test_cli_run_in_mujoco_names_the_engine_and_records_a_gif(tmp_path):
+    gif = tmp_path / "turn.gif"
+    r = run_cli("run", "--engine", "mujoco", "--amount", "10", "--record", gif)
     assert r.returncode == 0, r.stderr
     assert "mujoco at 1000 Hz" in r.stdout
+    from PIL import Image
+
+    with Image.open(gif) as im:
+        assert im.size == (320, 240) and im.n_frames > 10
+
+
+def test_without_a_c_compiler_the_engine_says_so_in_one_line(tmp_path, monkeypatch):
+    monkeypatch.setattr(mujoco_engine, "BUILD_DIR", tmp_path)  # nothing built there yet
+    monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
+    with pytest.raises(InputError, match="a C compiler, and there is none"):
+        mujoco_engine.build_tick_library()

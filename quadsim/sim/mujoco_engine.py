@@ -62,6 +62,7 @@ COMPILER_BLOCK = ('<mujoco><compiler discardvisual="true" fusestatic="false" bal
 _CONSTANTS = {"QS_NJ": 12, "QS_NFOOT": 4, "QS_MAXOTHER": 64, "QS_MAXPAIR": 256}
 
 _ffi = FFI()
+_declared = False
 _lib = None
 
 
@@ -106,6 +107,9 @@ def build_tick_library() -> Path:
     try:
         subprocess.run(cmd, check=True, capture_output=True, text=True)
         os.replace(tmp, out)  # atomic: parallel workers may build it at once
+    except FileNotFoundError:
+        raise InputError("mujoco", "engine", f"the MuJoCo adapter builds {TICK_SOURCE.name} with a C compiler, "
+                         f"and there is none ({cc!r}; set CC)") from None
     except subprocess.CalledProcessError as exc:
         raise RuntimeError(f"building {TICK_SOURCE.name} failed: {exc.stderr.strip()}") from None
     finally:
@@ -116,18 +120,19 @@ def build_tick_library() -> Path:
 
 def tick_library():
     """The loaded C loop (built first if needed) and its cffi handle."""
-    global _lib
-    if _lib is None:
+    global _declared, _lib
+    if not _declared:
         _ffi.cdef(_cdef())
+        _declared = True
+    if _lib is None:
         _lib = _ffi.dlopen(str(build_tick_library()))
     return _lib, _ffi
 
 
-def _view(ffi, field, n=None) -> np.ndarray:
+def _view(ffi, field) -> np.ndarray:
     """A float64/int32 numpy view of a struct array field (live: it changes as the C loop writes)."""
-    kind = ffi.typeof(field).item.cname
-    dtype = np.float64 if kind == "double" else np.int32
-    return np.frombuffer(ffi.buffer(field), dtype=dtype) if n is None else np.frombuffer(ffi.buffer(field), dtype=dtype)[:n]
+    dtype = np.float64 if ffi.typeof(field).item.cname == "double" else np.int32
+    return np.frombuffer(ffi.buffer(field), dtype=dtype)
 
 
 class MujocoSim:
