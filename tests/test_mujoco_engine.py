@@ -183,6 +183,14 @@ def test_a_batch_task_names_its_engine_only_when_not_pybullet():
     plain, pyb, mj = (make_tasks(v, scn, "turn", 10.0, 0, engine=e)[0] for e in (None, "pybullet", "mujoco"))
     assert "engine" not in plain and plain == pyb
     assert mj["engine"] == "mujoco" and mj["hash"] != plain["hash"]
+    # The task runs in its engine, and its rerun command names it.
+    from quadsim.studies.batch import report_command, run_task
+
+    ran = {k: run_task(t) for k, t in (("pybullet", plain), ("mujoco", mj))}
+    assert ran["mujoco"]["status"] == ran["pybullet"]["status"] == "ok"
+    assert ran["mujoco"]["summary"] != ran["pybullet"]["summary"]  # another engine, other figures
+    assert report_command("turn", 10.0, 0, "--variant thesis", engine="mujoco").endswith("--engine mujoco --out DIR")
+    assert "--engine" not in report_command("turn", 10.0, 0, "--variant thesis", engine="pybullet")
 
 
 def test_cli_run_in_mujoco_names_the_engine_and_records_a_gif(tmp_path):
