@@ -209,3 +209,14 @@ def test_without_a_c_compiler_the_engine_says_so_in_one_line(tmp_path, monkeypat
     monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
     with pytest.raises(InputError, match="a C compiler, and there is none"):
         mujoco_engine.build_tick_library()
+
+
+def test_on_a_bumpy_floor_the_feet_stand_on_the_heightfield():
+    from quadsim.sim.episode import run_episode
+
+    log = run_episode(gait="turn", amount=20.0, engine="mujoco", scenario={"floor_bump_height_mm": 3.0, "floor_seed": 5})
+    k0 = log.meta["command_tick"] - 1
+    assert log.foot_contact[k0].all()
+    # The gap is the engine's own to the floor under the foot: touching, a few micrometres in.
+    assert np.all(np.abs(log.foot_floor_gap_m[k0]) < 5e-5), log.foot_floor_gap_m[k0]
+    assert log.foot_pos_m[k0, :, 2].max() > 4.2e-3  # some foot stands on a bump, above a flat floor's 4 mm
