@@ -228,8 +228,9 @@ def test_serve_bad_arguments_one_line(cli, argv):
 
 
 # ---- over TCP: a turn turns the simulated robot ----------------------------------------------------------
-def test_turn_over_tcp_turns_the_simulated_robot(tmp_path):
-    proc, url, status = _start_server(tmp_path, "--tcp", "0")
+@pytest.mark.parametrize("engine", ["pybullet", "mujoco"])
+def test_turn_over_tcp_turns_the_simulated_robot(tmp_path, engine):
+    proc, url, status = _start_server(tmp_path, "--tcp", "0", "--engine", engine)
     try:
         assert url.startswith("socket://127.0.0.1:")
         with Client(url, timeout_s=5.0) as c:

@@ -7,7 +7,7 @@ import sys
 
 from quadsim.common.errors import InputError
 
-from quadsim.cli.common import add_robot_arg, check_reachable_stance
+from quadsim.cli.common import add_engine_arg, add_robot_arg, check_reachable_stance
 
 
 def register(sub) -> None:
@@ -23,6 +23,7 @@ def register(sub) -> None:
     p.add_argument("--friction", type=float, default=None, metavar="MU",
                    help="floor lateral friction (default: the robot file's floor.friction)")
     p.add_argument("--gui", action="store_true", help="open the pybullet GUI")
+    add_engine_arg(p)
     p.add_argument("--realtime", action=argparse.BooleanOptionalAction, default=True,
                    help="pace the 50 Hz ticks to the wall clock (default); --no-realtime runs them back to back")
     p.add_argument("--image", metavar="ELF", default=None,
@@ -50,10 +51,14 @@ def run(args) -> int:
     if args.image is not None and (args.variant != "thesis" or args.params is not None):
         raise InputError("serve", "--image", "an image has its gait compiled in: build it with `make -C "
                          "firmware/arm OUT=... PARAMS_DIR=...` instead of passing --variant or --params")
+    from quadsim.sim.engine import check_engine
+
+    check_engine(args.engine, "--engine")  # mujoco missing: refused before the link opens
     link = PtyLink() if args.pty else TcpLink(args.tcp, args.host)
     try:
         server = Server(link, robot_file=args.robot, variant=args.variant, params_file=args.params,
-                        friction=args.friction, gui=args.gui, status_file=args.status_file, image=args.image)
+                        friction=args.friction, gui=args.gui, status_file=args.status_file, image=args.image,
+                        engine=args.engine)
     except EmulationError as exc:
         link.close()
         print(f"quadsim: serve: {exc}", file=sys.stderr)

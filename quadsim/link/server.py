@@ -41,7 +41,8 @@ from quadsim.common.fileio import write_atomic
 from quadsim.firmware.binding import make_controller
 from quadsim.model.robot import default_robot, load_robot
 from quadsim.model.servo import ServoBank, ServoParams, servo_command_from_ticks
-from quadsim.sim.pybullet_engine import DEFAULT_PHYSICS_HZ, FloorSpec, Sim, quat_to_rpy
+from quadsim.sim.engine import check_engine, make_sim
+from quadsim.sim.pybullet_engine import DEFAULT_PHYSICS_HZ, FloorSpec, quat_to_rpy
 from quadsim.gait.variants import resolve_params
 
 # A real-time loop more than this far behind (a paused GUI, a slow machine) restarts its schedule
@@ -208,7 +209,7 @@ class Server:
     """The simulated robot and its firmware; :meth:`serve` answers ``link`` until told to stop."""
 
     def __init__(self, link, robot_file=None, variant: str = "thesis", params_file=None, friction=None,
-                 gui: bool = False, physics_hz: float | None = None, status_file=None, image=None):
+                 gui: bool = False, physics_hz: float | None = None, status_file=None, image=None, engine=None):
         self.link = link
         self.robot = default_robot() if robot_file is None else load_robot(robot_file)
         robot = self.robot
@@ -227,8 +228,8 @@ class Server:
         self.bank = ServoBank.from_robot(robot, servo)
         q_home, stand_z_m = home_stance(robot, self.fw.feet_mm)
         floor = FloorSpec(mu, robot.floor_spinning_friction, robot.floor_rolling_friction)
-        self.sim = Sim(robot, urdf_text=urdf_text_for(robot_file), physics_hz=self.physics_hz, floor=floor,
-                       gui=gui, servo=servo)
+        self.sim = make_sim(check_engine(engine, "serve"), robot, urdf_text=urdf_text_for(robot_file),
+                            physics_hz=self.physics_hz, floor=floor, gui=gui, servo=servo)
         self.sim.reset_state([0.0, 0.0, stand_z_m + self.sim.floor_z_max_m], 0.0,
                              self.bank.joint_from_command(q_home))
         self.q_meas_rad = self.sim.joint_state()[0]
