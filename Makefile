@@ -25,7 +25,7 @@ $(CORE_STAMP): $(BIN)/python setup.cfg pyproject.toml
 	touch $@
 
 $(STAMP): $(CORE_STAMP)
-	$(BIN)/pip install -q -e '.[test,cluster,panel]'
+	$(BIN)/pip install -q -e '.[test,cluster,panel,mujoco]'
 	touch $@
 
 $(SYSSTAMP): | $(BIN)/python
