@@ -13,11 +13,11 @@ from quadsim.cli.main import DESCRIPTION, build_parser
 from .conftest import ROOT, run_cli
 from .refusals import ROBOT_TEXT, assert_refused, edited, write
 
-SIMULATING = ("run", "report", "compare", "robustness", "tune", "serve")
+SIMULATING = ("run", "report", "compare", "robustness", "tune", "serve", "validate")
 # The arguments each command needs before the shared ones parse.
 REQUIRED = {
     "run": [], "report": ["--out", "d"], "compare": ["v.yaml", "--out", "d"], "robustness": ["v.yaml", "--out", "d"],
-    "tune": ["--out", "d"], "serve": ["--pty"], "level": ["--heights", "0", "0", "0", "0", "--out", "r.yaml"],
+    "tune": ["--out", "d"], "serve": ["--pty"], "validate": ["--seeds", "1", "--out", "d"], "level": ["--heights", "0", "0", "0", "0", "--out", "r.yaml"],
     "trim-turn": ["--commanded-deg", "360", "--measured-deg", "350", "--out", "t.yaml"], "panel": [],
 }
 GAIT_COMMANDS = ("run", "report", "compare", "robustness", "tune")
@@ -89,7 +89,7 @@ def _shown(default) -> str:
     return str(default)
 
 
-@pytest.mark.parametrize("command", sorted(REQUIRED) + ["robot", "urdf", "firmware", "client", "variants"])
+@pytest.mark.parametrize("command", sorted(REQUIRED) + ["robot", "urdf", "firmware", "client", "variants", "validate"])
 def test_help_shows_every_default(command):
     p = subparsers()[command]
     text = " ".join(p.format_help().split())

@@ -175,6 +175,14 @@ def add_progress_arg(p) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
+def add_engine_arg(p) -> None:
+    """--engine (run, report, compare, robustness, tune); its choices are quadsim.sim.engine.ENGINES."""
+    from quadsim.sim.engine import ENGINES
+
+    p.add_argument("--engine", choices=ENGINES, default=None,
+                   help="physics engine (default pybullet); mujoco needs the extra: pip install 'quadsim[mujoco]'")
+
+
 def add_batch_args(p, out_help: str, scenarios_default: int, scenarios_help: str) -> None:
     """The arguments of a batch of (variant, scenario) episodes: compare and robustness."""
     p.add_argument("variants_file", metavar="VARIANTS.yaml", help="variants by list or grid (see gaits/variants.yaml)")
@@ -187,6 +195,7 @@ def add_batch_args(p, out_help: str, scenarios_default: int, scenarios_help: str
     add_seed_arg(p, "seed of the scenario draw and the episodes")
     add_physics_hz_arg(p)
     add_contact_sampling_arg(p)
+    add_engine_arg(p)
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
                    help="send the episodes to a Dask distributed scheduler (extra quadsim[cluster]; default: "
                         "local workers)")

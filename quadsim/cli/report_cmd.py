@@ -7,7 +7,7 @@ from pathlib import Path
 
 from quadsim.common.errors import InputError
 from quadsim.cli.common import (add_amount_arg, add_contact_sampling_arg, add_episode_source_args, add_friction_arg,
-                                add_gait_arg, add_log_arg, add_physics_hz_arg, add_robot_arg, add_seed_arg,
+                                add_engine_arg, add_gait_arg, add_log_arg, add_physics_hz_arg, add_robot_arg, add_seed_arg,
                                 add_thresholds_arg, add_variant_args, check_output_dir, check_source_stance,
                                 episode_source, resolve_gait)
 
@@ -22,6 +22,7 @@ def register(sub) -> None:
     add_friction_arg(p)
     add_physics_hz_arg(p)
     add_contact_sampling_arg(p)
+    add_engine_arg(p)
     add_seed_arg(p)
     p.add_argument("--controller", choices=("python", "firmware"), default="python",
                    help="python: the WalkScript port; firmware: the C firmware (host build)")
@@ -71,7 +72,7 @@ def _episode(args):
 
     return run_episode(robot_file=args.robot, gait=args.gait, amount=args.amount, friction=args.friction,
                        seed=args.seed, physics_hz=args.physics_hz, controller=args.controller,
-                       contact_sampling=args.contact_sampling, **source)
+                       contact_sampling=args.contact_sampling, engine=args.engine, **source)
 
 
 def run(args) -> int:

@@ -7,7 +7,7 @@ import sys
 
 from quadsim.common.errors import InputError
 
-from quadsim.cli.common import (add_friction_arg, add_gui_arg, add_physics_hz_arg, add_robot_arg, add_variant_args,
+from quadsim.cli.common import (add_engine_arg, add_friction_arg, add_gui_arg, add_physics_hz_arg, add_robot_arg, add_variant_args,
                                 check_gui, check_physics_hz, check_reachable_stance)
 
 
@@ -23,6 +23,7 @@ def register(sub) -> None:
     add_friction_arg(p)
     add_physics_hz_arg(p)
     add_gui_arg(p)
+    add_engine_arg(p)
     p.add_argument("--realtime", action=argparse.BooleanOptionalAction, default=True,
                    help="pace the 50 Hz ticks to the wall clock; --no-realtime runs them back to back (default: realtime)")
     p.add_argument("--image", metavar="ELF", default=None,
@@ -52,11 +53,14 @@ def run(args) -> int:
     if args.image is not None and (args.variant != "thesis" or args.params is not None):
         raise InputError("serve", "--image", "an image has its gait compiled in: build it with `make -C "
                          "firmware/arm OUT=... PARAMS_DIR=...` instead of passing --variant or --params")
+    from quadsim.sim.engine import check_engine
+
+    check_engine(args.engine, "--engine")  # mujoco missing: refused before the link opens
     link = PtyLink() if args.pty else TcpLink(args.tcp, args.host)
     try:
         server = Server(link, robot_file=args.robot, variant=args.variant, params_file=args.params,
                         friction=args.friction, gui=args.gui, physics_hz=args.physics_hz,
-                        status_file=args.status_file, image=args.image)
+                        status_file=args.status_file, image=args.image, engine=args.engine)
     except EmulationError as exc:
         link.close()
         print(f"quadsim: serve: {exc}", file=sys.stderr)

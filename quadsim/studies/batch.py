@@ -31,6 +31,8 @@ from quadsim.common.interrupt import Interrupted, signals_deferred, stop_on_sign
 from quadsim.model.leveling import check_level_resolution, level_scenario
 from quadsim.model.robot import DEFAULT_ROBOT_FILE, default_robot, load_robot
 from quadsim.model.scenarios import describe, describe_ranges, draw_scenarios, load_ranges
+from quadsim.studies.seeds import load_seed_registry
+from analysis.passrate import CONFIDENCE, overlap, percent_range, wilson_interval
 # One variants loader, in variants.py; imported here where the batch code and its callers find it.
 from quadsim.gait.variants import VARIANTS_FILE, Variant, find_variant, load_variants_file  # noqa: F401
 
@@ -52,7 +54,8 @@ GENERATOR = "quadsim compare"
 def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, amount: float, seed: int,
                physics_hz: float | None = None, robot_file: str | None = None,
                thresholds: dict | None = None, contact_sampling: str | None = None,
-               trim_turn_deg: float | None = None, level_feet_mm: float | None = None) -> list[dict]:
+               trim_turn_deg: float | None = None, level_feet_mm: float | None = None,
+               seed_in_key: bool = False, engine: str | None = None) -> list[dict]:
     """One task per (variant, scenario), each with a key and a hash of everything that shapes it
     (``thresholds``: Thresholds fields as a dict, None for the report's defaults), the controller's
     whole plan included, so a code change that alters a plan makes its episodes stale.
@@ -61,10 +64,14 @@ def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, am
     of the tasks that follow it, and no others. ``trim_turn_deg``: each robot's turn is first trimmed
     by a calibration turn of that many degrees (see :func:`run_task`); None: no trim, and no key.
     ``level_feet_mm``: each robot's feet are first leveled, their heights read to +-that many mm (see
-    :func:`run_task`); None: no leveling, and no key."""
+    :func:`run_task`); None: no leveling, and no key. ``seed_in_key``: keys ``VARIANT@SEED#K`` instead of
+    ``VARIANT#K``, for one folder of several draws (``quadsim validate``). ``engine``: the physics engine (None: pybullet); a
+    task names it only when it is not pybullet, so every PyBullet task keeps its hash."""
+    from quadsim.sim.engine import DEFAULT_ENGINE, check_engine
     from quadsim.sim.episode import commands_digest, contact_rule
 
     rule = contact_rule(contact_sampling, "--contact-sampling")
+    engine = check_engine(engine, "--engine")
     robot_file = task_robot_file(robot_file)
     tasks = []
     for v in variants:
@@ -81,7 +88,9 @@ def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, am
                 t["trim_turn_deg"] = float(trim_turn_deg)
             if level_feet_mm is not None:
                 t["level_feet_mm"] = float(level_feet_mm)
-            t["key"] = f"{v.name}#{s['index']}"
+            if engine != DEFAULT_ENGINE:
+                t["engine"] = engine
+            t["key"] = f"{v.name}@{seed}#{s['index']}" if seed_in_key else f"{v.name}#{s['index']}"
             t["hash"] = hashlib.sha256(json.dumps(t, sort_keys=True).encode()).hexdigest()[:16]
             tasks.append(t)
     return tasks
@@ -159,7 +168,8 @@ def _episode(task: dict, params, amount: float, scenario: dict):
         return run_episode(robot_file=task["robot_file"], gait=task["gait"], amount=amount,
                            variant="thesis", params_file=gait_file, seed=task["seed"],
                            physics_hz=task["physics_hz"], scenario=scenario,
-                           contact_sampling=task.get("contact_sampling", UNNAMED_CONTACT_SAMPLING))
+                           contact_sampling=task.get("contact_sampling", UNNAMED_CONTACT_SAMPLING),
+                           engine=task.get("engine"))
 
 
 def read_results(path: Path) -> dict[str, dict]:
@@ -289,10 +299,10 @@ def check_batch_size(variants_file: str | Path, scenarios: int, groups: int = 1,
 
 def run_batch(tasks: list[dict], out_dir: str | Path, *, workers: int = 2, scheduler: str | None = None,
               progress: bool = True, runner: Callable[[dict], dict] = run_task,
-              reuse: dict[tuple[str, str], dict] | None = None) -> list[dict]:
+              reuse: dict[tuple[str, str], dict] | None = None, label: str = "compare") -> list[dict]:
     """Run every task not yet in ``out_dir``; returns all results in task order. ``reuse``: results by
     (key, hash) (:func:`reusable_results`); a pending task's is copied into ``out_dir`` instead of run,
-    as a resume would keep it.
+    as a resume would keep it. ``label``: the progress bar's name (the command).
 
     The folder is locked for the run (:func:`folder_lock`). SIGINT or SIGTERM stops the run at once:
     every finished episode is already recorded, the running ones are cancelled (their workers killed),
@@ -314,7 +324,7 @@ def run_batch(tasks: list[dict], out_dir: str | Path, *, workers: int = 2, sched
         if progress:
             from tqdm import tqdm
 
-            bar = tqdm(total=len(tasks), initial=len(tasks) - len(pending), unit="episode", desc="compare",
+            bar = tqdm(total=len(tasks), initial=len(tasks) - len(pending), unit="episode", desc=label,
                        dynamic_ncols=True)
         keys = {t["key"] for t in tasks}
         try:
@@ -454,14 +464,16 @@ def _goal_error(summary: dict) -> float:
 
 
 def summarise(results: list[dict], variants: list[Variant]) -> list[dict]:
-    """One row per variant: pass rate, worst and median of each figure; ranked best first."""
+    """One row per variant: pass rate and its 95 % Wilson interval (``pass_rate_low``, ``pass_rate_high``),
+    worst and median of each figure; ranked best first."""
     rows = []
     for v in variants:
         mine = [r for r in results if r["variant"] == v.name]
         ok = [r for r in mine if r["status"] == "ok"]
         passed = sum(1 for r in ok if r["summary"]["verdict"] == "pass")
+        low, high = wilson_interval(passed, len(mine))
         row = {"variant": v.name, "episodes": len(mine), "passed": passed,
-               "pass_rate": passed / len(mine) if mine else 0.0,
+               "pass_rate": passed / len(mine) if mine else 0.0, "pass_rate_low": low, "pass_rate_high": high,
                "errors": len(mine) - len(ok),
                "belly_contact": sum(1 for r in ok if r["summary"]["belly_contact"]),
                "tipped": sum(1 for r in ok if r["summary"]["tipped"])}
@@ -485,6 +497,27 @@ def summarise(results: list[dict], variants: list[Variant]) -> list[dict]:
     return rows
 
 
+def _interval(row: dict) -> tuple[float, float]:
+    return row["pass_rate_low"], row["pass_rate_high"]
+
+
+def _versus(row: dict, after: dict | None) -> str:
+    """``overlaps`` or ``apart``: the row's pass-rate interval against the next-ranked row's ("-" for the last)."""
+    if after is None:
+        return "-"
+    return "overlaps" if overlap(_interval(row), _interval(after)) else "apart"
+
+
+def _not_told_apart(rows: list[dict]) -> list[str]:
+    """A line naming the variants whose pass-rate intervals overlap the first-ranked one's (none: no line)."""
+    if len(rows) < 2:
+        return []
+    tied = [f"`{r['variant']}`" for r in rows[1:] if overlap(_interval(r), _interval(rows[0]))]
+    if not tied:
+        return ["", f"`{rows[0]['variant']}`'s interval overlaps no other variant's."]
+    return ["", f"The draw does not tell `{rows[0]['variant']}` apart from {', '.join(tied)} (their intervals overlap)."]
+
+
 def _fmt(v, nd):
     if isinstance(v, float):
         return "nan" if not math.isfinite(v) else f"{v:.{nd}f}"
@@ -492,19 +525,20 @@ def _fmt(v, nd):
 
 
 def summary_csv(rows: list[dict]) -> str:
-    cols = ["rank", "variant", "episodes", "passed", "pass_rate", "errors", "belly_contact", "tipped"]
+    cols = ["rank", "variant", "episodes", "passed", "pass_rate", "pass_rate_low", "pass_rate_high", "errors",
+            "belly_contact", "tipped"]
     for _, col, _, _ in FIGURES:
         cols += [f"worst_{col}", f"median_{col}"]
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(cols)
     for r in rows:
-        w.writerow([_fmt(r[c], 3 if c == "pass_rate" else 3) for c in cols])
+        w.writerow([_fmt(r[c], 3) for c in cols])
     return buf.getvalue()
 
 
 def report_command(gait: str, amount: float, seed: int, gait_args: str, thresholds_file=None, ranges: str | None = None,
-                   physics_hz=None, contact_sampling=None, level_feet_mm=None, robot_file=None) -> str:
+                   physics_hz=None, contact_sampling=None, level_feet_mm=None, engine=None, robot_file=None) -> str:
     """The ``quadsim report`` command that reruns one episode (scenario K) of a comparison or a tune with
     its full report: the same task, so the same summary, bit for bit. ``gait_args`` picks the gait
     (``--variants F --variant VARIANT``, ``--params F``); ``ranges`` is what follows --scenario-ranges;
@@ -520,6 +554,8 @@ def report_command(gait: str, amount: float, seed: int, gait_args: str, threshol
         parts.append(f"--contact-sampling {contact_sampling}")
     if level_feet_mm is not None:
         parts.append(f"--level-feet {level_feet_mm:g}")
+    if engine is not None and engine != "pybullet":
+        parts.append(f"--engine {engine}")
     if task_robot_file(robot_file) is not None:
         parts.append(f"--robot {repo_relative(robot_file)}")
     return " ".join(parts + ["--out DIR"])
@@ -601,25 +637,29 @@ def _level_table(rows: list[dict], scenarios: list[dict], results: list[dict], l
 def summary_md(rows: list[dict], variants: list[Variant], scenarios: list[dict], gait: str, amount: float,
                results: list[dict], source: str, thresholds_file=None, ranges_file=None,
                reproduce: str | None = None, trim_turn_deg: float | None = None,
-               level_feet_mm: float | None = None) -> str:
+               level_feet_mm: float | None = None, seed: int = 0) -> str:
     unit = "deg" if gait == "turn" else "dm"
     crit = (f"pass criteria from `{Path(thresholds_file).name}`" if thresholds_file is not None
             else "the report's default pass criteria")
     lines = [f"<!-- DO NOT EDIT: generated by `{GENERATOR}` from {source}. -->", "",
              f"# {gait} gait: {len(variants)} variants x {len(scenarios)} scenarios ({amount:g} {unit})", "",
-             f"Verdicts use {crit}.", "",
-             "| rank | variant | pass rate | worst margin mm | median margin mm | worst slip/step mm | "
+             f"Verdicts use {crit}. {load_seed_registry().development_note(seed, len(scenarios))}", "",
+             f"Pass rate: passed/episodes and its {100 * CONFIDENCE:g} % Wilson interval. Ranked by pass rate, then worst "
+             "margin, then median total slip; *vs next*: `overlaps` when the variant's interval overlaps the next "
+             "one's (the draw does not tell the two apart: their order is the tie-break's), `apart` when not.", "",
+             "| rank | variant | pass rate | 95 % interval | vs next | worst margin mm | median margin mm | worst slip/step mm | "
              "worst slip/stance phase mm | median slip/stance phase mm | worst total slip mm | worst friction use | "
              "worst goal error | belly | tipped | errors |",
-             "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
-    for r in rows:
+             "|---:|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r, after in zip(rows, [*rows[1:], None]):
         lines.append(f"| {r['rank']} | `{r['variant']}` | {r['passed']}/{r['episodes']} | "
+                     f"{percent_range(_interval(r))} | {_versus(r, after)} | "
                      f"{_fmt(r['worst_margin_mm'], 1)} | {_fmt(r['median_margin_mm'], 1)} | "
                      f"{_fmt(r['worst_slip_per_step_mm'], 2)} | {_fmt(r['worst_slip_per_phase_mm'], 2)} | "
                      f"{_fmt(r['median_slip_per_phase_mm'], 2)} | {_fmt(r['worst_total_slip_mm'], 1)} | "
                      f"{_fmt(r['worst_friction_use'], 2)} | {_fmt(r['worst_goal_error'], 1)} | "
                      f"{r['belly_contact']} | {r['tipped']} | {r['errors']} |")
-    lines += ["", "Goal error: |achieved - commanded| (deg for a turn, mm for a straight walk).", "",
+    lines += [*_not_told_apart(rows), "", "Goal error: |achieved - commanded| (deg for a turn, mm for a straight walk).", "",
               "## Variants", ""]
     for v in variants:
         ov = ", ".join(f"{k}={v.overrides[k]}" for k in sorted(v.overrides)) or "defaults"
@@ -645,8 +685,23 @@ def summary_md(rows: list[dict], variants: list[Variant], scenarios: list[dict],
     return "\n".join(lines) + "\n"
 
 
+def check_preparation(gait: str, trim_turn_deg, level_feet_mm, trim_source: str = "--trim-turn",
+                      level_source: str = "--level-feet") -> tuple[float | None, float | None]:
+    """The calibration turn (deg) and the leveling resolution (mm) a robot is prepared with, checked (None:
+    not done); a bad one is an InputError naming ``trim_source`` or ``level_source``."""
+    if trim_turn_deg is not None:
+        if gait != "turn":
+            raise InputError(trim_source, "trim_turn", "trims a turn; it needs --gait turn")
+        trim_turn_deg = check_amount("turn", trim_turn_deg, trim_source)
+        if trim_turn_deg == 0.0:
+            raise InputError(trim_source, "trim_turn", "a calibration turn of 0 deg measures nothing")
+    if level_feet_mm is not None:
+        level_feet_mm = check_level_resolution(level_feet_mm, level_source)
+    return trim_turn_deg, level_feet_mm
+
+
 def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, thresholds_file, ranges_file=None,
-             contact_sampling=None, trim_turn_deg=None, level_feet_mm=None, robot_file=None):
+             contact_sampling=None, trim_turn_deg=None, level_feet_mm=None, engine=None, robot_file=None):
     variants = load_variants_file(variants_file)
     th = None
     if thresholds_file is not None:
@@ -655,34 +710,28 @@ def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, threshold
         th = load_thresholds(thresholds_file).as_dict()
     amount = check_amount(gait, (90.0 if gait == "turn" else 1.0) if amount is None else amount)
     scns = draw_scenarios(scenarios, seed, load_ranges(ranges_file))
-    if trim_turn_deg is not None:
-        if gait != "turn":
-            raise InputError("--trim-turn", "trim_turn", "trims a turn; it needs --gait turn")
-        trim_turn_deg = check_amount("turn", trim_turn_deg, "--trim-turn")
-        if trim_turn_deg == 0.0:
-            raise InputError("--trim-turn", "trim_turn", "a calibration turn of 0 deg measures nothing")
-    if level_feet_mm is not None:
-        level_feet_mm = check_level_resolution(level_feet_mm, "--level-feet")
+    trim_turn_deg, level_feet_mm = check_preparation(gait, trim_turn_deg, level_feet_mm)
     tasks = make_tasks(variants, scns, gait, float(amount), seed, physics_hz, robot_file=robot_file, thresholds=th,
-                       contact_sampling=contact_sampling, trim_turn_deg=trim_turn_deg, level_feet_mm=level_feet_mm)
+                       contact_sampling=contact_sampling, trim_turn_deg=trim_turn_deg, level_feet_mm=level_feet_mm,
+                       engine=engine)
     return variants, float(amount), scns, tasks
 
 
 def _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file,
                    ranges_file=None, seed=0, physics_hz=None, contact_sampling=None, trim_turn_deg=None,
-                   level_feet_mm=None, robot_file=None) -> dict:
+                   level_feet_mm=None, engine=None, robot_file=None) -> dict:
     gait_args = f"--variants {repo_relative(variants_file)} --variant VARIANT"
     if trim_turn_deg is not None:
         gait_args = "--params TRIMMED.yaml"
     again = report_command(gait, amount, seed, gait_args, thresholds_file,
                            None if ranges_file is None else repo_relative(ranges_file), physics_hz,
-                           normal_contact_sampling(contact_sampling), level_feet_mm, robot_file)
+                           normal_contact_sampling(contact_sampling), level_feet_mm, engine, robot_file)
     if trim_turn_deg is not None:
         again = (f"quadsim trim-turn --variants {repo_relative(variants_file)} --variant VARIANT --commanded-deg "
                  f"{trim_turn_deg:g} --measured-deg YAW --out TRIMMED.yaml` (YAW from the trim table), then `{again}")
     return {"summary.csv": summary_csv(rows),
             "summary.md": summary_md(rows, variants, scns, gait, amount, results, Path(variants_file).name,
-                                     thresholds_file, ranges_file, again, trim_turn_deg, level_feet_mm)}
+                                     thresholds_file, ranges_file, again, trim_turn_deg, level_feet_mm, seed)}
 
 
 def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount: float | None = None,
@@ -691,18 +740,18 @@ def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount
             thresholds_file: str | Path | None = None, ranges_file: str | Path | None = None,
             contact_sampling: str | None = None, reuse: Iterable[str | Path] = (),
             trim_turn_deg: float | None = None, level_feet_mm: float | None = None,
-            robot_file: str | Path | None = None) -> list[dict]:
+            engine: str | None = None, robot_file: str | Path | None = None) -> list[dict]:
     """The whole ``quadsim compare`` job; returns the ranked summary rows. ``ranges_file``: scenario
     ranges (see :func:`quadsim.model.scenarios.load_ranges`), None for the default ranges. ``contact_sampling``: see
     :func:`quadsim.sim.episode.run_episode`. ``reuse``: other results folders whose episodes of the same
     task (key and hash) are copied in instead of run. ``trim_turn_deg``: trim each robot's turn by a
     calibration turn of that many degrees first; ``level_feet_mm``: level each robot's feet first, their
-    heights read to +-that many mm (:func:`run_task`). ``robot_file``: the robot every scenario perturbs
-    (None: the packaged robot file)."""
+    heights read to +-that many mm (:func:`run_task`). ``engine``: the physics engine (None: pybullet).
+    ``robot_file``: the robot every scenario perturbs (None: the packaged robot file)."""
     try:
         return _compare(variants_file, gait, out_dir, amount, scenarios, seed, workers, scheduler, physics_hz,
                         progress, runner, thresholds_file, ranges_file, contact_sampling, reuse, trim_turn_deg,
-                        level_feet_mm, robot_file)
+                        level_feet_mm, engine, robot_file)
     except Interrupted as exc:
         if exc.detail:
             raise
@@ -713,10 +762,10 @@ def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount
 
 def _compare(variants_file, gait, out_dir, amount, scenarios, seed, workers, scheduler, physics_hz, progress,
              runner, thresholds_file, ranges_file, contact_sampling, reuse, trim_turn_deg, level_feet_mm,
-             robot_file=None):
+             engine=None, robot_file=None):
     variants, amount, scns, tasks = _prepare(variants_file, gait, amount, scenarios, seed, physics_hz,
                                              thresholds_file, ranges_file, contact_sampling, trim_turn_deg,
-                                             level_feet_mm, robot_file)
+                                             level_feet_mm, engine, robot_file)
     reused = reusable_results(reuse)
     # Locked from the first episode to the last summary: a second compare into DIR is refused.
     with folder_lock(out_dir) as out:
@@ -725,7 +774,7 @@ def _compare(variants_file, gait, out_dir, amount, scenarios, seed, workers, sch
         rows = summarise(results, variants)
         for name, text in _summary_files(rows, variants, scns, gait, amount, results, variants_file,
                                          thresholds_file, ranges_file, seed, physics_hz, contact_sampling,
-                                         trim_turn_deg, level_feet_mm, robot_file).items():
+                                         trim_turn_deg, level_feet_mm, engine, robot_file).items():
             write_atomic(out / name, text)
     return rows
 
@@ -734,24 +783,26 @@ def stale_compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, 
                   scenarios: int = 1, seed: int = 0, physics_hz: float | None = None,
                   thresholds_file: str | Path | None = None, ranges_file: str | Path | None = None,
                   contact_sampling: str | None = None, trim_turn_deg: float | None = None,
-                  level_feet_mm: float | None = None, robot_file: str | Path | None = None) -> list[str]:
+                  level_feet_mm: float | None = None, engine: str | None = None,
+                  robot_file: str | Path | None = None) -> list[str]:
     """Why a committed comparison is stale, without running anything: episodes missing or made from
     other inputs (a variant, scenario, threshold or the code's task hash changed), or summaries that
     differ from the episodes'. Empty when current."""
     return check_compare(variants_file, gait, out_dir, amount=amount, scenarios=scenarios, seed=seed,
                          physics_hz=physics_hz, thresholds_file=thresholds_file, ranges_file=ranges_file,
                          contact_sampling=contact_sampling, trim_turn_deg=trim_turn_deg,
-                         level_feet_mm=level_feet_mm, robot_file=robot_file)[0]
+                         level_feet_mm=level_feet_mm, engine=engine, robot_file=robot_file)[0]
 
 
 def check_compare(variants_file, gait, out_dir, *, amount=None, scenarios=1, seed=0, physics_hz=None,
                   thresholds_file=None, ranges_file=None, contact_sampling=None,
-                  trim_turn_deg=None, level_feet_mm=None, robot_file=None) -> tuple[list[str], list[dict] | None]:
+                  trim_turn_deg=None, level_feet_mm=None, engine=None,
+                  robot_file=None) -> tuple[list[str], list[dict] | None]:
     """:func:`stale_compare`'s reasons, and the ranked summary rows of the committed episodes (None
     when some are missing or stale)."""
     variants, amount, scns, tasks = _prepare(variants_file, gait, amount, scenarios, seed, physics_hz,
                                              thresholds_file, ranges_file, contact_sampling, trim_turn_deg,
-                                             level_feet_mm, robot_file)
+                                             level_feet_mm, engine, robot_file)
     out = Path(out_dir)
     done = read_results(out / EPISODES_FILE) if (out / EPISODES_FILE).exists() else {}
     why = [f"{out / EPISODES_FILE}: episode {t['key']} missing or made from other inputs"
@@ -761,5 +812,5 @@ def check_compare(variants_file, gait, out_dir, *, amount=None, scenarios=1, see
     results = [done[t["key"]] for t in tasks]
     rows = summarise(results, variants)
     files = _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file, ranges_file,
-                           seed, physics_hz, contact_sampling, trim_turn_deg, level_feet_mm, robot_file)
+                           seed, physics_hz, contact_sampling, trim_turn_deg, level_feet_mm, engine, robot_file)
     return [f"{out / n}: differs from its episodes" for n, text in files.items() if is_stale(out / n, text)], rows
