@@ -193,6 +193,7 @@ def test_a_batch_task_names_its_engine_only_when_not_pybullet():
     assert "--engine" not in report_command("turn", 10.0, 0, "--variant thesis", engine="pybullet")
 
 
+@pytest.mark.slow
 def test_cli_run_in_mujoco_names_the_engine_and_records_a_gif(tmp_path):
     gif = tmp_path / "turn.gif"
     r = run_cli("run", "--engine", "mujoco", "--amount", "10", "--record", gif)

@@ -109,8 +109,8 @@ def add_gui_arg(p) -> None:
 def check_gui(args) -> None:
     """InputError when --gui is asked for and no display can be opened: pybullet would fail inside X
     (an X error, or a process that exits) instead of saying so."""
-    if not getattr(args, "gui", False):
-        return
+    if not getattr(args, "gui", False) or getattr(args, "engine", None) == "mujoco":
+        return  # MuJoCo has no GUI here: its adapter refuses --gui in its own words
     from quadsim.common.errors import InputError
 
     display = os.environ.get("DISPLAY")
