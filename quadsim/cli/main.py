@@ -24,6 +24,7 @@ COMMAND_MODULES = (
     "quadsim.cli.trim_cmd",
     "quadsim.cli.level_cmd",
     "quadsim.cli.validate_cmd",
+    "quadsim.cli.crosscheck_cmd",
     "quadsim.cli.panel_cmd",
 )
 
