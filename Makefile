@@ -91,13 +91,13 @@ results: setup report
 # each, 60 episodes at about 66 s of CPU each (leveled, a 360 deg calibration turn, then the turn), about
 # 35 minutes on 2 cores. Not part of `results`: run it once, with the final recipe.
 .PHONY: validate friction-bands
-VALIDATION_SEEDS := 2026 2027 2028
+VALIDATION_SEEDS := 5101 5102 5103
 validate: $(CORE_STAMP)
 	$(BIN)/quadsim validate --seeds $(VALIDATION_SEEDS) --scenarios 20 --out results/validate-turn
 
 # The recipe across bands of floor friction (docs/on-the-robot.md, the tilt test): the same 20 robots of
 # one fresh seed in every band, only their floor's friction redrawn within it; about 70 minutes on 2 cores.
-FRICTION_SEED := 2029
+FRICTION_SEED := 5104
 FRICTION_BANDS := 0.2-0.3 0.3-0.4 0.4-0.5 0.5-0.6 0.6-0.7 0.7-0.8
 friction-bands: $(CORE_STAMP)
 	@for band in $(FRICTION_BANDS); do \

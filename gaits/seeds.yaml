@@ -19,15 +19,15 @@ development:
       - leveling the feet, read to +-0.1 mm, and +-0.3 mm being as good (results/compare-turn-leveled*; benchmarks/leveling.py)
       - the experiments tried and not kept (docs/results.md), measured on its scenarios
 validation:
-  - seed: 2026
+  - seed: 5101
     scenarios: 20
     use: the validation of the recipe, gaits/recipe.yaml (make validate)
-  - seed: 2027
+  - seed: 5102
     scenarios: 20
     use: the validation of the recipe, gaits/recipe.yaml (make validate)
-  - seed: 2028
+  - seed: 5103
     scenarios: 20
     use: the validation of the recipe, gaits/recipe.yaml (make validate)
-  - seed: 2029
+  - seed: 5104
     scenarios: 20
     use: the recipe across bands of floor friction (make friction-bands)

@@ -89,25 +89,25 @@ def test_the_registry_and_the_recipe_refuse_what_is_wrong(tmp_path):
 
 def test_a_friction_band_redraws_only_the_friction():
     """Same seed, same uniform draws: each robot keeps its other imperfections, its friction moves into the band."""
-    band = plan(load_recipe(), [2026], 6, friction_range=(0.2, 0.3))
-    plain = draw_scenarios(7, 2026)[1:]
+    band = plan(load_recipe(), [9026], 6, friction_range=(0.2, 0.3))
+    plain = draw_scenarios(7, 9026)[1:]
     assert band.ranges == {**RANGES, "friction": (0.2, 0.3)}
     for t, s in zip(band.tasks, plain):
         assert 0.2 <= t["scenario"]["friction"] <= 0.3
         assert {k: v for k, v in t["scenario"].items() if k != "friction"} == {k: v for k, v in s.items() if k != "friction"}
-    assert [t["key"] for t in band.tasks] == [f"sweep_hold@2026#{i}" for i in range(1, 7)]
+    assert [t["key"] for t in band.tasks] == [f"sweep_hold@9026#{i}" for i in range(1, 7)]
 
 
 BAD_RECIPE = "variant: sweep_hold\nturn_deg: 360\nlevel_feet_mm: 0.1\ntrim_turn_deg: 0\nthresholds: null\n"
 
 
 @pytest.mark.parametrize("args,message", [
-    (("--seeds", 2026, 0), "--seeds: seeds: seed 0 is a development seed (gaits/seeds.yaml"),
-    (("--seeds", 2026, 2026), "--seeds: seeds: seed 2026 is given twice"),
-    (("--seeds", 2026, "--friction-range", 0.01, 0.3), "--friction-range: friction: [0.01, 0.3] is outside"),
-    (("--seeds", 2026, "--scenarios", 0), "--scenarios: scenarios: must be >= 1"),
-    (("--seeds", 2026, "--variant", "sweep_hol"), "variant: unknown variant 'sweep_hol'"),
-    (("--seeds", 2026, "--recipe", "RECIPE"), "recipe.yaml: trim_turn_deg: trim_turn: a calibration turn of 0 deg"),
+    (("--seeds", 9026, 0), "--seeds: seeds: seed 0 is a development seed (gaits/seeds.yaml"),
+    (("--seeds", 9026, 9026), "--seeds: seeds: seed 9026 is given twice"),
+    (("--seeds", 9026, "--friction-range", 0.01, 0.3), "--friction-range: friction: [0.01, 0.3] is outside"),
+    (("--seeds", 9026, "--scenarios", 0), "--scenarios: scenarios: must be >= 1"),
+    (("--seeds", 9026, "--variant", "sweep_hol"), "variant: unknown variant 'sweep_hol'"),
+    (("--seeds", 9026, "--recipe", "RECIPE"), "recipe.yaml: trim_turn_deg: trim_turn: a calibration turn of 0 deg"),
 ])
 def test_refused_in_one_line_and_nothing_written(cli, tmp_path, args, message):
     out = tmp_path / "v"
@@ -125,12 +125,12 @@ def test_a_tiny_validation_end_to_end(cli, tmp_path):
     says, through the real CLI: the summaries count the episodes on file, --check sees them current, a
     rerun runs nothing."""
     out = tmp_path / "v"
-    args = ("validate", "--seeds", 2027, "--scenarios", 2, "--amount", 30, "--trim-turn", 30, "--no-progress",
+    args = ("validate", "--seeds", 9027, "--scenarios", 2, "--amount", 30, "--trim-turn", 30, "--no-progress",
             "--out", out)
     r = cli(*args)
     assert r.returncode == 0, r.stderr
     episodes = read_results(out / EPISODES_FILE)
-    assert sorted(episodes) == ["sweep_hold@2027#1", "sweep_hold@2027#2"]
+    assert sorted(episodes) == ["sweep_hold@9027#1", "sweep_hold@9027#2"]
     assert all(e["status"] == "ok" and "trim" in e and "level" in e for e in episodes.values())
     passed = sum(e["summary"]["verdict"] == "pass" for e in episodes.values())
     s = json.loads((out / "summary.json").read_text())
@@ -151,7 +151,7 @@ def test_a_tiny_validation_end_to_end(cli, tmp_path):
     r = cli(*args, "--check")
     assert r.returncode == 1 and "summary.md: differs from its episodes" in r.stderr
     r = cli(*args[:-2], "--scenarios", 3, "--out", out, "--check")
-    assert r.returncode == 1 and "sweep_hold@2027#3 missing" in r.stderr
+    assert r.returncode == 1 and "sweep_hold@9027#3 missing" in r.stderr
 
 
 def test_the_ranking_says_which_neighbours_the_draw_does_not_tell_apart():
@@ -175,7 +175,7 @@ def test_a_stopped_validation_keeps_its_episodes_and_the_same_command_resumes(tm
     import time
 
     out = tmp_path / "v"
-    args = ["validate", "--seeds", "2026", "2028", "--scenarios", "1", "--amount", "30", "--trim-turn", "30",
+    args = ["validate", "--seeds", "9026", "9028", "--scenarios", "1", "--amount", "30", "--trim-turn", "30",
             "--level-feet", "0.3", "--workers", "1", "--no-progress", "--out", str(out)]
     proc = subprocess.Popen([sys.executable, "-m", "quadsim", *args], cwd=ROOT, stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True, start_new_session=True)
@@ -193,5 +193,5 @@ def test_a_stopped_validation_keeps_its_episodes_and_the_same_command_resumes(tm
     r = subprocess.run([sys.executable, "-m", "quadsim", *args], cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
     done = read_results(jsonl)
-    assert sorted(done) == ["sweep_hold@2026#1", "sweep_hold@2028#1"] and all(done[k] == v for k, v in kept.items())
+    assert sorted(done) == ["sweep_hold@9026#1", "sweep_hold@9028#1"] and all(done[k] == v for k, v in kept.items())
     assert json.loads((out / "summary.json").read_text())["pooled"]["episodes"] == 2

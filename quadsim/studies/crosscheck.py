@@ -235,7 +235,7 @@ def summary_md(p: Plan, s: dict, out: str = "results/crosscheck") -> str:
     lines += ["", "## The recipe in both engines", "",
               f"`{s['recipe_variant']}` as `{s['recipe_file']}` runs it (feet leveled, the turn trimmed, then the turn), "
               "on the same robots:", "",
-              f"| engine | passed | 95 % interval |", "|---|---|---|"]
+              "| engine | passed | 95 % interval |", "|---|---|---|"]
     for e in (e0, e1):
         lines.append(f"| {e} | {r[e]['passed']}/{r[e]['episodes']} | {percent_range((r[e]['low'], r[e]['high']))} |")
     lines += ["", f"The engines give the same verdict on {ra['agree']} of {ra['pairs']} robots.", "",
