@@ -25,6 +25,7 @@ COMMAND_MODULES = (
     "quadsim.cli.trim_cmd",
     "quadsim.cli.level_cmd",
     "quadsim.cli.validate_cmd",
+    "quadsim.cli.crosscheck_cmd",
     "quadsim.cli.panel_cmd",
     "quadsim.cli.variants_cmd",
 )
