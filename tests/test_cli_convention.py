@@ -14,14 +14,16 @@ from .conftest import ROOT, run_cli
 from .refusals import ROBOT_TEXT, assert_refused, edited, write
 
 SIMULATING = ("run", "report", "compare", "robustness", "tune", "serve", "validate")
+ROBOT_ONLY = ("crosscheck",)  # both engines at their defaults, so no --physics-hz
 # The arguments each command needs before the shared ones parse.
 REQUIRED = {
     "run": [], "report": ["--out", "d"], "compare": ["v.yaml", "--out", "d"], "robustness": ["v.yaml", "--out", "d"],
-    "tune": ["--out", "d"], "serve": ["--pty"], "validate": ["--seeds", "1", "--out", "d"], "level": ["--heights", "0", "0", "0", "0", "--out", "r.yaml"],
+    "tune": ["--out", "d"], "serve": ["--pty"], "validate": ["--seeds", "1", "--out", "d"],
+    "crosscheck": ["--out", "d"], "level": ["--heights", "0", "0", "0", "0", "--out", "r.yaml"],
     "trim-turn": ["--commanded-deg", "360", "--measured-deg", "350", "--out", "t.yaml"], "panel": [],
 }
 GAIT_COMMANDS = ("run", "report", "compare", "robustness", "tune")
-ROBOT_COMMANDS = SIMULATING + ("level", "panel")
+ROBOT_COMMANDS = SIMULATING + ROBOT_ONLY + ("level", "panel")
 VARIANT_COMMANDS = ("run", "report", "tune", "serve", "trim-turn", "level", "panel")
 
 

@@ -3,7 +3,8 @@ from __future__ import annotations
 
 import sys
 
-from quadsim.cli.common import check_output_dir, report_check, seed_arg
+from quadsim.cli.common import (add_progress_arg, add_robot_arg, add_seed_arg, add_workers_arg, check_output_dir,
+                                check_robot_file, report_check)
 
 
 def register(sub) -> None:
@@ -19,9 +20,11 @@ def register(sub) -> None:
                    help=f"the variants' turn, deg (default: {DEFAULT_AMOUNT_DEG:g}); the recipe turns its own")
     p.add_argument("--scenarios", type=int, default=DEFAULT_SCENARIOS,
                    help=f"robots of the draw, scenario 0 the nominal one (default: {DEFAULT_SCENARIOS})")
-    p.add_argument("--seed", type=seed_arg, default=DEFAULT_SEED, help=f"the draw's seed (default: {DEFAULT_SEED})")
-    p.add_argument("--workers", type=int, default=2, help="local worker processes (default: 2)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_seed_arg(p, "the draw's seed")
+    p.set_defaults(seed=DEFAULT_SEED)
+    add_robot_arg(p)
+    add_workers_arg(p)
+    add_progress_arg(p)
     p.add_argument("--check", action="store_true",
                    help="run nothing; exit 1 if DIR's episodes or summaries are not what these inputs give")
     p.set_defaults(func=run)
@@ -36,7 +39,8 @@ def run(args) -> int:
     if args.workers < 1:
         raise InputError("--workers", "workers", f"must be >= 1, got {args.workers}")
     check_engine("mujoco", "crosscheck")  # the second engine must be installed: one line naming the extra
-    p = plan(args.variants, args.amount, args.scenarios, args.seed, args.recipe)
+    check_robot_file(args.robot)
+    p = plan(args.variants, args.amount, args.scenarios, args.seed, args.recipe, args.robot)
     if args.check:
         return report_check(stale(p, args.out), args.out, "crosscheck")
     check_output_dir(args.out, "--out")

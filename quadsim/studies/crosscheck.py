@@ -54,8 +54,9 @@ class Plan:
 
 
 def plan(variants_file=None, amount_deg: float = DEFAULT_AMOUNT_DEG, scenarios: int = DEFAULT_SCENARIOS,
-         seed: int = DEFAULT_SEED, recipe_file=None) -> Plan:
-    """The study's tasks; bad inputs raise InputError before anything runs."""
+         seed: int = DEFAULT_SEED, recipe_file=None, robot_file=None) -> Plan:
+    """The study's tasks, on the robots drawn around ``robot_file`` (None: the packaged robot file); bad
+    inputs raise InputError before anything runs."""
     from analysis.thresholds import load_thresholds
     from quadsim.gait.walk import check_amount
 
@@ -68,9 +69,10 @@ def plan(variants_file=None, amount_deg: float = DEFAULT_AMOUNT_DEG, scenarios: 
     chosen = [find_variant(VARIANTS_FILE, recipe.variant)]
     jobs = {}
     for engine in ENGINES:
-        jobs[f"turns-{engine}"] = make_tasks(variants, scns, "turn", amount_deg, seed, thresholds=th, engine=engine)
-        jobs[f"recipe-{engine}"] = make_tasks(chosen, scns, "turn", recipe.turn_deg, seed, thresholds=th,
-                                              trim_turn_deg=recipe.trim_turn_deg,
+        jobs[f"turns-{engine}"] = make_tasks(variants, scns, "turn", amount_deg, seed, robot_file=robot_file,
+                                             thresholds=th, engine=engine)
+        jobs[f"recipe-{engine}"] = make_tasks(chosen, scns, "turn", recipe.turn_deg, seed, robot_file=robot_file,
+                                              thresholds=th, trim_turn_deg=recipe.trim_turn_deg,
                                               level_feet_mm=recipe.level_feet_mm, engine=engine)
     return Plan(repo_relative(variants_file), float(amount_deg), int(scenarios), int(seed),
                 repo_relative(recipe_file or RECIPE_FILE), recipe.variant, jobs)
