@@ -338,6 +338,9 @@ def _events(log, a, steps, th: Thresholds, fall) -> list[dict]:
         links = tipping.links_in_contact(log.body_contact_links, names, iv.start, iv.end)
         what = ", ".join(links) if links else "a body link"
         add(iv.start, "body_contact", f"body on the floor ({what}) for {iv.duration_s:.2f} s", 4)
+    for e in _self_contact_events(log, dt):
+        add(e["tick"], "self_contact", e["text"], 4)
+        ev[-1].update(links=e["links"], depth_mm=e["depth_mm"])
     for iv in tipping.intervals(a["tilt"] > th.max_tilt_deg, a["tilt"], dt, "max"):
         k = iv.worst_tick
         axis = "roll" if abs(a["roll"][k]) >= abs(a["pitch"][k]) else "pitch"
@@ -350,6 +353,49 @@ def _events(log, a, steps, th: Thresholds, fall) -> list[dict]:
     for e in ev:
         del e["_o"]
     return ev
+
+
+def _self_contacts(log):
+    """(P,) pair names "a/b", (N, P) bool contact and (N, P) depth mm of a log that simulated
+    link-link contact; None for a log without (made without it, or before it existed)."""
+    if not log.meta.get("self_collision") or "self_contact" not in log.arrays:
+        return None
+    pairs = [f"{a}/{b}" for a, b in log.meta.get("self_contact_pairs") or []]
+    hit = np.asarray(log.self_contact, dtype=bool)
+    depth = np.where(hit, np.asarray(log.self_contact_depth_mm, dtype=float), 0.0)
+    if hit.ndim != 2 or hit.shape[1] != len(pairs) or depth.shape != hit.shape:
+        raise ValueError(f"episode log self_contact has shape {hit.shape}, its meta names {len(pairs)} link pairs")
+    return pairs, hit, depth
+
+
+def _self_contact_events(log, dt: float) -> list[dict]:
+    """One event per run of ticks in which a pair of links touched: its first tick, the pair, the
+    deepest penetration (mm) in the run."""
+    sc = _self_contacts(log)
+    if sc is None:
+        return []
+    pairs, hit, depth = sc
+    out = []
+    for p in np.flatnonzero(hit.any(axis=0)):
+        a, b = pairs[p].split("/")
+        for iv in tipping.intervals(hit[:, p], depth[:, p], dt, "max"):
+            d = _r(iv.worst, _MM)
+            out.append(dict(tick=iv.start, links=[a, b], depth_mm=d,
+                            text=f"{a} touched {b} for {iv.duration_s:.2f} s, up to {_num(d, _MM)} mm deep "
+                                 f"(at t = {float(log.t_s[iv.worst_tick]):.2f} s)"))
+    return out
+
+
+def _self_contact_summary(log) -> dict:
+    """Summary fields of link-link contact; {} for a log without it, so its summary reads as before."""
+    sc = _self_contacts(log)
+    if sc is None:
+        return {}
+    pairs, hit, depth = sc
+    touched = hit.any(axis=0)
+    return {"self_collision_ticks": int(hit.any(axis=1).sum()),
+            "self_collision_max_depth_mm": _r(depth.max() if depth.size else 0.0, _MM),
+            "self_collision_pairs": [pairs[p] for p in np.flatnonzero(touched)]}
 
 
 def _failures(s: dict, th: Thresholds, goal: dict, gait: str) -> list[str]:
@@ -372,6 +418,9 @@ def _failures(s: dict, th: Thresholds, goal: dict, gait: str) -> list[str]:
                  f"{100 * th.max_friction_use:g}% (max_friction_use)")
     if s["belly_contact"] and not th.allow_body_contact:
         f.append("the body touched the floor (allow_body_contact is false)")
+    if s.get("self_collision_ticks") and not th.allow_self_collision:
+        f.append(f"links touched each other ({', '.join(s['self_collision_pairs'])}) for {s['self_collision_ticks']} "
+                 f"ticks, up to {_mm(s['self_collision_max_depth_mm'])} mm deep (allow_self_collision is false)")
     if s["fell"]:
         f.append(f"the robot fell at t = {s['fall_t_s']:.2f} s (fall_height_mm / fall_tilt_deg)")
     elif s["max_tilt_deg"] > th.max_tilt_deg:
@@ -441,6 +490,7 @@ def build_report(log, thresholds: Thresholds | None = None) -> dict:
         "stance_radius_end_mm": _r(_stance_radius(a, a["n"] - 1), _MM),
     }
     summary["tipped"] = bool(summary["fell"] or summary["max_tilt_deg"] > th.max_tilt_deg)
+    summary.update(_self_contact_summary(log))
     unreachable = int(log.meta.get("unreachable_ticks") or 0)
     if unreachable:
         # Only when there are any, so every reachable episode's summary stays as it was.
@@ -750,6 +800,10 @@ def report_markdown(report: dict) -> str:
         f"| max friction use | {_pct(s['max_friction_use'])} | <= {100 * report['thresholds']['max_friction_use']:g}% |",
         f"| belly contact | {'yes' if s['belly_contact'] else 'no'} ({s['body_contact_s']:.2f} s) | "
         f"{'allowed' if report['thresholds']['allow_body_contact'] else 'none'} |",
+        *([f"| link-link contact | {'yes' if s['self_collision_ticks'] else 'no'} ({s['self_collision_ticks']} ticks, "
+           f"max {_fmt(s['self_collision_max_depth_mm'])} mm) | "
+           f"{'allowed' if report['thresholds'].get('allow_self_collision') else 'none'} |"]
+          if "self_collision_ticks" in s else []),
         f"| max tilt | {_fmt(s['max_tilt_deg'])} deg | <= {report['thresholds']['max_tilt_deg']:g} deg |",
         f"| fell | {'yes, t = %.2f s' % s['fall_t_s'] if s['fell'] else 'no'} | no |",
         f"| yaw error | {_fmt(s['yaw_error_deg'])} deg | <= {report['thresholds']['max_yaw_error_deg']:g} deg |",

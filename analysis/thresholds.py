@@ -39,6 +39,8 @@ class Thresholds:
     max_position_error_mm: float = 15.0
     # Any non-foot link on the floor fails unless this is true.
     allow_body_contact: bool = False
+    # Any link-link contact (a leg against the body or another leg) fails unless this is true.
+    allow_self_collision: bool = False
     # A fall: body origin below this height above the floor ...
     fall_height_mm: float = 15.0
     # ... or |roll| / |pitch| beyond this.
@@ -51,7 +53,12 @@ class Thresholds:
     contact_gap_mm: float = 0.2
 
     def as_dict(self) -> dict:
-        return dataclasses.asdict(self)
+        """The fields by name; ``allow_self_collision`` only when true, so the thresholds of every file
+        made before it existed (reports, task hashes, tuned records) read as they did."""
+        d = dataclasses.asdict(self)
+        if not d["allow_self_collision"]:
+            del d["allow_self_collision"]
+        return d
 
 
 # Plausible range of every numeric threshold, [low, high] in the unit its name gives: beyond it a value

@@ -52,7 +52,8 @@ GENERATOR = "quadsim compare"
 def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, amount: float, seed: int,
                physics_hz: float | None = None, robot_file: str | None = None,
                thresholds: dict | None = None, contact_sampling: str | None = None,
-               trim_turn_deg: float | None = None, level_feet_mm: float | None = None) -> list[dict]:
+               trim_turn_deg: float | None = None, level_feet_mm: float | None = None,
+               self_collision: bool | None = None) -> list[dict]:
     """One task per (variant, scenario), each with a key and a hash of everything that shapes it
     (``thresholds``: Thresholds fields as a dict, None for the report's defaults), the controller's
     whole plan included, so a code change that alters a plan makes its episodes stale.
@@ -61,10 +62,16 @@ def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, am
     of the tasks that follow it, and no others. ``trim_turn_deg``: each robot's turn is first trimmed
     by a calibration turn of that many degrees (see :func:`run_task`); None: no trim, and no key.
     ``level_feet_mm``: each robot's feet are first leveled, their heights read to +-that many mm (see
-    :func:`run_task`); None: no leveling, and no key."""
-    from .episode import commands_digest, contact_rule
+    :func:`run_task`); None: no leveling, and no key. ``self_collision`` (None: the default, on): a
+    task that simulates link-link contact says ``"self_collision": true``; one that does not carries no
+    key, as every episode made before there was link-link contact, so those keep their hashes."""
+    from .episode import commands_digest, contact_rule, self_collision_rule
 
     rule = contact_rule(contact_sampling, "--contact-sampling")
+    self_collision = self_collision_rule(self_collision, "--self-collision")
+    if thresholds is not None and not thresholds.get("allow_self_collision", False):
+        # The threshold at its default is left out, so thresholds made before it existed hash as they did.
+        thresholds = {k: v for k, v in thresholds.items() if k != "allow_self_collision"}
     tasks = []
     for v in variants:
         commands = commands_digest(robot_file, v.params, gait, amount)
@@ -74,6 +81,8 @@ def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, am
                  "thresholds": thresholds, "commands": commands, "results_version": RESULTS_VERSION}
             if rule != UNNAMED_CONTACT_SAMPLING:
                 t["contact_sampling"] = rule
+            if self_collision:
+                t["self_collision"] = True
             if trim_turn_deg is not None:
                 t["trim_turn_deg"] = float(trim_turn_deg)
             if level_feet_mm is not None:
@@ -148,7 +157,8 @@ def _episode(task: dict, params, amount: float, scenario: dict):
         return run_episode(robot_file=task["robot_file"], gait=task["gait"], amount=amount,
                            variant="thesis", params_file=gait_file, seed=task["seed"],
                            physics_hz=task["physics_hz"], scenario=scenario,
-                           contact_sampling=task.get("contact_sampling", UNNAMED_CONTACT_SAMPLING))
+                           contact_sampling=task.get("contact_sampling", UNNAMED_CONTACT_SAMPLING),
+                           self_collision=bool(task.get("self_collision", False)))
 
 
 def read_results(path: Path) -> dict[str, dict]:
@@ -493,11 +503,12 @@ def summary_csv(rows: list[dict]) -> str:
 
 
 def report_command(gait: str, amount: float, seed: int, gait_args: str, thresholds_file=None, ranges: str | None = None,
-                   physics_hz=None, contact_sampling=None, level_feet_mm=None) -> str:
+                   physics_hz=None, contact_sampling=None, level_feet_mm=None, self_collision=None) -> str:
     """The ``quadsim report`` command that reruns one episode (scenario K) of a comparison or a tune with
     its full report: the same task, so the same summary, bit for bit. ``gait_args`` picks the gait
     (``--variants F --variant VARIANT``, ``--params F``); ``ranges`` is what follows --scenario-ranges;
-    ``level_feet_mm`` the resolution of a foot leveling made first."""
+    ``level_feet_mm`` the resolution of a foot leveling made first; ``self_collision`` False adds
+    ``--self-collision off`` (None or True: the default, on)."""
     parts = ["quadsim report", gait, gait_args, "--scenario K", f"--amount {amount:g}", f"--seed {seed}"]
     if thresholds_file is not None:
         parts.append(f"--thresholds {repo_relative(thresholds_file)}")
@@ -509,6 +520,8 @@ def report_command(gait: str, amount: float, seed: int, gait_args: str, threshol
         parts.append(f"--contact-sampling {contact_sampling}")
     if level_feet_mm is not None:
         parts.append(f"--level-feet {level_feet_mm:g}")
+    if self_collision is not None and not self_collision:
+        parts.append("--self-collision off")
     return " ".join(parts + ["--out DIR"])
 
 
@@ -524,6 +537,7 @@ def _failed_on(summary: dict) -> list[str]:
         "max_total_slip_mm": f"total slip {summary['total_slip_mm']:.0f}",
         "max_friction_use": f"friction {100 * summary['max_friction_use']:.0f}%",
         "allow_body_contact": "belly",
+        "allow_self_collision": f"self-collision {summary.get('self_collision_max_depth_mm') or 0:.2f}",
         "fall_height_mm": "fell",
         "max_tilt_deg": f"tilt {summary['max_tilt_deg']:.0f}",
         "max_yaw_error_deg": f"yaw {summary['yaw_error_deg']:+.2f}",
@@ -633,7 +647,7 @@ def summary_md(rows: list[dict], variants: list[Variant], scenarios: list[dict],
 
 
 def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, thresholds_file, ranges_file=None,
-             contact_sampling=None, trim_turn_deg=None, level_feet_mm=None):
+             contact_sampling=None, trim_turn_deg=None, level_feet_mm=None, self_collision=None):
     variants = load_variants_file(variants_file)
     th = None
     if thresholds_file is not None:
@@ -651,19 +665,20 @@ def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, threshold
     if level_feet_mm is not None:
         level_feet_mm = check_level_resolution(level_feet_mm, "--level-feet")
     tasks = make_tasks(variants, scns, gait, float(amount), seed, physics_hz, thresholds=th,
-                       contact_sampling=contact_sampling, trim_turn_deg=trim_turn_deg, level_feet_mm=level_feet_mm)
+                       contact_sampling=contact_sampling, trim_turn_deg=trim_turn_deg, level_feet_mm=level_feet_mm,
+                       self_collision=self_collision)
     return variants, float(amount), scns, tasks
 
 
 def _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file,
                    ranges_file=None, seed=0, physics_hz=None, contact_sampling=None, trim_turn_deg=None,
-                   level_feet_mm=None) -> dict:
+                   level_feet_mm=None, self_collision=None) -> dict:
     gait_args = f"--variants {repo_relative(variants_file)} --variant VARIANT"
     if trim_turn_deg is not None:
         gait_args = "--params TRIMMED.yaml"
     again = report_command(gait, amount, seed, gait_args, thresholds_file,
                            None if ranges_file is None else repo_relative(ranges_file), physics_hz,
-                           normal_contact_sampling(contact_sampling), level_feet_mm)
+                           normal_contact_sampling(contact_sampling), level_feet_mm, self_collision)
     if trim_turn_deg is not None:
         again = (f"quadsim trim-turn --variants {repo_relative(variants_file)} --variant VARIANT --commanded-deg "
                  f"{trim_turn_deg:g} --measured-deg YAW --out TRIMMED.yaml` (YAW from the trim table), then `{again}")
@@ -677,17 +692,18 @@ def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount
             physics_hz: float | None = None, progress: bool = True, runner=run_task,
             thresholds_file: str | Path | None = None, ranges_file: str | Path | None = None,
             contact_sampling: str | None = None, reuse: Iterable[str | Path] = (),
-            trim_turn_deg: float | None = None, level_feet_mm: float | None = None) -> list[dict]:
+            trim_turn_deg: float | None = None, level_feet_mm: float | None = None,
+            self_collision: bool | None = None) -> list[dict]:
     """The whole ``quadsim compare`` job; returns the ranked summary rows. ``ranges_file``: scenario
     ranges (see :func:`quadsim.scenarios.load_ranges`), None for the default ranges. ``contact_sampling``: see
     :func:`quadsim.episode.run_episode`. ``reuse``: other results folders whose episodes of the same
     task (key and hash) are copied in instead of run. ``trim_turn_deg``: trim each robot's turn by a
     calibration turn of that many degrees first; ``level_feet_mm``: level each robot's feet first, their
-    heights read to +-that many mm (:func:`run_task`)."""
+    heights read to +-that many mm (:func:`run_task`). ``self_collision``: see :func:`make_tasks`."""
     try:
         return _compare(variants_file, gait, out_dir, amount, scenarios, seed, workers, scheduler, physics_hz,
                         progress, runner, thresholds_file, ranges_file, contact_sampling, reuse, trim_turn_deg,
-                        level_feet_mm)
+                        level_feet_mm, self_collision)
     except Interrupted as exc:
         if exc.detail:
             raise
@@ -697,10 +713,11 @@ def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount
 
 
 def _compare(variants_file, gait, out_dir, amount, scenarios, seed, workers, scheduler, physics_hz, progress,
-             runner, thresholds_file, ranges_file, contact_sampling, reuse, trim_turn_deg, level_feet_mm):
+             runner, thresholds_file, ranges_file, contact_sampling, reuse, trim_turn_deg, level_feet_mm,
+             self_collision=None):
     variants, amount, scns, tasks = _prepare(variants_file, gait, amount, scenarios, seed, physics_hz,
                                              thresholds_file, ranges_file, contact_sampling, trim_turn_deg,
-                                             level_feet_mm)
+                                             level_feet_mm, self_collision)
     reused = reusable_results(reuse)
     # Locked from the first episode to the last summary: a second compare into DIR is refused.
     with folder_lock(out_dir) as out:
@@ -709,7 +726,7 @@ def _compare(variants_file, gait, out_dir, amount, scenarios, seed, workers, sch
         rows = summarise(results, variants)
         for name, text in _summary_files(rows, variants, scns, gait, amount, results, variants_file,
                                          thresholds_file, ranges_file, seed, physics_hz, contact_sampling,
-                                         trim_turn_deg, level_feet_mm).items():
+                                         trim_turn_deg, level_feet_mm, self_collision).items():
             write_atomic(out / name, text)
     return rows
 
@@ -718,24 +735,24 @@ def stale_compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, 
                   scenarios: int = 1, seed: int = 0, physics_hz: float | None = None,
                   thresholds_file: str | Path | None = None, ranges_file: str | Path | None = None,
                   contact_sampling: str | None = None, trim_turn_deg: float | None = None,
-                  level_feet_mm: float | None = None) -> list[str]:
+                  level_feet_mm: float | None = None, self_collision: bool | None = None) -> list[str]:
     """Why a committed comparison is stale, without running anything: episodes missing or made from
     other inputs (a variant, scenario, threshold or the code's task hash changed), or summaries that
     differ from the episodes'. Empty when current."""
     return check_compare(variants_file, gait, out_dir, amount=amount, scenarios=scenarios, seed=seed,
                          physics_hz=physics_hz, thresholds_file=thresholds_file, ranges_file=ranges_file,
                          contact_sampling=contact_sampling, trim_turn_deg=trim_turn_deg,
-                         level_feet_mm=level_feet_mm)[0]
+                         level_feet_mm=level_feet_mm, self_collision=self_collision)[0]
 
 
 def check_compare(variants_file, gait, out_dir, *, amount=None, scenarios=1, seed=0, physics_hz=None,
                   thresholds_file=None, ranges_file=None, contact_sampling=None,
-                  trim_turn_deg=None, level_feet_mm=None) -> tuple[list[str], list[dict] | None]:
+                  trim_turn_deg=None, level_feet_mm=None, self_collision=None) -> tuple[list[str], list[dict] | None]:
     """:func:`stale_compare`'s reasons, and the ranked summary rows of the committed episodes (None
     when some are missing or stale)."""
     variants, amount, scns, tasks = _prepare(variants_file, gait, amount, scenarios, seed, physics_hz,
                                              thresholds_file, ranges_file, contact_sampling, trim_turn_deg,
-                                             level_feet_mm)
+                                             level_feet_mm, self_collision)
     out = Path(out_dir)
     done = read_results(out / EPISODES_FILE) if (out / EPISODES_FILE).exists() else {}
     why = [f"{out / EPISODES_FILE}: episode {t['key']} missing or made from other inputs"
@@ -745,5 +762,5 @@ def check_compare(variants_file, gait, out_dir, *, amount=None, scenarios=1, see
     results = [done[t["key"]] for t in tasks]
     rows = summarise(results, variants)
     files = _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file, ranges_file,
-                           seed, physics_hz, contact_sampling, trim_turn_deg, level_feet_mm)
+                           seed, physics_hz, contact_sampling, trim_turn_deg, level_feet_mm, self_collision)
     return [f"{out / n}: differs from its episodes" for n, text in files.items() if is_stale(out / n, text)], rows

@@ -35,13 +35,14 @@ from typing import Any
 import numpy as np
 
 from . import kinematics, sag
-from .episode_log import ARRAY_FIELDS, EpisodeLog
+from .episode_log import ARRAY_FIELDS, SELF_CONTACT_FIELDS, EpisodeLog
 from .errors import InputError
 from .fileio import repo_relative, write_atomic
 from .gait import WalkScript, check_amount
 from .robot import DEFAULT_ROBOT_FILE, default_robot, load_robot
 from .servo import ServoBank, ServoParams
-from .sim import CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING, DEFAULT_PHYSICS_HZ, FloorSpec, Sim, quat_to_rpy
+from .sim import (CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING, DEFAULT_PHYSICS_HZ, DEFAULT_SELF_COLLISION, FloorSpec, Sim,
+                  quat_to_rpy)
 from .variants import resolve_params, variant_label
 
 CONTROL_HZ = 50.0
@@ -310,9 +311,18 @@ def contact_rule(contact_sampling: str | None, source: str = "run_episode") -> s
     return rule
 
 
+def self_collision_rule(self_collision, source: str = "run_episode") -> bool:
+    """Whether an episode simulates link-link contact: ``self_collision``, or the default for None."""
+    if self_collision is None:
+        return DEFAULT_SELF_COLLISION
+    if not isinstance(self_collision, (bool, np.bool_)):
+        raise InputError(source, "self_collision", f"must be true or false, got {self_collision!r}")
+    return bool(self_collision)
+
+
 def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", params_file=None, friction=None,
                 seed=0, physics_hz=None, controller="python", scenario=None, gui=False, record=None,
-                params=None, contact_sampling=None) -> EpisodeLog:
+                params=None, contact_sampling=None, self_collision=None) -> EpisodeLog:
     """Simulate one command and return its :class:`EpisodeLog` (see :mod:`quadsim.episode_log`).
 
     ``gait``: "turn" (``amount`` degrees, positive = left, default 90) or "straight" (``amount``
@@ -320,8 +330,10 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
     ``record``: path of a GIF to write. ``params``: a :class:`~quadsim.gait.GaitParams` to run instead of
     resolving ``variant`` over ``params_file`` (``variant`` then only names it). ``contact_sampling``:
     "instant" or "interval" (default: :data:`quadsim.sim.DEFAULT_CONTACT_SAMPLING`), see
-    :meth:`quadsim.sim.Sim.contacts`. Raises :class:`EpisodeDiverged` if the physics explodes and
-    :class:`InputError` on bad arguments.
+    :meth:`quadsim.sim.Sim.contacts`. ``self_collision``: links collide with each other (default
+    :data:`quadsim.sim.DEFAULT_SELF_COLLISION`); the log then has the link-link contacts of every tick
+    (``self_contact``, ``self_contact_depth_mm``, meta ``self_contact_pairs``). Raises
+    :class:`EpisodeDiverged` if the physics explodes and :class:`InputError` on bad arguments.
     """
     if gait not in DEFAULT_AMOUNT:
         raise InputError("run_episode", "gait", f"must be 'turn' or 'straight', got {gait!r}")
@@ -337,6 +349,7 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
     if not (math.isfinite(physics_hz) and CONTROL_HZ <= physics_hz <= 20000.0):
         raise InputError("run_episode", "physics_hz", f"must be in [{CONTROL_HZ:g}, 20000], got {physics_hz}")
     contact_sampling = contact_rule(contact_sampling)
+    self_collision = self_collision_rule(self_collision)
     mu = friction if friction is not None else _scenario_value(scn, "friction", robot.floor_friction, positive=True)
     mu = float(mu)
     if not (math.isfinite(mu) and mu > 0):
@@ -358,7 +371,7 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
     sim = Sim(robot, urdf_text=urdf_text, physics_hz=physics_hz, floor=floor, gui=gui, servo=servo,
               mass_scale=_scenario_value(scn, "mass_scale", 1.0, positive=True),
               com_offset_mm=_scenario_value(scn, "com_offset_mm", np.zeros(3), shape=(3,)),
-              contact_sampling=contact_sampling)
+              contact_sampling=contact_sampling, self_collision=self_collision)
     meta = {
         "robot_file": repo_relative(robot_file or DEFAULT_ROBOT_FILE), "total_mass_kg": sim.total_mass_kg, "friction": mu,
         "physics_hz": physics_hz, "contact_sampling": contact_sampling, "control_hz": CONTROL_HZ, "seed": int(seed), "gait": gait, "amount": amount,
@@ -367,7 +380,13 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
         "controller": controller, "settle_before_s": SETTLE_BEFORE_S, "settle_after_s": SETTLE_AFTER_S,
         "stand_height_mm": stand_z_m * 1000.0, "floor_seed": floor_seed, "foot_radius_mm": robot.foot_radius_mm,
     }
+    if self_collision:
+        # Only episodes that simulate link-link contact say so: a log without it reads as before.
+        meta["self_collision"] = True
+        meta["self_contact_pairs"] = [list(p) for p in sim.self_pair_names]
     rec = {k: [] for k in ARRAY_FIELDS}
+    if self_collision:
+        rec.update({k: [] for k in SELF_CONTACT_FIELDS})
     frames = []
     try:
         sim.reset_state([0.0, 0.0, stand_z_m + sim.floor_z_max_m], 0.0, bank.joint_from_command(q_home))
@@ -427,6 +446,14 @@ def _sample(sim: Sim, rec: dict, tick: int, q_cmd, plan: "ControllerPlan") -> No
     rec["foot_friction_n"].append(fc.friction_n)
     rec["body_contact"].append(bool(other.any()))
     rec["body_contact_links"].append(other)
+    if "self_contact" in rec:
+        slot = {p: i for i, p in enumerate(sim.self_pair_names)}
+        hit = np.zeros(len(slot), dtype=bool)
+        depth = np.zeros(len(slot))
+        for a, b, d in sim.self_contacts():
+            hit[slot[(a, b)]], depth[slot[(a, b)]] = True, d
+        rec["self_contact"].append(hit)
+        rec["self_contact_depth_mm"].append(depth)
     rec.setdefault("_qd", []).append(_qd)
 
 
@@ -448,13 +475,13 @@ def _diverged(rec: dict) -> str:
     return ""
 
 
-_DTYPES = {"foot_contact": bool, "foot_touched": bool, "body_contact": bool, "body_contact_links": bool, "planned_stance": bool,
+_DTYPES = {"self_contact": bool, "foot_contact": bool, "foot_touched": bool, "body_contact": bool, "body_contact_links": bool, "planned_stance": bool,
            "moving": np.int64, "step_index": np.int64}
 
 
 def _finish(rec: dict, meta: dict) -> EpisodeLog:
     arrays = {}
-    for k in ARRAY_FIELDS:
+    for k in ARRAY_FIELDS + tuple(k for k in SELF_CONTACT_FIELDS if k in rec):
         arrays[k] = np.array(rec[k], dtype=_DTYPES.get(k, float))
     if len(arrays["base_rpy_rad"]):
         arrays["base_rpy_rad"][:, 2] = np.unwrap(arrays["base_rpy_rad"][:, 2])

@@ -37,6 +37,10 @@ Arrays (N = number of control ticks; sample k is taken at the end of tick k, tim
     foot_friction_n        (N,4,3)    sum of both lateral friction force vectors, world
     body_contact           (N,)       bool, any non-foot link touches the floor
     body_contact_links     (N,L)      bool, per link in ``meta['link_names']`` (non-foot links)
+    self_contact           (N,P)      bool, the pair of links ``meta['self_contact_pairs'][p]`` touch each other
+                                      (same sampling as ``body_contact``); only in logs of episodes with
+                                      meta ``self_collision`` true
+    self_contact_depth_mm  (N,P)      that pair's deepest penetration, mm (0 where no contact); same logs
     moving                 (N,)       int: -1 idle, 0..3 the leg that is stepping, 4 the whole body
     step_index             (N,)       int: index of the gait step (action) being executed, -1 idle
     planned_stance         (N,4)      bool, the controller's stance feet (not stepping)
@@ -46,7 +50,9 @@ Arrays (N = number of control ticks; sample k is taken at the end of tick k, tim
 ``contact_sampling`` ("instant" or "interval"), ``control_hz``, ``seed``, ``gait`` ("turn"/"straight"),
 ``amount`` (deg or dm), ``variant``, ``params`` (gait parameters dict), ``link_names`` (the L non-foot links), ``commanded`` (deg for
 turn, mm for straight), ``scenario`` (dict or None), ``controller`` ("python" or "firmware"),
-``foot_radius_mm`` (the round tip's radius, for telling rolling from slip).
+``foot_radius_mm`` (the round tip's radius, for telling rolling from slip); with link-link contact
+simulated, ``self_collision`` (true) and ``self_contact_pairs`` (the P pairs [link_a, link_b]: every
+pair of links but a link and its parent). A log without ``self_collision`` says nothing about it.
 """
 from __future__ import annotations
 
@@ -64,6 +70,8 @@ ARRAY_FIELDS = (
     "foot_contact_point_m", "foot_touched", "foot_touch_point_m", "foot_normal_force_n", "foot_floor_gap_m", "foot_friction_n", "body_contact", "body_contact_links",
     "moving", "step_index", "planned_stance", "foot_target_mm",
 )
+# Only in logs of episodes that simulated link-link contact (meta "self_collision").
+SELF_CONTACT_FIELDS = ("self_contact", "self_contact_depth_mm")
 
 
 @dataclass

@@ -65,10 +65,11 @@ def _jobs(out_dir, ranges_file):
 
 def robustness(variants_file, gait: str, out_dir, *, amount=None, scenarios: int = 20, seed: int = 0,
                workers: int = 2, scheduler=None, physics_hz=None, progress: bool = True, thresholds_file=None,
-               ranges_file=None, contact_sampling=None, reuse=()) -> dict:
+               ranges_file=None, contact_sampling=None, reuse=(), self_collision=None) -> dict:
     """Run every group's comparison (resumable, like ``quadsim compare``) and write the side-by-side
     summary. Returns {group: ranked summary rows}. ``reuse``: other robustness folders, each group's
-    episodes reused from the same group's folder there (see :func:`quadsim.batch.compare`)."""
+    episodes reused from the same group's folder there (see :func:`quadsim.batch.compare`);
+    ``self_collision``: see :func:`quadsim.batch.make_tasks`."""
     # The groups each other study has episodes of; one with none is no robustness folder.
     reuse = {Path(d): {g for g in GROUPS if (Path(d) / g / EPISODES_FILE).is_file()} for d in reuse}
     for d, groups in reuse.items():
@@ -76,7 +77,8 @@ def robustness(variants_file, gait: str, out_dir, *, amount=None, scenarios: int
             raise InputError(str(d), "--reuse", f"no group folder with {EPISODES_FILE} ({', '.join(GROUPS)})")
     with folder_lock(out_dir):  # the whole study: a second robustness run into DIR is refused
         by_group = _run_groups(variants_file, gait, out_dir, amount, scenarios, seed, workers, scheduler,
-                               physics_hz, progress, thresholds_file, ranges_file, contact_sampling, reuse)
+                               physics_hz, progress, thresholds_file, ranges_file, contact_sampling, reuse,
+                               self_collision)
         for name, text in summary_files(by_group, gait, scenarios, variants_file, thresholds_file, ranges_file,
                                         contact_sampling).items():
             write_atomic(Path(out_dir) / name, text)
@@ -84,7 +86,7 @@ def robustness(variants_file, gait: str, out_dir, *, amount=None, scenarios: int
 
 
 def _run_groups(variants_file, gait, out_dir, amount, scenarios, seed, workers, scheduler, physics_hz, progress,
-                thresholds_file, ranges_file, contact_sampling, reuse) -> dict:
+                thresholds_file, ranges_file, contact_sampling, reuse, self_collision=None) -> dict:
     """Every factor group's comparison, each in its own folder: {group: ranked summary rows}."""
     by_group = {}
     for group, sub, text in _jobs(out_dir, ranges_file):
@@ -92,13 +94,14 @@ def _run_groups(variants_file, gait, out_dir, amount, scenarios, seed, workers, 
         by_group[group] = compare(variants_file, gait, sub, amount=amount, scenarios=scenarios, seed=seed,
                                   workers=workers, scheduler=scheduler, physics_hz=physics_hz, progress=progress,
                                   thresholds_file=thresholds_file, ranges_file=sub / "ranges.yaml",
-                                  contact_sampling=contact_sampling,
+                                  contact_sampling=contact_sampling, self_collision=self_collision,
                                   reuse=[d / group for d, groups in reuse.items() if group in groups])
     return by_group
 
 
 def stale_robustness(variants_file, gait: str, out_dir, *, amount=None, scenarios: int = 20, seed: int = 0,
-                     physics_hz=None, thresholds_file=None, ranges_file=None, contact_sampling=None) -> list[str]:
+                     physics_hz=None, thresholds_file=None, ranges_file=None, contact_sampling=None,
+                     self_collision=None) -> list[str]:
     """Why a committed robustness study is stale, without running anything (empty when current)."""
     from .batch import check_compare
 
@@ -110,7 +113,8 @@ def stale_robustness(variants_file, gait: str, out_dir, *, amount=None, scenario
             continue
         stale, rows = check_compare(variants_file, gait, sub, amount=amount, scenarios=scenarios, seed=seed,
                                     physics_hz=physics_hz, thresholds_file=thresholds_file,
-                                    ranges_file=sub / "ranges.yaml", contact_sampling=contact_sampling)
+                                    ranges_file=sub / "ranges.yaml", contact_sampling=contact_sampling,
+                                    self_collision=self_collision)
         why += stale
         by_group[group] = rows
     if why:

@@ -51,6 +51,9 @@ SOLVER_ITERATIONS = 100
 # The interval is the default: the slip it reads does not depend on the physics step (timestep study).
 CONTACT_SAMPLING = ("instant", "interval")
 DEFAULT_CONTACT_SAMPLING = "interval"
+# Link-link contact (a leg against the body or another leg) is simulated by default; only a link and
+# its parent are never tested (their shapes meet at the joint by construction).
+DEFAULT_SELF_COLLISION = True
 # Heightfield floor: grid cell size and extent (m); the bumps are smooth random hills.
 HEIGHTFIELD_CELL_M = 0.01
 HEIGHTFIELD_SIZE_M = 2.0
@@ -111,18 +114,21 @@ class Sim:
     Parameters: ``robot`` (the robot file), ``urdf_text`` (the URDF of that robot file; None: the
     generated ``urdf/quadruped.urdf``), ``physics_hz``, ``floor``, ``gui``, ``fixed_base`` (legs in
     the air, for servo tests), ``mass_scale`` (every link's mass and inertia), ``com_offset_mm``
-    (base_link CoM shift, thesis frame X right, Y up, Z forward), ``servo`` (motor limits).
+    (base_link CoM shift, thesis frame X right, Y up, Z forward), ``servo`` (motor limits),
+    ``self_collision`` (links collide with each other, except a link with its parent; see
+    :meth:`self_contacts`).
     """
 
     def __init__(self, robot: Robot, *, urdf_text: str | None = None, physics_hz: float = DEFAULT_PHYSICS_HZ,
                  floor: FloorSpec | None = None, gui: bool = False, fixed_base: bool = False,
                  mass_scale: float = 1.0, com_offset_mm=(0.0, 0.0, 0.0), servo: ServoParams | None = None,
                  base_pos_m=(0.0, 0.0, 0.5), solver_iterations: int = SOLVER_ITERATIONS,
-                 contact_sampling: str = DEFAULT_CONTACT_SAMPLING):
+                 contact_sampling: str = DEFAULT_CONTACT_SAMPLING, self_collision: bool = DEFAULT_SELF_COLLISION):
         if contact_sampling not in CONTACT_SAMPLING:
             raise ValueError(f"contact_sampling must be one of {CONTACT_SAMPLING}, got {contact_sampling!r}")
         self.robot = robot
         self.contact_sampling = contact_sampling
+        self.self_collision = bool(self_collision)
         self.physics_hz = float(physics_hz)
         self.dt = 1.0 / self.physics_hz
         self.floor = floor or FloorSpec(robot.floor_friction, robot.floor_spinning_friction,
@@ -152,6 +158,7 @@ class Sim:
         # contact_sampling "interval": what the physics steps of the last step() call touched.
         self._seen_point = [None] * 4  # force-weighted point (3,) at the foot's last touching step; None: none
         self._seen_other = set()
+        self._seen_self = {}  # (slot a, slot b) of self_pairs -> deepest penetration (m) over the interval
 
     # ---- construction --------------------------------------------------------------------------
     def _make_floor(self) -> tuple[int, float]:
@@ -180,6 +187,8 @@ class Sim:
         if np.any(off != 0.0):
             text = shift_base_com(text if text is not None else URDF_FILE.read_text(), off)
         flags = pb.URDF_USE_INERTIA_FROM_FILE
+        if self.self_collision:
+            flags |= pb.URDF_USE_SELF_COLLISION | pb.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT
         kw = dict(basePosition=list(base_pos_m), useFixedBase=bool(fixed_base), flags=flags, physicsClientId=self.cid)
         if text is None:
             return pb.loadURDF(str(URDF_FILE), **kw)
@@ -210,6 +219,13 @@ class Sim:
         self.other_link_names = [names[li] for li in self.other_links]
         self._other_slot = {li: i for i, li in enumerate(self.other_links)}
         self._child_links = list(range(pb.getNumJoints(b, physicsClientId=c)))
+        # Link pairs that may touch: every pair but a link and its parent, in link order (base first).
+        self.link_names = {li: names[li] for li in self.all_links}
+        parent = {j: pb.getJointInfo(b, j, physicsClientId=c)[16] for j in self._child_links}
+        self.self_pairs = [(a, bb) for i, a in enumerate(self.all_links) for bb in self.all_links[i + 1:]
+                           if parent.get(bb) != a and parent.get(a) != bb]
+        self.self_pair_names = [(names[a], names[bb]) for a, bb in self.self_pairs]
+        self._pair_slot = {p: i for i, p in enumerate(self.self_pairs)}
 
     def _set_dynamics(self, mass_scale: float) -> None:
         c, b = self.cid, self.body
@@ -276,6 +292,7 @@ class Sim:
         if probe is not None:
             self._seen_point = [None] * 4
             self._seen_other = set()
+            self._seen_self = {}
         if self._target is None:
             for _ in range(n):
                 pb.stepSimulation(physicsClientId=c)
@@ -318,6 +335,25 @@ class Sim:
         for k in range(4):
             if first[k] is not None:
                 self._seen_point[k] = [v / fn[k] for v in wsum[k]] if fn[k] > 0.0 else first[k]
+        if self.self_collision:
+            seen = self._seen_self
+            for pair, depth in self._self_touches().items():
+                if depth > seen.get(pair, -1.0):
+                    seen[pair] = depth
+
+    def _self_touches(self) -> dict:
+        """{(link a, link b) in self_pairs order: deepest penetration (m, >= 0)} of the touching
+        link-link points now (contact rule of :meth:`contacts`: penetrating or carrying force)."""
+        out = {}
+        for cp in pb.getContactPoints(bodyA=self.body, bodyB=self.body, physicsClientId=self.cid):
+            if not _touches(cp):
+                continue
+            a, b = cp[3], cp[4]
+            pair = (a, b) if (a, b) in self._pair_slot else (b, a)
+            depth = max(0.0, -cp[8])
+            if depth > out.get(pair, -1.0):
+                out[pair] = depth
+        return out
 
     # ---- named quantities ----------------------------------------------------------------------
     def base_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -406,6 +442,42 @@ class Sim:
                 other[self._other_slot[li]] = True
         return FootContacts(touched, point, fn, ff, gap, seen, seen_point), other
 
+    def self_contacts(self) -> list[tuple[str, str, float]]:
+        """Link-link contacts: [(link_a, link_b, depth_mm)], one per touching pair, in ``self_pair_names``
+        order, depth the deepest penetration (mm, >= 0; 0 for a touch that only carries force). With
+        ``contact_sampling`` "interval", a pair that touched at any physics step of the last :meth:`step`
+        call, at its deepest; with "instant", at the last physics step. Empty without ``self_collision``."""
+        if not self.self_collision:
+            return []
+        touch = self._self_touches()
+        if self.contact_sampling == "interval":
+            for pair, depth in self._seen_self.items():
+                touch[pair] = max(depth, touch.get(pair, -1.0))
+        order = sorted(touch, key=self._pair_slot.__getitem__)
+        return [(self.link_names[a], self.link_names[b], 1000.0 * touch[(a, b)]) for a, b in order]
+
+    def self_clearance_mm(self, within_mm: float = 20.0) -> np.ndarray:
+        """(P,) least distance (mm) between the collision shapes of each pair of ``self_pair_names`` at
+        the current state (< 0: penetration depth), ``within_mm`` where they are farther apart than
+        that. A geometric query: it works whether or not ``self_collision`` simulates the contacts."""
+        c, b, d = self.cid, self.body, float(within_mm) / 1000.0
+        out = np.full(len(self.self_pairs), float(within_mm))
+        for i, (la, lb) in enumerate(self.self_pairs):
+            pts = pb.getClosestPoints(b, b, d, linkIndexA=la, linkIndexB=lb, physicsClientId=c)
+            if pts:
+                out[i] = 1000.0 * min(p[8] for p in pts)
+        return out
+
+    def set_pose(self, base_pos_m, base_quat_xyzw, q) -> None:
+        """Put the robot in a pose without stepping: base_link origin (3,) m, orientation (4,) xyzw,
+        joints ``q`` (4, 3) rad (URDF joint positions), for geometric queries of a logged state."""
+        rot = np.array(pb.getMatrixFromQuaternion(list(base_quat_xyzw))).reshape(3, 3)
+        com = np.asarray(base_pos_m, dtype=float) + rot @ self._base_local_com
+        pb.resetBasePositionAndOrientation(self.body, com.tolist(), list(base_quat_xyzw), physicsClientId=self.cid)
+        for j, v in zip(self.joint_indices, np.asarray(q, dtype=float).reshape(-1)):
+            pb.resetJointState(self.body, j, float(v), 0.0, physicsClientId=self.cid)
+        pb.performCollisionDetection(physicsClientId=self.cid)
+
     def render_rgb(self, width: int = 320, height: int = 240, target_m=None) -> np.ndarray:
         """(H, W, 3) uint8 frame from pybullet's TinyRenderer, camera looking at ``target_m``."""
         target = list(target_m) if target_m is not None else [0.0, 0.0, 0.0]
@@ -447,5 +519,5 @@ def shift_base_com(urdf_text: str, offset_mm) -> str:
     return urdf_text[:m.start(2)] + " ".join(repr(float(v)) for v in xyz) + urdf_text[m.end(2):]
 
 
-__all__ = ["Sim", "FloorSpec", "FootContacts", "DEFAULT_PHYSICS_HZ", "SUPPORTED_PHYSICS_HZ", "quat_to_rpy",
+__all__ = ["Sim", "FloorSpec", "FootContacts", "DEFAULT_PHYSICS_HZ", "DEFAULT_SELF_COLLISION", "SUPPORTED_PHYSICS_HZ", "quat_to_rpy",
            "shift_base_com", "heightfield_heights", "NO_FLOOR_GAP_M"]

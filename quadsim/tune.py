@@ -147,7 +147,7 @@ def episode_cost(summary: dict) -> float:
 
 
 def evaluate(params: GaitParams, scenarios: list[dict], gait: str, amount: float, seed: int,
-             physics_hz=None, contact_sampling=None, level_feet_mm=None) -> dict:
+             physics_hz=None, contact_sampling=None, level_feet_mm=None, self_collision=None) -> dict:
     """Run ``params`` on every scenario (each robot's feet leveled first when ``level_feet_mm``, the
     heights' reading error, is given); returns score, per-scenario summaries and pass count."""
     unreachable = unreachable_ticks(params, gait, amount)
@@ -157,7 +157,8 @@ def evaluate(params: GaitParams, scenarios: list[dict], gait: str, amount: float
     th = tune_thresholds()
     candidate = Variant("candidate", "", params, {})
     results = [run_task(t, th) for t in make_tasks([candidate], scenarios, gait, amount, seed, physics_hz,
-                                                   contact_sampling=contact_sampling, level_feet_mm=level_feet_mm)]
+                                                   contact_sampling=contact_sampling, level_feet_mm=level_feet_mm,
+                                                   self_collision=self_collision)]
     costs = [episode_cost(r["summary"]) if r["status"] == "ok" else 10.0 for r in results]
     passed = sum(1 for r in results if r["status"] == "ok" and r["summary"]["verdict"] == "pass")
     score = lexicographic_score(costs, results[0]["status"] == "ok" and results[0]["summary"]["verdict"] == "pass")
@@ -168,13 +169,14 @@ class _Objective:
     """Picklable objective for differential evolution's parallel map."""
 
     def __init__(self, base, search, scenarios, gait, amount, seed, physics_hz, contact_sampling=None,
-                 level_feet_mm=None):
-        self.args = (base, search, scenarios, gait, amount, seed, physics_hz, contact_sampling, level_feet_mm)
+                 level_feet_mm=None, self_collision=None):
+        self.args = (base, search, scenarios, gait, amount, seed, physics_hz, contact_sampling, level_feet_mm,
+                     self_collision)
 
     def __call__(self, x):
-        base, search, scenarios, gait, amount, seed, physics_hz, contact_sampling, level_feet_mm = self.args
+        base, search, scenarios, gait, amount, seed, physics_hz, contact_sampling, level_feet_mm, sc = self.args
         return evaluate(params_from_vector(x, base, search), scenarios, gait, amount, seed, physics_hz,
-                        contact_sampling, level_feet_mm)["score"]
+                        contact_sampling, level_feet_mm, sc)["score"]
 
 
 def generation_size(pop: int, dims: int) -> int:
@@ -207,20 +209,23 @@ def budget_notice(budget: int, dims: int = len(SEARCH_BOUNDS)) -> str | None:
 def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budget: int = 60, scenarios: int = 3,
          seed: int = 0, workers: int = 2, physics_hz=None, params_file=None, progress: bool = True,
          ranges_file=None, variant: str = "thesis", search: dict | None = None, contact_sampling=None,
-         level_feet_mm: float | None = None) -> dict:
+         level_feet_mm: float | None = None, self_collision: bool | None = None) -> dict:
     """Search, then write ``tuned.yaml`` and ``report.md`` to ``out_dir``; returns the tuned record.
     ``ranges_file``: scenario ranges (see :func:`quadsim.scenarios.load_ranges`), None for the default ranges.
     The search starts from ``variant`` over ``params_file`` (default: thesis over gaits/default.yaml)
     and moves the parameters of ``search`` ({key: (lo, hi)}, see :func:`parse_search`; default
     SEARCH_BOUNDS) inside their boxes. ``contact_sampling``: see :func:`quadsim.episode.run_episode`.
     ``level_feet_mm``: level each robot's feet first, their heights read to +-that many mm, as
-    ``quadsim compare --level-feet`` does."""
+    ``quadsim compare --level-feet`` does. ``self_collision``: see :func:`quadsim.batch.make_tasks`
+    (a record made without it has no key, as every record made before there was link-link contact)."""
     from scipy.optimize import differential_evolution
 
     from .batch import normal_contact_sampling
+    from .episode import self_collision_rule
 
     amount = check_amount(gait, amount)
     contact_sampling = normal_contact_sampling(contact_sampling)
+    self_collision = self_collision_rule(self_collision, "--self-collision")
     if level_feet_mm is not None:
         level_feet_mm = check_level_resolution(level_feet_mm, "--level-feet")
     base = resolve_params(variant, params_file)
@@ -234,7 +239,8 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
     own = base.to_dict(complete=True)
     start = {**own, **SEARCH_START} if variant == "thesis" and params_file is None else own
     x0 = [min(max(float(start[k]), lo), hi) for k, (lo, hi) in zip(keys, bounds)]
-    objective = _Objective(base, search, scns, gait, amount, seed, physics_hz, contact_sampling, level_feet_mm)
+    objective = _Objective(base, search, scns, gait, amount, seed, physics_hz, contact_sampling, level_feet_mm,
+                           self_collision)
     pool = None
     if workers > 1:
         import multiprocessing as mp
@@ -263,7 +269,8 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
         tuned = params_from_vector(res.x, base, search)
         thesis = base
         # The tuned gait and its start, side by side on the pool: the same figures as one after the other.
-        jobs = [(g, scns, gait, amount, seed, physics_hz, contact_sampling, level_feet_mm) for g in (tuned, thesis)]
+        jobs = [(g, scns, gait, amount, seed, physics_hz, contact_sampling, level_feet_mm, self_collision)
+                for g in (tuned, thesis)]
         after, before = pool.starmap(evaluate, jobs) if pool is not None else [evaluate(*j) for j in jobs]
     finally:
         if bar is not None:
@@ -287,6 +294,7 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
         **({"physics_hz": physics_hz} if physics_hz is not None else {}),
         **({"contact_sampling": contact_sampling} if contact_sampling is not None else {}),
         **({"level_feet_mm": level_feet_mm} if level_feet_mm is not None else {}),
+        **({"self_collision": True} if self_collision else {}),
         "thresholds": tune_thresholds().as_dict(),
         "bounds": {k: list(v) for k, v in search.items()},
         "score": round(float(after["score"]), 4),
@@ -374,7 +382,8 @@ def rerun_commands(record: dict, tuned_file) -> list[str]:
         start += f" --params {record['start_params_file']}"
     ranges = "RANGES" if record.get("scenario_ranges") else None
     return [report_command(record["gait"], record["amount"], record["seed"], gait_args, TURN_PASS_FILE, ranges,
-                           record.get("physics_hz"), record.get("contact_sampling"), record.get("level_feet_mm"))
+                           record.get("physics_hz"), record.get("contact_sampling"), record.get("level_feet_mm"),
+                           bool(record.get("self_collision", False)))
             for gait_args in (f"--params {repo_relative(tuned_file)}", start)]
 
 

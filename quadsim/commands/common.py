@@ -20,6 +20,23 @@ def add_contact_sampling_arg(p) -> None:
                         "(instant) or of any step in it (interval); default: see quadsim.sim")
 
 
+def on_off(text: str) -> bool:
+    """An on|off command-line value as a bool."""
+    import argparse
+
+    if text not in ("on", "off"):
+        raise argparse.ArgumentTypeError(f"must be on or off, got {text!r}")
+    return text == "on"
+
+
+def add_self_collision_arg(p) -> None:
+    """--self-collision on|off (run, report, compare, robustness, tune); None when not given: the
+    default of quadsim.sim.DEFAULT_SELF_COLLISION (on)."""
+    p.add_argument("--self-collision", type=on_off, default=None, dest="self_collision", metavar="on|off",
+                   help="simulate link-link contact (a leg against the body or another leg; default on); the "
+                        "results committed before it existed were made with off")
+
+
 def add_batch_args(p, out_help: str, scenarios_default: int, scenarios_help: str) -> None:
     """The arguments of a batch of (variant, scenario) episodes: compare and robustness."""
     p.add_argument("variants_file", metavar="VARIANTS.yaml", help="variants by list or grid (see gaits/variants.yaml)")
@@ -31,6 +48,7 @@ def add_batch_args(p, out_help: str, scenarios_default: int, scenarios_help: str
     p.add_argument("--seed", type=seed_arg, default=0, help="seed of the scenario draw and the episodes")
     p.add_argument("--physics-hz", type=float, default=None)
     add_contact_sampling_arg(p)
+    add_self_collision_arg(p)
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
                    help="send the episodes to a Dask distributed scheduler (extra quadsim[cluster])")
     p.add_argument("--thresholds", metavar="FILE", default=None,

@@ -47,13 +47,14 @@ def _run(args, compare) -> int:
         why = stale_compare(args.variants_file, args.gait, args.out, amount=args.amount, scenarios=args.scenarios,
                             seed=args.seed, physics_hz=args.physics_hz, thresholds_file=args.thresholds,
                             ranges_file=args.scenario_ranges, contact_sampling=args.contact_sampling,
-                            trim_turn_deg=args.trim_turn, level_feet_mm=args.level_feet)
+                            trim_turn_deg=args.trim_turn, level_feet_mm=args.level_feet,
+                            self_collision=args.self_collision)
         return report_check(why, args.out, "compare")
     rows = compare(args.variants_file, args.gait, args.out, amount=args.amount, scenarios=args.scenarios,
                    seed=args.seed, workers=args.workers, scheduler=args.scheduler, physics_hz=args.physics_hz,
                    progress=not args.no_progress, thresholds_file=args.thresholds,
                    ranges_file=args.scenario_ranges, contact_sampling=args.contact_sampling, reuse=args.reuse,
-                   trim_turn_deg=args.trim_turn, level_feet_mm=args.level_feet)
+                   trim_turn_deg=args.trim_turn, level_feet_mm=args.level_feet, self_collision=args.self_collision)
     for r in rows:
         print(f"{r['rank']:>3}  {r['variant']:<40} pass {r['passed']}/{r['episodes']}  "
               f"worst margin {r['worst_margin_mm']:.1f} mm  worst slip/step {r['worst_slip_per_step_mm']:.2f} mm")

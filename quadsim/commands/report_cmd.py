@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
-from .common import (add_contact_sampling_arg, add_episode_source_args, check_output_dir, check_source_stance,
+from .common import (add_contact_sampling_arg, add_episode_source_args, add_self_collision_arg, check_output_dir, check_source_stance,
                      episode_source, seed_arg)
 
 
@@ -23,6 +23,7 @@ def register(sub) -> None:
     p.add_argument("--seed", type=seed_arg, default=0)
     p.add_argument("--physics-hz", type=float, default=None, dest="physics_hz")
     add_contact_sampling_arg(p)
+    add_self_collision_arg(p)
     p.add_argument("--controller", choices=("python", "firmware"), default="python")
     p.add_argument("--out", metavar="DIR", required=True, help="output folder")
     p.add_argument("--thresholds", metavar="FILE", default=None, help="YAML of pass thresholds (name: value)")
@@ -70,7 +71,7 @@ def _episode(args):
 
     return run_episode(robot_file=args.robot, gait=args.gait, amount=args.amount, friction=args.friction,
                        seed=args.seed, physics_hz=args.physics_hz, controller=args.controller,
-                       contact_sampling=args.contact_sampling, **source)
+                       contact_sampling=args.contact_sampling, self_collision=args.self_collision, **source)
 
 
 def run(args) -> int:

@@ -31,7 +31,7 @@ def _run(args) -> int:
     check_batch_inputs(args)
     common = dict(amount=args.amount, scenarios=args.scenarios, seed=args.seed, physics_hz=args.physics_hz,
                   thresholds_file=args.thresholds, ranges_file=args.scenario_ranges,
-                  contact_sampling=args.contact_sampling)
+                  contact_sampling=args.contact_sampling, self_collision=args.self_collision)
     if args.check:
         why = stale_robustness(args.variants_file, args.gait, args.out, **common)
         return report_check(why, args.out, "robustness")

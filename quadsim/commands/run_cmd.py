@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import sys
 
-from .common import (add_contact_sampling_arg, add_episode_source_args, add_robot_arg, check_output_file,
+from .common import (add_contact_sampling_arg, add_episode_source_args, add_robot_arg, add_self_collision_arg, check_output_file,
                      check_source_stance, episode_source, seed_arg)
 
 
@@ -24,6 +24,7 @@ def register(sub) -> None:
                    help="floor lateral friction (default: the robot file's floor.friction)")
     p.add_argument("--physics-hz", type=float, default=None, metavar="HZ", help="physics rate (default: see quadsim.sim)")
     add_contact_sampling_arg(p)
+    add_self_collision_arg(p)
     p.add_argument("--seed", type=seed_arg, default=0)
     p.add_argument("--controller", choices=("python", "firmware", "image", "image_pwm"), default="python",
                    help="python: the WalkScript port; firmware: the C firmware (host build); image: the ARM "
@@ -54,7 +55,8 @@ def run(args) -> int:
     try:
         log = run_episode(robot_file=args.robot, gait=args.gait, amount=args.amount, friction=args.friction,
                           seed=args.seed, physics_hz=args.physics_hz, controller=args.controller, gui=args.gui,
-                          record=args.record, contact_sampling=args.contact_sampling, **source)
+                          record=args.record, contact_sampling=args.contact_sampling,
+                          self_collision=args.self_collision, **source)
     except EpisodeDiverged as exc:
         print(f"quadsim: episode diverged: {exc}")
         if args.log and exc.log is not None:

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from ..errors import InputError
-from .common import (MAX_SCENARIO_INDEX, add_contact_sampling_arg, check_output_dir, check_physics_hz,
+from .common import (MAX_SCENARIO_INDEX, add_contact_sampling_arg, add_self_collision_arg, check_output_dir, check_physics_hz,
                      check_reachable_stance, seed_arg)
 
 
@@ -27,6 +27,7 @@ def register(sub) -> None:
                         "speed_steps_per_s, sag_compensation); the others keep the --variant's values")
     p.add_argument("--physics-hz", type=float, default=None)
     add_contact_sampling_arg(p)
+    add_self_collision_arg(p)
     p.add_argument("--scenario-ranges", metavar="FILE", default=None,
                    help="YAML of factor: [low, high] for the scenario draw (default: the default ranges, quadsim.scenarios.RANGES)")
     p.add_argument("--level-feet", metavar="MM", type=float, default=None, dest="level_feet",
@@ -81,7 +82,8 @@ def run(args) -> int:
     rec = tune(args.out, gait=args.gait, amount=amount, budget=args.budget, scenarios=args.scenarios, seed=args.seed,
                workers=args.workers, physics_hz=args.physics_hz, params_file=args.params, variant=args.variant,
                progress=not args.no_progress, ranges_file=args.scenario_ranges, search=search,
-               contact_sampling=args.contact_sampling, level_feet_mm=args.level_feet)
+               contact_sampling=args.contact_sampling, level_feet_mm=args.level_feet,
+               self_collision=args.self_collision)
     b, a = rec["before"], rec["after"]
     print(f"{b['label']}: passes {b['passed']}/{rec['scenarios']} scenarios, score {b['score']:.3f}")
     print(f"tuned:  passes {a['passed']}/{rec['scenarios']} scenarios, score {a['score']:.3f}")
