@@ -103,3 +103,13 @@ variants:
       other two feet as one foot lands and the next lifts in the same tick
     base: sweep_rest
     params: {swing_hold_fraction: 0.014}
+  sweep_clearance:
+    description: >-
+      sweep_hold with a 20 mm stagger instead of 25 (turn_sweep_margin_mm) and 15 deg a cycle instead of
+      20 (max_turn_at_once_deg), so that the right femurs, which swing in over the body's side as the
+      sweep turns the feet round, stay clear of it: in sweep_hold's 360 deg turn the RF femur's plate
+      went 2.0 mm into the body at every sweep and the RB femur's 3.6 mm at the rest (without link-link
+      contact simulated), and with it they rub the body and the turn falls short; here the least
+      clearance is 2.1 mm (RB femur and body). Its turns take a quarter longer
+    base: sweep_hold
+    params: {turn_sweep_margin_mm: 20.0, max_turn_at_once_deg: 15.0}

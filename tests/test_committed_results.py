@@ -1,4 +1,6 @@
-"""The committed reports in results/ are what the commands regenerate today (--check)."""
+"""The committed reports in results/ are what the commands regenerate today (--check). The studies were
+made before link-link contact was simulated, so they are checked with --self-collision off; the single
+reports simulate it."""
 import shutil
 
 import pytest
@@ -36,14 +38,14 @@ def test_check_names_a_stale_file_and_writes_nothing(cli, tmp_path):
 
 def test_committed_comparison_matches_its_inputs(cli):
     """results/compare-turn holds every (variant, scenario) episode of today's registry and inputs."""
-    r = cli("compare", "gaits/variants.yaml", "--gait", "turn", "--amount", 360, "--scenarios", 20,
+    r = cli("compare", "gaits/variants.yaml", "--self-collision", "off", "--gait", "turn", "--amount", 360, "--scenarios", 20,
             "--thresholds", "gaits/turn_pass.yaml", "--out", ROOT / "results" / "compare-turn", "--check")
     assert r.returncode == 0, r.stderr
 
 
 def test_committed_calibrated_comparison_matches_its_inputs(cli):
     """results/compare-turn-calibrated: the same comparison with servos calibrated to +-0.5 deg."""
-    r = cli("compare", "gaits/variants.yaml", "--gait", "turn", "--amount", 360, "--scenarios", 20,
+    r = cli("compare", "gaits/variants.yaml", "--self-collision", "off", "--gait", "turn", "--amount", 360, "--scenarios", 20,
             "--thresholds", "gaits/turn_pass.yaml", "--scenario-ranges", "gaits/scenarios_calibrated.yaml",
             "--out", ROOT / "results" / "compare-turn-calibrated", "--check")
     assert r.returncode == 0, r.stderr
@@ -51,7 +53,7 @@ def test_committed_calibrated_comparison_matches_its_inputs(cli):
 
 def test_committed_servo_error_comparison_matches_its_inputs(cli):
     """results/compare-turn-servo-errors: the sweep turns and wave_lift under the default draw's servo errors alone."""
-    r = cli("compare", "gaits/servo_errors_study.yaml", "--gait", "turn", "--amount", 360, "--scenarios", 20,
+    r = cli("compare", "gaits/servo_errors_study.yaml", "--self-collision", "off", "--gait", "turn", "--amount", 360, "--scenarios", 20,
             "--thresholds", "gaits/turn_pass.yaml", "--scenario-ranges", "gaits/scenarios_servo_errors.yaml",
             "--out", ROOT / "results" / "compare-turn-servo-errors", "--check")
     assert r.returncode == 0, r.stderr
@@ -65,7 +67,7 @@ def test_committed_servo_error_comparison_matches_its_inputs(cli):
 def test_committed_trimmed_comparisons_match_their_inputs(cli, folder, ranges):
     """results/*-trimmed: the trim study's variants, each robot's turn trimmed by a 360 deg turn first."""
     extra = ("--scenario-ranges", ranges) if ranges else ()
-    r = cli("compare", "gaits/trim_study.yaml", "--gait", "turn", "--amount", 360, "--scenarios", 20,
+    r = cli("compare", "gaits/trim_study.yaml", "--self-collision", "off", "--gait", "turn", "--amount", 360, "--scenarios", 20,
             "--thresholds", "gaits/turn_pass.yaml", *extra, "--trim-turn", 360,
             "--out", ROOT / "results" / folder, "--check")
     assert r.returncode == 0, r.stderr
@@ -78,7 +80,7 @@ def test_committed_trimmed_comparisons_match_their_inputs(cli, folder, ranges):
 ])
 def test_committed_tolerance_comparisons_match_their_inputs(cli, folder, ranges, trim):
     """results/compare-turn-{1,2}deg*: the best two turns with servos calibrated to +-1 and +-2 deg."""
-    r = cli("compare", "gaits/tolerance_study.yaml", "--gait", "turn", "--amount", 360, "--scenarios", 20,
+    r = cli("compare", "gaits/tolerance_study.yaml", "--self-collision", "off", "--gait", "turn", "--amount", 360, "--scenarios", 20,
             "--thresholds", "gaits/turn_pass.yaml", "--scenario-ranges", ranges, *trim,
             "--out", ROOT / "results" / folder, "--check")
     assert r.returncode == 0, r.stderr
@@ -93,7 +95,7 @@ def test_committed_tolerance_comparisons_match_their_inputs(cli, folder, ranges,
 ])
 def test_committed_leveled_comparisons_match_their_inputs(cli, folder, args):
     """results/compare-turn-leveled*: the best three turns on the default draw with each robot's feet leveled."""
-    r = cli("compare", "gaits/leveling_study.yaml", "--gait", "turn", "--amount", 360, "--scenarios", 20,
+    r = cli("compare", "gaits/leveling_study.yaml", "--self-collision", "off", "--gait", "turn", "--amount", 360, "--scenarios", 20,
             "--thresholds", "gaits/turn_pass.yaml", *args, "--out", ROOT / "results" / folder, "--check")
     assert r.returncode == 0, r.stderr
 
@@ -118,7 +120,7 @@ def test_the_leveled_and_trimmed_turn_passes_90_percent_of_issue_5s_draw():
 
 def test_committed_robustness_study_matches_its_inputs(cli):
     """results/robustness-turn: every group's episodes and the side-by-side summary are current."""
-    r = cli("robustness", "gaits/robustness.yaml", "--gait", "turn", "--amount", 360, "--scenarios", 20,
+    r = cli("robustness", "gaits/robustness.yaml", "--self-collision", "off", "--gait", "turn", "--amount", 360, "--scenarios", 20,
             "--thresholds", "gaits/turn_pass.yaml", "--out", ROOT / "results" / "robustness-turn", "--check")
     assert r.returncode == 0, r.stderr
 

@@ -19,14 +19,66 @@
     <visual>
       <origin rpy="0 0 0" xyz="0 0 0"/>
       <geometry>
-        <box size="0.096 0.08600000000000001 0.04"/>
+        <box size="0.08 0.07 0.04"/>
       </geometry>
       <material name="pla"/>
     </visual>
     <collision>
       <origin rpy="0 0 0" xyz="0 0 0"/>
       <geometry>
-        <box size="0.096 0.08600000000000001 0.04"/>
+        <box size="0.08 0.07 0.04"/>
+      </geometry>
+    </collision>
+    <visual>
+      <origin rpy="0 0 0" xyz="0.04 -0.035 0"/>
+      <geometry>
+        <cylinder length="0.04" radius="0.008"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="0 0 0" xyz="0.04 -0.035 0"/>
+      <geometry>
+        <cylinder length="0.04" radius="0.008"/>
+      </geometry>
+    </collision>
+    <visual>
+      <origin rpy="0 0 0" xyz="-0.04 -0.035 0"/>
+      <geometry>
+        <cylinder length="0.04" radius="0.008"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="0 0 0" xyz="-0.04 -0.035 0"/>
+      <geometry>
+        <cylinder length="0.04" radius="0.008"/>
+      </geometry>
+    </collision>
+    <visual>
+      <origin rpy="0 0 0" xyz="0.04 0.035 0"/>
+      <geometry>
+        <cylinder length="0.04" radius="0.008"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="0 0 0" xyz="0.04 0.035 0"/>
+      <geometry>
+        <cylinder length="0.04" radius="0.008"/>
+      </geometry>
+    </collision>
+    <visual>
+      <origin rpy="0 0 0" xyz="-0.04 0.035 0"/>
+      <geometry>
+        <cylinder length="0.04" radius="0.008"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="0 0 0" xyz="-0.04 0.035 0"/>
+      <geometry>
+        <cylinder length="0.04" radius="0.008"/>
       </geometry>
     </collision>
   </link>
@@ -71,16 +123,94 @@
       <inertia ixx="4.875000000000001e-07" ixy="0" ixz="0" iyy="6.540000000000001e-07" iyz="0" izz="1.0335000000000001e-06"/>
     </inertial>
     <visual>
+      <origin rpy="0 0 0" xyz="0.02 0.0185 0"/>
+      <geometry>
+        <box size="0.04 0.003 0.012"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="0 0 0" xyz="0.02 0.0185 0"/>
+      <geometry>
+        <box size="0.04 0.003 0.012"/>
+      </geometry>
+    </collision>
+    <visual>
+      <origin rpy="1.5707963267948966 0 0" xyz="0 0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="1.5707963267948966 0 0" xyz="0 0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+    </collision>
+    <visual>
+      <origin rpy="1.5707963267948966 0 0" xyz="0.04 0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="1.5707963267948966 0 0" xyz="0.04 0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+    </collision>
+    <visual>
+      <origin rpy="0 0 0" xyz="0.02 -0.0185 0"/>
+      <geometry>
+        <box size="0.04 0.003 0.012"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="0 0 0" xyz="0.02 -0.0185 0"/>
+      <geometry>
+        <box size="0.04 0.003 0.012"/>
+      </geometry>
+    </collision>
+    <visual>
+      <origin rpy="1.5707963267948966 0 0" xyz="0 -0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="1.5707963267948966 0 0" xyz="0 -0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+    </collision>
+    <visual>
+      <origin rpy="1.5707963267948966 0 0" xyz="0.04 -0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="1.5707963267948966 0 0" xyz="0.04 -0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+    </collision>
+    <visual>
       <origin rpy="0 0 0" xyz="0.02 0 0"/>
       <geometry>
-        <box size="0.04 0.034 0.012"/>
+        <box size="0.01 0.034 0.012"/>
       </geometry>
       <material name="pla"/>
     </visual>
     <collision>
       <origin rpy="0 0 0" xyz="0.02 0 0"/>
       <geometry>
-        <box size="0.04 0.034 0.012"/>
+        <box size="0.01 0.034 0.012"/>
       </geometry>
     </collision>
   </link>
@@ -175,16 +305,94 @@
       <inertia ixx="4.875000000000001e-07" ixy="0" ixz="0" iyy="6.540000000000001e-07" iyz="0" izz="1.0335000000000001e-06"/>
     </inertial>
     <visual>
+      <origin rpy="0 0 0" xyz="0.02 0.0185 0"/>
+      <geometry>
+        <box size="0.04 0.003 0.012"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="0 0 0" xyz="0.02 0.0185 0"/>
+      <geometry>
+        <box size="0.04 0.003 0.012"/>
+      </geometry>
+    </collision>
+    <visual>
+      <origin rpy="1.5707963267948966 0 0" xyz="0 0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="1.5707963267948966 0 0" xyz="0 0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+    </collision>
+    <visual>
+      <origin rpy="1.5707963267948966 0 0" xyz="0.04 0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="1.5707963267948966 0 0" xyz="0.04 0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+    </collision>
+    <visual>
+      <origin rpy="0 0 0" xyz="0.02 -0.0185 0"/>
+      <geometry>
+        <box size="0.04 0.003 0.012"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="0 0 0" xyz="0.02 -0.0185 0"/>
+      <geometry>
+        <box size="0.04 0.003 0.012"/>
+      </geometry>
+    </collision>
+    <visual>
+      <origin rpy="1.5707963267948966 0 0" xyz="0 -0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="1.5707963267948966 0 0" xyz="0 -0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+    </collision>
+    <visual>
+      <origin rpy="1.5707963267948966 0 0" xyz="0.04 -0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="1.5707963267948966 0 0" xyz="0.04 -0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+    </collision>
+    <visual>
       <origin rpy="0 0 0" xyz="0.02 0 0"/>
       <geometry>
-        <box size="0.04 0.034 0.012"/>
+        <box size="0.01 0.034 0.012"/>
       </geometry>
       <material name="pla"/>
     </visual>
     <collision>
       <origin rpy="0 0 0" xyz="0.02 0 0"/>
       <geometry>
-        <box size="0.04 0.034 0.012"/>
+        <box size="0.01 0.034 0.012"/>
       </geometry>
     </collision>
   </link>
@@ -279,16 +487,94 @@
       <inertia ixx="4.875000000000001e-07" ixy="0" ixz="0" iyy="6.540000000000001e-07" iyz="0" izz="1.0335000000000001e-06"/>
     </inertial>
     <visual>
+      <origin rpy="0 0 0" xyz="0.02 0.0185 0"/>
+      <geometry>
+        <box size="0.04 0.003 0.012"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="0 0 0" xyz="0.02 0.0185 0"/>
+      <geometry>
+        <box size="0.04 0.003 0.012"/>
+      </geometry>
+    </collision>
+    <visual>
+      <origin rpy="1.5707963267948966 0 0" xyz="0 0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="1.5707963267948966 0 0" xyz="0 0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+    </collision>
+    <visual>
+      <origin rpy="1.5707963267948966 0 0" xyz="0.04 0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="1.5707963267948966 0 0" xyz="0.04 0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+    </collision>
+    <visual>
+      <origin rpy="0 0 0" xyz="0.02 -0.0185 0"/>
+      <geometry>
+        <box size="0.04 0.003 0.012"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="0 0 0" xyz="0.02 -0.0185 0"/>
+      <geometry>
+        <box size="0.04 0.003 0.012"/>
+      </geometry>
+    </collision>
+    <visual>
+      <origin rpy="1.5707963267948966 0 0" xyz="0 -0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="1.5707963267948966 0 0" xyz="0 -0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+    </collision>
+    <visual>
+      <origin rpy="1.5707963267948966 0 0" xyz="0.04 -0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="1.5707963267948966 0 0" xyz="0.04 -0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+    </collision>
+    <visual>
       <origin rpy="0 0 0" xyz="0.02 0 0"/>
       <geometry>
-        <box size="0.04 0.034 0.012"/>
+        <box size="0.01 0.034 0.012"/>
       </geometry>
       <material name="pla"/>
     </visual>
     <collision>
       <origin rpy="0 0 0" xyz="0.02 0 0"/>
       <geometry>
-        <box size="0.04 0.034 0.012"/>
+        <box size="0.01 0.034 0.012"/>
       </geometry>
     </collision>
   </link>
@@ -383,16 +669,94 @@
       <inertia ixx="4.875000000000001e-07" ixy="0" ixz="0" iyy="6.540000000000001e-07" iyz="0" izz="1.0335000000000001e-06"/>
     </inertial>
     <visual>
+      <origin rpy="0 0 0" xyz="0.02 0.0185 0"/>
+      <geometry>
+        <box size="0.04 0.003 0.012"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="0 0 0" xyz="0.02 0.0185 0"/>
+      <geometry>
+        <box size="0.04 0.003 0.012"/>
+      </geometry>
+    </collision>
+    <visual>
+      <origin rpy="1.5707963267948966 0 0" xyz="0 0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="1.5707963267948966 0 0" xyz="0 0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+    </collision>
+    <visual>
+      <origin rpy="1.5707963267948966 0 0" xyz="0.04 0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="1.5707963267948966 0 0" xyz="0.04 0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+    </collision>
+    <visual>
+      <origin rpy="0 0 0" xyz="0.02 -0.0185 0"/>
+      <geometry>
+        <box size="0.04 0.003 0.012"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="0 0 0" xyz="0.02 -0.0185 0"/>
+      <geometry>
+        <box size="0.04 0.003 0.012"/>
+      </geometry>
+    </collision>
+    <visual>
+      <origin rpy="1.5707963267948966 0 0" xyz="0 -0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="1.5707963267948966 0 0" xyz="0 -0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+    </collision>
+    <visual>
+      <origin rpy="1.5707963267948966 0 0" xyz="0.04 -0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+      <material name="pla"/>
+    </visual>
+    <collision>
+      <origin rpy="1.5707963267948966 0 0" xyz="0.04 -0.0185 0"/>
+      <geometry>
+        <cylinder length="0.003" radius="0.006"/>
+      </geometry>
+    </collision>
+    <visual>
       <origin rpy="0 0 0" xyz="0.02 0 0"/>
       <geometry>
-        <box size="0.04 0.034 0.012"/>
+        <box size="0.01 0.034 0.012"/>
       </geometry>
       <material name="pla"/>
     </visual>
     <collision>
       <origin rpy="0 0 0" xyz="0.02 0 0"/>
       <geometry>
-        <box size="0.04 0.034 0.012"/>
+        <box size="0.01 0.034 0.012"/>
       </geometry>
     </collision>
   </link>

@@ -38,6 +38,30 @@
     </collision>
   </xacro:macro>
 
+  <!-- A shape that is both seen and collides: a box, or a cylinder about the link's y (a joint axis). -->
+  <xacro:macro name="shape" params="x y z material *geometry">
+    <visual>
+      <origin xyz="${x} ${y} ${z}" rpy="0 0 0"/>
+      <xacro:insert_block name="geometry"/>
+      <material name="${material}"/>
+    </visual>
+    <collision>
+      <origin xyz="${x} ${y} ${z}" rpy="0 0 0"/>
+      <xacro:insert_block name="geometry"/>
+    </collision>
+  </xacro:macro>
+  <xacro:macro name="y_cylinder" params="r l x y z material">
+    <visual>
+      <origin xyz="${x} ${y} ${z}" rpy="${pi / 2} 0 0"/>
+      <geometry><cylinder radius="${r}" length="${l}"/></geometry>
+      <material name="${material}"/>
+    </visual>
+    <collision>
+      <origin xyz="${x} ${y} ${z}" rpy="${pi / 2} 0 0"/>
+      <geometry><cylinder radius="${r}" length="${l}"/></geometry>
+    </collision>
+  </xacro:macro>
+
   <xacro:macro name="servo_limit" params="joint">
     <limit lower="${radians(servo['joint_limits_deg'][joint][0])}"
            upper="${radians(servo['joint_limits_deg'][joint][1])}"
@@ -47,13 +71,26 @@
   <!-- Body: two plates with supports; inertia box and CoM from robot.yaml (thesis axes X, Y, Z). -->
   <xacro:property name="bm" value="${masses['base_link']}"/>
   <xacro:property name="body" value="${cfg['body']}"/>
+  <xacro:property name="bc" value="${cfg['collision']['body']}"/>
+  <xacro:property name="body_h" value="${(body['plate_spacing_mm'] + 2 * body['plate_thickness_mm']) * mm}"/>
+  <!-- A tab: a vertical cylinder about a coxa axis (robot.yaml collision.body). -->
+  <xacro:macro name="body_tab" params="leg">
+    <xacro:property name="M" value="${cfg['legs'][leg]['mount_mm']}"/>
+    <xacro:shape material="pla" x="${M[2] * mm}" y="${-M[0] * mm}" z="0">
+      <geometry><cylinder radius="${bc['tab_radius_mm'] * mm}" length="${body_h}"/></geometry>
+    </xacro:shape>
+  </xacro:macro>
   <link name="base_link">
     <xacro:box_inertial mass="${bm['mass_g'] * g}"
         sx="${bm['box_mm'][2] * mm}" sy="${bm['box_mm'][0] * mm}" sz="${bm['box_mm'][1] * mm}"
         x="${bm['com_mm'][2] * mm}" y="${-bm['com_mm'][0] * mm}" z="${bm['com_mm'][1] * mm}"/>
+    <!-- The plates' outline as a prism: the main rectangle and a round tab about each coxa axis. -->
     <xacro:box_shape material="pla"
-        sx="${body['length_mm'] * mm}" sy="${body['width_mm'] * mm}"
-        sz="${(body['plate_spacing_mm'] + 2 * body['plate_thickness_mm']) * mm}" x="0" y="0" z="0"/>
+        sx="${bc['main_plate_mm'][1] * mm}" sy="${bc['main_plate_mm'][0] * mm}" sz="${body_h}" x="0" y="0" z="0"/>
+    <xacro:body_tab leg="rf"/>
+    <xacro:body_tab leg="rb"/>
+    <xacro:body_tab leg="lf"/>
+    <xacro:body_tab leg="lb"/>
   </link>
 
   <!-- One leg. Joint positions are servo angles q; theta = q + alpha (docs/spec.md, Frames and units).
@@ -64,6 +101,7 @@
     <xacro:property name="mf" value="${masses['femur']}"/>
     <xacro:property name="mt" value="${masses['tibia']}"/>
     <xacro:property name="fr" value="${cfg['foot']['radius_mm'] * mm}"/>
+    <xacro:property name="fc" value="${cfg['collision']['femur']}"/>
 
     <joint name="${name}_coxa_joint" type="revolute">
       <parent link="base_link"/>
@@ -93,9 +131,24 @@
       <xacro:box_inertial mass="${mf['mass_g'] * g}"
           sx="${mf['box_mm'][0] * mm}" sy="${mf['box_mm'][2] * mm}" sz="${mf['box_mm'][1] * mm}"
           x="${L['d2_mm'] * mm / 2}" y="0" z="0"/>
-      <xacro:box_shape material="pla"
-          sx="${mf['box_mm'][0] * mm}" sy="${mf['box_mm'][2] * mm}" sz="${mf['box_mm'][1] * mm}"
-          x="${L['d2_mm'] * mm / 2}" y="0" z="0"/>
+      <!-- The H (robot.yaml collision.femur): a plate each side of the tab gap, rounded about both
+           axes, and the bar between them midway. -->
+      <xacro:property name="ft" value="${fc['plate_thickness_mm'] * mm}"/>
+      <xacro:property name="fw" value="${fc['plate_width_mm'] * mm}"/>
+      <xacro:property name="fy" value="${(fc['tab_gap_mm'] + fc['plate_thickness_mm']) * mm / 2}"/>
+      <xacro:property name="d2" value="${L['d2_mm'] * mm}"/>
+      <xacro:macro name="femur_plate" params="side">
+        <xacro:shape material="pla" x="${d2 / 2}" y="${side * fy}" z="0">
+          <geometry><box size="${d2} ${ft} ${fw}"/></geometry>
+        </xacro:shape>
+        <xacro:y_cylinder material="pla" r="${fw / 2}" l="${ft}" x="0" y="${side * fy}" z="0"/>
+        <xacro:y_cylinder material="pla" r="${fw / 2}" l="${ft}" x="${d2}" y="${side * fy}" z="0"/>
+      </xacro:macro>
+      <xacro:femur_plate side="1"/>
+      <xacro:femur_plate side="-1"/>
+      <xacro:shape material="pla" x="${d2 / 2}" y="0" z="0">
+        <geometry><box size="${fc['crossbar_mm'] * mm} ${fc['tab_gap_mm'] * mm} ${fw}"/></geometry>
+      </xacro:shape>
     </link>
 
     <joint name="${name}_tibia_joint" type="revolute">

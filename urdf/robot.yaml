@@ -64,6 +64,28 @@ body:
   plate_spacing_mm: 34.0       # [thesis] supports are 34 mm long
   belly_below_origin_mm: 20.0  # [spec] lower plate's underside: 34/2 + 3 mm below the body origin
 
+collision:
+  # Collision shapes where they differ from the inertia boxes under masses (those stay the shapes of
+  # the coxa and the tibia). No leg link but the foot touches the floor, so the leg links' shapes
+  # matter for link-link contact only.
+  body:
+    # Both plates and what is between them, as one prism of the plates' outline, plate_spacing_mm +
+    # 2 plate_thickness_mm tall: a main rectangle and, round each coxa axis, the tab that leg sits on.
+    tab_radius_mm: 8.0         # [thesis] chapter 2 (Model): the legs sit on four protruding tabs and the
+                               # body is 96 x 86 mm, so a tab ends 86/2 - 35 = 96/2 - 40 = 8 mm past its
+                               # coxa axis (table 4.1.2 mounts), the same both ways: a round tab of 8 mm
+    main_plate_mm: [70.0, 80.0]  # [estimate] the main part, width (X) x length (Z): the rectangle through
+                               # the four coxa axes, the tabs standing out of its corners (the thesis
+                               # gives only the overall 96 x 86 mm with the tabs)
+  femur:
+    # The shank: two 3 mm plates screwed into an H, straddling a motor holder and servo at each axis;
+    # each plate a slot from axis to axis, rounded about both (radius plate_width_mm / 2).
+    tab_gap_mm: 34.0           # [thesis] chapter 2 (Model), the shank: 34 mm between the H's two tabs
+    plate_thickness_mm: 3.0    # [thesis] chapter 2 (Model): every printed part is 3 mm thick
+    plate_width_mm: 12.0       # [estimate] the plate's depth in the leg's plane about its holes (2 mm
+                               # screws, the servo head), as the inertia box's 12 mm
+    crossbar_mm: 10.0          # [estimate] the H's bar, midway between the axes, along the leg
+
 foot:
   radius_mm: 4.0               # [estimate] rounded tip of the 3 mm thick foot piece; the tip point of
                                # section 3 is the sphere's centre, so a standing foot's centre is 4 mm up

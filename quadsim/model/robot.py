@@ -149,6 +149,8 @@ BOUNDS: dict[str, tuple[float, float]] = {
     "body.plate_spacing_mm": (1.0, 200.0),
     "body.belly_below_origin_mm": (0.1, 200.0),
     "foot.radius_mm": (0.1, 20.0),
+    "collision.femur.*": (0.1, 200.0),
+    "collision.body.*": (0.1, 500.0),
     "masses.base_link.mass_g": (10.0, 5000.0),
     "masses.*.mass_g": (0.01, 1000.0),
     "masses.*.box_mm": (0.1, 500.0),
@@ -162,12 +164,13 @@ LEG_KEYS = ("alpha_deg", "mount_mm", "d1_mm", "d2_mm", "d3_mm", "d3x_mm")
 SERVO_KEYS = ("joint_limits_deg", "pulse_min_us", "pulse_max_us", "update_hz", "stall_torque_nm",
               "no_load_speed_rad_s", "position_gain_per_s", "derivative_time_s", "armature_kgm2",
               "deadband_deg", "backlash_deg", "mass_g", "body_size_mm")
+COLLISION_KEYS = {"body": ("tab_radius_mm", "main_plate_mm"), "femur": ("tab_gap_mm", "plate_thickness_mm", "plate_width_mm", "crossbar_mm")}
 MASS_KEYS = {"base_link": ("mass_g", "box_mm", "com_mm"), "coxa": ("mass_g", "box_mm"),
              "femur": ("mass_g", "box_mm"), "tibia": ("mass_g", "box_mm"), "foot": ("mass_g",)}
 SECTIONS = {"name": None, "legs": LEG_NAMES, "servo": SERVO_KEYS, "pwm": ("timer_tick_hz", "period_ticks"),
             "assembly": LEG_NAMES, "body": ("length_mm", "width_mm", "plate_thickness_mm", "plate_spacing_mm",
                                             "belly_below_origin_mm"),
-            "foot": ("radius_mm",), "masses": tuple(MASS_KEYS), "floor": ("friction", "spinning_friction",
+            "foot": ("radius_mm",), "masses": tuple(MASS_KEYS), "collision": tuple(COLLISION_KEYS), "floor": ("friction", "spinning_friction",
                                                                           "rolling_friction")}
 # A name reaches XML comments, Markdown tables and file names: these characters only, and no "--".
 NAME_RE = re.compile(r"^[A-Za-z0-9_.-]{1,64}$")
@@ -336,6 +339,14 @@ def parse_robot(data: Any, source: str = "<robot>") -> Robot:
             r.vector(md, "box_mm", f"masses.{k}", 3, positive=True)
         if "com_mm" in keys:
             r.vector(md, "com_mm", f"masses.{k}", 3)
+    coll = r.section(r.get(data, "collision", ""), "collision", tuple(COLLISION_KEYS))
+    for k, keys in COLLISION_KEYS.items():
+        cd = r.section(r.get(coll, k, "collision"), f"collision.{k}", keys)
+        for key in keys:
+            if key == "main_plate_mm":
+                r.vector(cd, key, f"collision.{k}", 2, positive=True)
+            else:
+                r.number(cd, key, f"collision.{k}", positive=True)
     floor = r.section(r.get(data, "floor", ""), "floor", SECTIONS["floor"])
     foot = r.section(r.get(data, "foot", ""), "foot", SECTIONS["foot"])
     period = r.number(pwm, "period_ticks", "pwm", positive=True)

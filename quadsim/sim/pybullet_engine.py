@@ -468,6 +468,17 @@ class Sim:
                 out[i] = 1000.0 * min(p[8] for p in pts)
         return out
 
+    def floor_clearance_mm(self, within_mm: float = 20.0) -> np.ndarray:
+        """(L,) least distance (mm) of each link of ``other_link_names`` (the non-foot links) to the
+        floor at the current state (< 0: in it), ``within_mm`` where farther."""
+        c, b, d = self.cid, self.body, float(within_mm) / 1000.0
+        out = np.full(len(self.other_links), float(within_mm))
+        for i, li in enumerate(self.other_links):
+            pts = pb.getClosestPoints(b, self.floor_id, d, linkIndexA=li, physicsClientId=c)
+            if pts:
+                out[i] = 1000.0 * min(p[8] for p in pts)
+        return out
+
     def set_pose(self, base_pos_m, base_quat_xyzw, q) -> None:
         """Put the robot in a pose without stepping: base_link origin (3,) m, orientation (4,) xyzw,
         joints ``q`` (4, 3) rad (URDF joint positions), for geometric queries of a logged state."""
