@@ -70,6 +70,7 @@ ROBUSTNESS_ARGS := gaits/robustness.yaml --self-collision off --gait turn --amou
 results: setup report
 	$(BIN)/quadsim report straight --variant thesis --out results/straight-thesis
 	$(BIN)/quadsim report turn --variant sweep_hold --amount 90 --thresholds gaits/turn_pass.yaml --out results/turn-sweep-hold
+	$(BIN)/quadsim report turn --variant sweep_clearance --amount 90 --thresholds gaits/turn_pass.yaml --out results/turn-sweep-clearance
 	$(BIN)/python benchmarks/readme_figure.py
 	$(BIN)/quadsim tune turn --out results/tuned-turn --budget 28 --scenarios 3 --amount 360 --self-collision off
 	$(BIN)/quadsim compare $(COMPARE_ARGS)
@@ -86,6 +87,7 @@ results: setup report
 	$(BIN)/quadsim compare $(LEVEL_ARGS) --level-feet 0.3 --trim-turn 360 --out results/compare-turn-leveled-0.3mm-trimmed
 	$(BIN)/quadsim compare $(LEVEL_ARGS) --level-feet 0.1 --trim-turn 360 --scenario-ranges gaits/scenarios_servo_errors.yaml --out results/compare-turn-servo-errors-leveled-trimmed
 	$(BIN)/quadsim robustness $(ROBUSTNESS_ARGS)
+	$(BIN)/quadsim compare gaits/self_collision_study.yaml --gait turn --amount 360 --scenarios 4 --thresholds gaits/turn_pass.yaml --out results/compare-turn-self-collision
 	$(BIN)/python benchmarks/timestep_study.py
 
 # C tests first (seconds), then every pytest test, a test file per core (pytest-xdist; a file's

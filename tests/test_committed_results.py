@@ -24,6 +24,25 @@ def test_committed_recommended_turn_report_is_current(cli):
     assert r.returncode == 0, r.stderr
 
 
+def test_committed_clearance_turn_report_is_current_and_passes(cli):
+    """results/turn-sweep-clearance: the recommended turn, 90 deg, its legs clear of the body."""
+    import json
+
+    out = ROOT / "results" / "turn-sweep-clearance"
+    r = cli("report", "turn", "--variant", "sweep_clearance", "--amount", 90, "--thresholds", "gaits/turn_pass.yaml",
+            "--out", out, "--check")
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "report.json").read_text())["summary"]
+    assert s["verdict"] == "pass" and s["self_collision_ticks"] == 0
+
+
+def test_committed_self_collision_study_matches_its_inputs(cli):
+    """results/compare-turn-self-collision: sweep_hold against sweep_clearance with link-link contact."""
+    r = cli("compare", "gaits/self_collision_study.yaml", "--gait", "turn", "--amount", 360, "--scenarios", 4,
+            "--thresholds", "gaits/turn_pass.yaml", "--out", ROOT / "results" / "compare-turn-self-collision", "--check")
+    assert r.returncode == 0, r.stderr
+
+
 def test_check_names_a_stale_file_and_writes_nothing(cli, tmp_path):
     out = tmp_path / "turn"
     shutil.copytree(ROOT / "results" / "turn-thesis", out)

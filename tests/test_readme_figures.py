@@ -30,7 +30,7 @@ def _prose(text):
     return re.sub(r"`[^`]*`", " ", text)
 
 
-THESIS, HOLD = _summary("turn-thesis"), _summary("turn-sweep-hold")
+THESIS, HOLD = _summary("turn-thesis"), _summary("turn-sweep-clearance")
 BAR_MM = yaml.safe_load((ROOT / "gaits" / "turn_pass.yaml").read_text())["min_stability_margin_mm"]
 AS_DRAWN, DRAWN = _passed("compare-turn", "sweep_hold")
 LEVELED, _ = _passed("compare-turn-leveled-trimmed", "sweep_hold")
@@ -39,13 +39,13 @@ TRIM_DEG = float(re.search(r"TRIM_ARGS := .*--trim-turn (\d+)", (ROOT / "Makefil
 # (the phrase as README words it, each {} one figure, and the committed values it must show)
 FIGURES = [
     ("the thesis' turn, {} deg: its feet drag", [THESIS["commanded"]]),
-    ("`sweep_hold`, the recommended turn, {} deg", [HOLD["commanded"]]),
+    ("`sweep_clearance`, the recommended turn, {} deg", [HOLD["commanded"]]),
     ("the margin stays above the {} mm bar", [BAR_MM]),
     ("it turns {} deg of {} and its feet slide\n{} mm", [THESIS["achieved"], THESIS["commanded"],
                                                      THESIS["total_slip_mm"]]),
-    ("it turns {} deg, its margin never falls\nbelow {} mm and no foot slides more than {} mm in a stance phase",
+    ("no leg touches the body: it turns\n{} deg, its margin never falls\nbelow {} mm and no foot slides more than {} mm in a stance phase",
      [HOLD["achieved"], HOLD["min_stability_margin_mm"], HOLD["max_slip_mm_per_stance_phase"]]),
-    ("On {} robots drawn with the\nreal robot's imperfections it passes {} as they are, and {} once",
+    ("`sweep_hold`: on {} robots drawn with the\nreal robot's imperfections it passes {} as they are, and {} once",
      [DRAWN, AS_DRAWN, LEVELED]),
     ("command {} deg, measure the yaw", [TRIM_DEG]),
 ]
@@ -80,7 +80,7 @@ def test_the_readme_picture_is_current():
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert "docs/turn.png" in README and "benchmarks/readme_figure.py" in README
-    assert r.stdout.splitlines()[-1].startswith("slip_ratio_thesis_over_sweep_hold: ")
+    assert r.stdout.splitlines()[-1].startswith("slip_ratio_thesis_over_sweep_clearance: ")
 
 
 def test_the_readme_python_example_runs_and_prints_the_committed_figures(tmp_path):
