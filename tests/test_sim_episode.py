@@ -4,7 +4,7 @@ import pytest
 
 from quadsim.sim.episode import (CONTROL_HZ, EpisodeDiverged, _diverged, make_controller, run_episode,
                              steps_in_tick, summarize_episode)
-from quadsim.sim.log import ARRAY_FIELDS, EpisodeLog
+from quadsim.sim.log import ARRAY_FIELDS, SELF_CONTACT_FIELDS, EpisodeLog
 from quadsim.common.errors import InputError
 from quadsim.model.robot import default_robot
 
@@ -51,7 +51,10 @@ def test_log_fills_every_array_of_the_contract(episodes):
               "foot_touch_point_m": (n, 4, 3), "foot_normal_force_n": (n, 4),
               "foot_floor_gap_m": (n, 4), "foot_friction_n": (n, 4, 3), "body_contact": (n,), "body_contact_links": (n, L), "moving": (n,),
               "step_index": (n,), "planned_stance": (n, 4), "foot_target_mm": (n, 4, 3)}
-    assert set(log.arrays) == set(ARRAY_FIELDS) == set(shapes)
+    # Link-link contact is simulated by default: its two arrays, one column per pair of links.
+    P = len(log.meta["self_contact_pairs"])
+    shapes.update(self_contact=(n, P), self_contact_depth_mm=(n, P))
+    assert set(log.arrays) == set(ARRAY_FIELDS) | set(SELF_CONTACT_FIELDS) == set(shapes)
     for k, shape in shapes.items():
         assert log.arrays[k].shape == shape, k
         assert np.all(np.isfinite(log.arrays[k].astype(float))), k
