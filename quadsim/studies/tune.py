@@ -16,6 +16,7 @@ import yaml
 
 from quadsim.model import kinematics
 from quadsim.studies.batch import Variant, make_tasks, report_command, run_task
+from quadsim.studies.seeds import load_seed_registry
 from quadsim.common.errors import InputError
 from quadsim.common.fileio import repo_relative, write_atomic
 from quadsim.model.leveling import check_level_resolution
@@ -148,9 +149,9 @@ def episode_cost(summary: dict) -> float:
 
 
 def evaluate(params: GaitParams, scenarios: list[dict], gait: str, amount: float, seed: int,
-             physics_hz=None, contact_sampling=None, level_feet_mm=None, self_collision=None) -> dict:
+             physics_hz=None, contact_sampling=None, level_feet_mm=None, engine=None, self_collision=None) -> dict:
     """Run ``params`` on every scenario (each robot's feet leveled first when ``level_feet_mm``, the
-    heights' reading error, is given); returns score, per-scenario summaries and pass count."""
+    heights' reading error, is given) in ``engine`` (None: pybullet); returns score, per-scenario summaries and pass count."""
     unreachable = unreachable_ticks(params, gait, amount)
     if unreachable:
         return {"score": UNREACHABLE_COST + unreachable / 100.0, "unreachable_ticks": unreachable,
@@ -159,7 +160,7 @@ def evaluate(params: GaitParams, scenarios: list[dict], gait: str, amount: float
     candidate = Variant("candidate", "", params, {})
     results = [run_task(t, th) for t in make_tasks([candidate], scenarios, gait, amount, seed, physics_hz,
                                                    contact_sampling=contact_sampling, level_feet_mm=level_feet_mm,
-                                                   self_collision=self_collision)]
+                                                   engine=engine, self_collision=self_collision)]
     costs = [episode_cost(r["summary"]) if r["status"] == "ok" else 10.0 for r in results]
     passed = sum(1 for r in results if r["status"] == "ok" and r["summary"]["verdict"] == "pass")
     score = lexicographic_score(costs, results[0]["status"] == "ok" and results[0]["summary"]["verdict"] == "pass")
@@ -170,14 +171,14 @@ class _Objective:
     """Picklable objective for differential evolution's parallel map."""
 
     def __init__(self, base, search, scenarios, gait, amount, seed, physics_hz, contact_sampling=None,
-                 level_feet_mm=None, self_collision=None):
-        self.args = (base, search, scenarios, gait, amount, seed, physics_hz, contact_sampling, level_feet_mm,
+                 level_feet_mm=None, engine=None, self_collision=None):
+        self.args = (base, search, scenarios, gait, amount, seed, physics_hz, contact_sampling, level_feet_mm, engine,
                      self_collision)
 
     def __call__(self, x):
-        base, search, scenarios, gait, amount, seed, physics_hz, contact_sampling, level_feet_mm, sc = self.args
+        base, search, scenarios, gait, amount, seed, physics_hz, contact_sampling, level_feet_mm, engine, sc = self.args
         return evaluate(params_from_vector(x, base, search), scenarios, gait, amount, seed, physics_hz,
-                        contact_sampling, level_feet_mm, sc)["score"]
+                        contact_sampling, level_feet_mm, engine, sc)["score"]
 
 
 def generation_size(pop: int, dims: int) -> int:
@@ -210,19 +211,25 @@ def budget_notice(budget: int, dims: int = len(SEARCH_BOUNDS)) -> str | None:
 def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budget: int = 60, scenarios: int = 3,
          seed: int = 0, workers: int = 2, physics_hz=None, params_file=None, progress: bool = True,
          ranges_file=None, variant: str = "thesis", search: dict | None = None, contact_sampling=None,
-         level_feet_mm: float | None = None, self_collision: bool | None = None) -> dict:
+         level_feet_mm: float | None = None, engine: str | None = None,
+         self_collision: bool | None = None) -> dict:
     """Search, then write ``tuned.yaml`` and ``report.md`` to ``out_dir``; returns the tuned record.
     ``ranges_file``: scenario ranges (see :func:`quadsim.model.scenarios.load_ranges`), None for the default ranges.
     The search starts from ``variant`` over ``params_file`` (default: thesis over gaits/default.yaml)
     and moves the parameters of ``search`` ({key: (lo, hi)}, see :func:`parse_search`; default
     SEARCH_BOUNDS) inside their boxes. ``contact_sampling``: see :func:`quadsim.sim.episode.run_episode`.
     ``level_feet_mm``: level each robot's feet first, their heights read to +-that many mm, as
-    ``quadsim compare --level-feet`` does. ``self_collision``: see :func:`quadsim.studies.batch.make_tasks`
-    (a record made without it has no key, as every record made before there was link-link contact)."""
+    ``quadsim compare --level-feet`` does. ``engine``: the physics engine (None: pybullet).
+    ``self_collision``: see :func:`quadsim.studies.batch.make_tasks` (a record made without it has no key, as
+    every record made before there was link-link contact)."""
     from scipy.optimize import differential_evolution
 
+    from quadsim.sim.engine import DEFAULT_ENGINE, check_engine
     from quadsim.studies.batch import normal_contact_sampling
     from quadsim.sim.episode import self_collision_rule
+
+    engine = check_engine(engine, "--engine")
+    engine = None if engine == DEFAULT_ENGINE else engine
 
     amount = check_amount(gait, amount)
     contact_sampling = normal_contact_sampling(contact_sampling)
@@ -241,7 +248,7 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
     start = {**own, **SEARCH_START} if variant == "thesis" and params_file is None else own
     x0 = [min(max(float(start[k]), lo), hi) for k, (lo, hi) in zip(keys, bounds)]
     objective = _Objective(base, search, scns, gait, amount, seed, physics_hz, contact_sampling, level_feet_mm,
-                           self_collision)
+                           engine, self_collision)
     pool = None
     if workers > 1:
         import multiprocessing as mp
@@ -270,7 +277,7 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
         tuned = params_from_vector(res.x, base, search)
         thesis = base
         # The tuned gait and its start, side by side on the pool: the same figures as one after the other.
-        jobs = [(g, scns, gait, amount, seed, physics_hz, contact_sampling, level_feet_mm, self_collision)
+        jobs = [(g, scns, gait, amount, seed, physics_hz, contact_sampling, level_feet_mm, engine, self_collision)
                 for g in (tuned, thesis)]
         after, before = pool.starmap(evaluate, jobs) if pool is not None else [evaluate(*j) for j in jobs]
     finally:
@@ -295,6 +302,7 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
         **({"physics_hz": physics_hz} if physics_hz is not None else {}),
         **({"contact_sampling": contact_sampling} if contact_sampling is not None else {}),
         **({"level_feet_mm": level_feet_mm} if level_feet_mm is not None else {}),
+        **({"engine": engine} if engine is not None else {}),
         **({"self_collision": True} if self_collision else {}),
         "thresholds": tune_thresholds().as_dict(),
         "bounds": {k: list(v) for k, v in search.items()},
@@ -384,7 +392,7 @@ def rerun_commands(record: dict, tuned_file) -> list[str]:
     ranges = "RANGES" if record.get("scenario_ranges") else None
     return [report_command(record["gait"], record["amount"], record["seed"], gait_args, TURN_PASS_FILE, ranges,
                            record.get("physics_hz"), record.get("contact_sampling"), record.get("level_feet_mm"),
-                           bool(record.get("self_collision", False)))
+                           record.get("engine"), bool(record.get("self_collision", False)))
             for gait_args in (f"--params {repo_relative(tuned_file)}", start)]
 
 
@@ -403,6 +411,7 @@ def tune_report_md(record: dict, scenarios: list[dict], tuned_file=None) -> str:
              f"Pass (gaits/turn_pass.yaml) = min margin >= {th['min_stability_margin_mm']:g} mm, slip per stance phase <= "
              f"{th['max_slip_mm_per_stance_phase']:g} mm, yaw within {th['max_yaw_error_deg']:g} deg, "
              "no body contact, no tipping.", "",
+             load_seed_registry().development_note(record["seed"], record["scenarios"], chooses=True), "",
              *([f"Scenarios drawn within {describe_ranges(_ranges_of(record))}.", ""]
                if record.get("scenario_ranges") else []),
              *([f"Each robot's feet leveled first, their heights read to +-{record['level_feet_mm']:g} mm "
