@@ -61,7 +61,7 @@ def test_every_seed_a_committed_study_used_is_a_development_seed():
 
 def test_the_recipe_file_is_the_readme_s_recipe():
     r = load_recipe()
-    assert (r.variant, r.turn_deg, r.level_feet_mm, r.trim_turn_deg) == ("sweep_hold", 360.0, 0.1, 360.0)
+    assert (r.variant, r.turn_deg, r.level_feet_mm, r.trim_turn_deg) == ("sweep_clearance", 360.0, 0.1, 360.0)
     assert r.thresholds_file.name == "turn_pass.yaml"
     for page in ("README.md", "docs/on-the-robot.md", "docs/studies.md"):
         assert "gaits/recipe.yaml" in (ROOT / page).read_text(), page

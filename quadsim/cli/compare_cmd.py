@@ -48,14 +48,14 @@ def _run(args, compare) -> int:
                             seed=args.seed, physics_hz=args.physics_hz, thresholds_file=args.thresholds,
                             ranges_file=args.scenario_ranges, contact_sampling=args.contact_sampling,
                             trim_turn_deg=args.trim_turn, level_feet_mm=args.level_feet, robot_file=args.robot,
-                            engine=args.engine)
+                            engine=args.engine, self_collision=args.self_collision)
         return report_check(why, args.out, "compare")
     rows = compare(args.variants_file, args.gait, args.out, amount=args.amount, scenarios=args.scenarios,
                    seed=args.seed, workers=args.workers, scheduler=args.scheduler, physics_hz=args.physics_hz,
                    progress=not args.no_progress, thresholds_file=args.thresholds,
                    ranges_file=args.scenario_ranges, contact_sampling=args.contact_sampling, reuse=args.reuse,
                    trim_turn_deg=args.trim_turn, level_feet_mm=args.level_feet, robot_file=args.robot,
-                   engine=args.engine)
+                   engine=args.engine, self_collision=args.self_collision)
     from analysis.passrate import percent_range
 
     for r in rows:

@@ -4,7 +4,7 @@ from __future__ import annotations
 import sys
 
 from quadsim.cli.common import (add_amount_arg, add_contact_sampling_arg, add_episode_source_args, add_friction_arg,
-                                add_engine_arg, add_gait_arg, add_gui_arg, add_log_arg, add_physics_hz_arg, add_robot_arg, add_seed_arg,
+                                add_engine_arg, add_self_collision_arg, add_gait_arg, add_gui_arg, add_log_arg, add_physics_hz_arg, add_robot_arg, add_seed_arg,
                                 add_variant_args, check_gui, check_output_file, check_source_stance, episode_source,
                                 resolve_gait)
 
@@ -23,6 +23,7 @@ def register(sub) -> None:
     add_friction_arg(p)
     add_physics_hz_arg(p)
     add_contact_sampling_arg(p)
+    add_self_collision_arg(p)
     add_engine_arg(p)
     add_seed_arg(p)
     p.add_argument("--controller", choices=("python", "firmware", "image", "image_pwm"), default="python",
@@ -56,7 +57,7 @@ def run(args) -> int:
     try:
         log = run_episode(robot_file=args.robot, gait=args.gait, amount=args.amount, friction=args.friction,
                           seed=args.seed, physics_hz=args.physics_hz, controller=args.controller, gui=args.gui,
-                          record=args.record, contact_sampling=args.contact_sampling, engine=args.engine, **source)
+                          record=args.record, contact_sampling=args.contact_sampling, engine=args.engine, self_collision=args.self_collision, **source)
     except EpisodeDiverged as exc:
         print(f"quadsim: episode diverged: {exc}")
         if args.log and exc.log is not None:

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from quadsim.common.errors import InputError
-from quadsim.cli.common import (MAX_SCENARIO_INDEX, add_amount_arg, add_contact_sampling_arg, add_engine_arg, add_gait_arg,
+from quadsim.cli.common import (MAX_SCENARIO_INDEX, add_amount_arg, add_contact_sampling_arg, add_engine_arg, add_self_collision_arg, add_gait_arg,
                                 add_level_feet_arg, add_physics_hz_arg, add_progress_arg, add_robot_arg,
                                 add_scenario_ranges_arg, add_seed_arg, add_variant_args, add_workers_arg,
                                 check_output_dir, check_physics_hz, check_reachable_stance, check_robot_file,
@@ -29,6 +29,7 @@ def register(sub) -> None:
                         "speed_steps_per_s, sag_compensation); the others keep the --variant's values")
     add_physics_hz_arg(p)
     add_contact_sampling_arg(p)
+    add_self_collision_arg(p)
     add_engine_arg(p)
     add_scenario_ranges_arg(p)
     add_level_feet_arg(p, "level each robot's feet first, each foot's height read to +-MM, as compare's "
@@ -87,7 +88,7 @@ def run(args) -> int:
                workers=args.workers, physics_hz=args.physics_hz, params_file=args.params, variant=args.variant,
                progress=not args.no_progress, ranges_file=args.scenario_ranges, search=search,
                contact_sampling=args.contact_sampling, level_feet_mm=args.level_feet, robot_file=args.robot,
-               engine=args.engine)
+               engine=args.engine, self_collision=args.self_collision)
     b, a = rec["before"], rec["after"]
     print(f"{b['label']}: passes {b['passed']}/{rec['scenarios']} scenarios, score {b['score']:.3f}")
     print(f"tuned:  passes {a['passed']}/{rec['scenarios']} scenarios, score {a['score']:.3f}")

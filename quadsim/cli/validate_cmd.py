@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import sys
 
-from quadsim.cli.common import (add_contact_sampling_arg, add_physics_hz_arg, add_progress_arg, add_robot_arg,
+from quadsim.cli.common import (add_contact_sampling_arg, add_engine_arg, add_physics_hz_arg, add_progress_arg, add_robot_arg,
                                 add_scenario_ranges_arg, add_workers_arg, check_output_dir,
                                 check_physics_hz, check_robot_file, report_check, seed_arg)
 
@@ -30,6 +30,7 @@ def register(sub) -> None:
                    help="pass criteria (default: the recipe's)")
     add_scenario_ranges_arg(p)
     add_robot_arg(p)
+    add_engine_arg(p)
     p.add_argument("--friction-range", metavar=("LO", "HI"), type=float, nargs=2, default=None, dest="friction_range",
                    help="draw the floor friction within [LO, HI] (after --scenario-ranges): one band of floors")
     add_workers_arg(p)
@@ -63,7 +64,8 @@ def _plan(args):
     return plan(recipe, args.seeds, args.scenarios, variants_file=args.variants, ranges_file=args.scenario_ranges,
                 friction_range=args.friction_range, physics_hz=args.physics_hz,
                 contact_sampling=args.contact_sampling, yes=args.yes,
-                **({"robot_file": args.robot} if args.robot is not None else {}))
+                **({"robot_file": args.robot} if args.robot is not None else {}),
+                **({"engine": args.engine} if args.engine is not None else {}))
 
 
 def run(args) -> int:

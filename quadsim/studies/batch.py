@@ -55,7 +55,8 @@ def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, am
                physics_hz: float | None = None, robot_file: str | None = None,
                thresholds: dict | None = None, contact_sampling: str | None = None,
                trim_turn_deg: float | None = None, level_feet_mm: float | None = None,
-               seed_in_key: bool = False, engine: str | None = None) -> list[dict]:
+               seed_in_key: bool = False, engine: str | None = None,
+               self_collision: bool | None = None) -> list[dict]:
     """One task per (variant, scenario), each with a key and a hash of everything that shapes it
     (``thresholds``: Thresholds fields as a dict, None for the report's defaults), the controller's
     whole plan included, so a code change that alters a plan makes its episodes stale.
@@ -66,13 +67,20 @@ def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, am
     ``level_feet_mm``: each robot's feet are first leveled, their heights read to +-that many mm (see
     :func:`run_task`); None: no leveling, and no key. ``seed_in_key``: keys ``VARIANT@SEED#K`` instead of
     ``VARIANT#K``, for one folder of several draws (``quadsim validate``). ``engine``: the physics engine (None: pybullet); a
-    task names it only when it is not pybullet, so every PyBullet task keeps its hash."""
+    task names it only when it is not pybullet, so every PyBullet task keeps its hash. ``self_collision``
+    (None: the default, on): a task that simulates link-link contact says ``"self_collision": true``; one
+    that does not carries no key, as every episode made before there was link-link contact, so those keep
+    their hashes."""
     from quadsim.sim.engine import DEFAULT_ENGINE, check_engine
-    from quadsim.sim.episode import commands_digest, contact_rule
+    from quadsim.sim.episode import commands_digest, contact_rule, self_collision_rule
 
     rule = contact_rule(contact_sampling, "--contact-sampling")
     engine = check_engine(engine, "--engine")
     robot_file = task_robot_file(robot_file)
+    self_collision = self_collision_rule(self_collision, "--self-collision")
+    if thresholds is not None and not thresholds.get("allow_self_collision", False):
+        # The threshold at its default is left out, so thresholds made before it existed hash as they did.
+        thresholds = {k: v for k, v in thresholds.items() if k != "allow_self_collision"}
     tasks = []
     for v in variants:
         commands = commands_digest(robot_file, v.params, gait, amount)
@@ -84,6 +92,8 @@ def make_tasks(variants: Iterable[Variant], scenarios: list[dict], gait: str, am
                 t["robot_sha256"] = hashlib.sha256(Path(robot_file).read_bytes()).hexdigest()
             if rule != UNNAMED_CONTACT_SAMPLING:
                 t["contact_sampling"] = rule
+            if self_collision:
+                t["self_collision"] = True
             if trim_turn_deg is not None:
                 t["trim_turn_deg"] = float(trim_turn_deg)
             if level_feet_mm is not None:
@@ -169,7 +179,8 @@ def _episode(task: dict, params, amount: float, scenario: dict):
                            variant="thesis", params_file=gait_file, seed=task["seed"],
                            physics_hz=task["physics_hz"], scenario=scenario,
                            contact_sampling=task.get("contact_sampling", UNNAMED_CONTACT_SAMPLING),
-                           engine=task.get("engine"))
+                           engine=task.get("engine"),
+                           self_collision=bool(task.get("self_collision", False)))
 
 
 def read_results(path: Path) -> dict[str, dict]:
@@ -538,11 +549,12 @@ def summary_csv(rows: list[dict]) -> str:
 
 
 def report_command(gait: str, amount: float, seed: int, gait_args: str, thresholds_file=None, ranges: str | None = None,
-                   physics_hz=None, contact_sampling=None, level_feet_mm=None, engine=None, robot_file=None) -> str:
+                   physics_hz=None, contact_sampling=None, level_feet_mm=None, engine=None, robot_file=None, self_collision=None) -> str:
     """The ``quadsim report`` command that reruns one episode (scenario K) of a comparison or a tune with
     its full report: the same task, so the same summary, bit for bit. ``gait_args`` picks the gait
     (``--variants F --variant VARIANT``, ``--params F``); ``ranges`` is what follows --scenario-ranges;
-    ``level_feet_mm`` the resolution of a foot leveling made first."""
+    ``level_feet_mm`` the resolution of a foot leveling made first; ``self_collision`` False adds
+    ``--self-collision off`` (None or True: the default, on)."""
     parts = ["quadsim report", gait, gait_args, "--scenario K", f"--amount {amount:g}", f"--seed {seed}"]
     if thresholds_file is not None:
         parts.append(f"--thresholds {repo_relative(thresholds_file)}")
@@ -558,6 +570,8 @@ def report_command(gait: str, amount: float, seed: int, gait_args: str, threshol
         parts.append(f"--engine {engine}")
     if task_robot_file(robot_file) is not None:
         parts.append(f"--robot {repo_relative(robot_file)}")
+    if self_collision is not None and not self_collision:
+        parts.append("--self-collision off")
     return " ".join(parts + ["--out DIR"])
 
 
@@ -573,6 +587,7 @@ def _failed_on(summary: dict) -> list[str]:
         "max_total_slip_mm": f"total slip {summary['total_slip_mm']:.0f}",
         "max_friction_use": f"friction {100 * summary['max_friction_use']:.0f}%",
         "allow_body_contact": "belly",
+        "allow_self_collision": f"self-collision {summary.get('self_collision_max_depth_mm') or 0:.2f}",
         "fall_height_mm": "fell",
         "max_tilt_deg": f"tilt {summary['max_tilt_deg']:.0f}",
         "max_yaw_error_deg": f"yaw {summary['yaw_error_deg']:+.2f}",
@@ -701,7 +716,7 @@ def check_preparation(gait: str, trim_turn_deg, level_feet_mm, trim_source: str 
 
 
 def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, thresholds_file, ranges_file=None,
-             contact_sampling=None, trim_turn_deg=None, level_feet_mm=None, engine=None, robot_file=None):
+             contact_sampling=None, trim_turn_deg=None, level_feet_mm=None, engine=None, robot_file=None, self_collision=None):
     variants = load_variants_file(variants_file)
     th = None
     if thresholds_file is not None:
@@ -713,19 +728,19 @@ def _prepare(variants_file, gait, amount, scenarios, seed, physics_hz, threshold
     trim_turn_deg, level_feet_mm = check_preparation(gait, trim_turn_deg, level_feet_mm)
     tasks = make_tasks(variants, scns, gait, float(amount), seed, physics_hz, robot_file=robot_file, thresholds=th,
                        contact_sampling=contact_sampling, trim_turn_deg=trim_turn_deg, level_feet_mm=level_feet_mm,
-                       engine=engine)
+                       engine=engine, self_collision=self_collision)
     return variants, float(amount), scns, tasks
 
 
 def _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file,
                    ranges_file=None, seed=0, physics_hz=None, contact_sampling=None, trim_turn_deg=None,
-                   level_feet_mm=None, engine=None, robot_file=None) -> dict:
+                   level_feet_mm=None, engine=None, robot_file=None, self_collision=None) -> dict:
     gait_args = f"--variants {repo_relative(variants_file)} --variant VARIANT"
     if trim_turn_deg is not None:
         gait_args = "--params TRIMMED.yaml"
     again = report_command(gait, amount, seed, gait_args, thresholds_file,
                            None if ranges_file is None else repo_relative(ranges_file), physics_hz,
-                           normal_contact_sampling(contact_sampling), level_feet_mm, engine, robot_file)
+                           normal_contact_sampling(contact_sampling), level_feet_mm, engine, robot_file, self_collision)
     if trim_turn_deg is not None:
         again = (f"quadsim trim-turn --variants {repo_relative(variants_file)} --variant VARIANT --commanded-deg "
                  f"{trim_turn_deg:g} --measured-deg YAW --out TRIMMED.yaml` (YAW from the trim table), then `{again}")
@@ -740,7 +755,7 @@ def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount
             thresholds_file: str | Path | None = None, ranges_file: str | Path | None = None,
             contact_sampling: str | None = None, reuse: Iterable[str | Path] = (),
             trim_turn_deg: float | None = None, level_feet_mm: float | None = None,
-            engine: str | None = None, robot_file: str | Path | None = None) -> list[dict]:
+            engine: str | None = None, robot_file: str | Path | None = None, self_collision: bool | None = None) -> list[dict]:
     """The whole ``quadsim compare`` job; returns the ranked summary rows. ``ranges_file``: scenario
     ranges (see :func:`quadsim.model.scenarios.load_ranges`), None for the default ranges. ``contact_sampling``: see
     :func:`quadsim.sim.episode.run_episode`. ``reuse``: other results folders whose episodes of the same
@@ -751,7 +766,7 @@ def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount
     try:
         return _compare(variants_file, gait, out_dir, amount, scenarios, seed, workers, scheduler, physics_hz,
                         progress, runner, thresholds_file, ranges_file, contact_sampling, reuse, trim_turn_deg,
-                        level_feet_mm, engine, robot_file)
+                        level_feet_mm, engine, robot_file, self_collision)
     except Interrupted as exc:
         if exc.detail:
             raise
@@ -762,10 +777,10 @@ def compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, amount
 
 def _compare(variants_file, gait, out_dir, amount, scenarios, seed, workers, scheduler, physics_hz, progress,
              runner, thresholds_file, ranges_file, contact_sampling, reuse, trim_turn_deg, level_feet_mm,
-             engine=None, robot_file=None):
+             engine=None, robot_file=None, self_collision=None):
     variants, amount, scns, tasks = _prepare(variants_file, gait, amount, scenarios, seed, physics_hz,
                                              thresholds_file, ranges_file, contact_sampling, trim_turn_deg,
-                                             level_feet_mm, engine, robot_file)
+                                             level_feet_mm, engine, robot_file, self_collision)
     reused = reusable_results(reuse)
     # Locked from the first episode to the last summary: a second compare into DIR is refused.
     with folder_lock(out_dir) as out:
@@ -774,7 +789,7 @@ def _compare(variants_file, gait, out_dir, amount, scenarios, seed, workers, sch
         rows = summarise(results, variants)
         for name, text in _summary_files(rows, variants, scns, gait, amount, results, variants_file,
                                          thresholds_file, ranges_file, seed, physics_hz, contact_sampling,
-                                         trim_turn_deg, level_feet_mm, engine, robot_file).items():
+                                         trim_turn_deg, level_feet_mm, engine, robot_file, self_collision).items():
             write_atomic(out / name, text)
     return rows
 
@@ -784,25 +799,25 @@ def stale_compare(variants_file: str | Path, gait: str, out_dir: str | Path, *, 
                   thresholds_file: str | Path | None = None, ranges_file: str | Path | None = None,
                   contact_sampling: str | None = None, trim_turn_deg: float | None = None,
                   level_feet_mm: float | None = None, engine: str | None = None,
-                  robot_file: str | Path | None = None) -> list[str]:
+                  robot_file: str | Path | None = None, self_collision: bool | None = None) -> list[str]:
     """Why a committed comparison is stale, without running anything: episodes missing or made from
     other inputs (a variant, scenario, threshold or the code's task hash changed), or summaries that
     differ from the episodes'. Empty when current."""
     return check_compare(variants_file, gait, out_dir, amount=amount, scenarios=scenarios, seed=seed,
                          physics_hz=physics_hz, thresholds_file=thresholds_file, ranges_file=ranges_file,
                          contact_sampling=contact_sampling, trim_turn_deg=trim_turn_deg,
-                         level_feet_mm=level_feet_mm, engine=engine, robot_file=robot_file)[0]
+                         level_feet_mm=level_feet_mm, engine=engine, robot_file=robot_file, self_collision=self_collision)[0]
 
 
 def check_compare(variants_file, gait, out_dir, *, amount=None, scenarios=1, seed=0, physics_hz=None,
                   thresholds_file=None, ranges_file=None, contact_sampling=None,
                   trim_turn_deg=None, level_feet_mm=None, engine=None,
-                  robot_file=None) -> tuple[list[str], list[dict] | None]:
+                  robot_file=None, self_collision=None) -> tuple[list[str], list[dict] | None]:
     """:func:`stale_compare`'s reasons, and the ranked summary rows of the committed episodes (None
     when some are missing or stale)."""
     variants, amount, scns, tasks = _prepare(variants_file, gait, amount, scenarios, seed, physics_hz,
                                              thresholds_file, ranges_file, contact_sampling, trim_turn_deg,
-                                             level_feet_mm, engine, robot_file)
+                                             level_feet_mm, engine, robot_file, self_collision)
     out = Path(out_dir)
     done = read_results(out / EPISODES_FILE) if (out / EPISODES_FILE).exists() else {}
     why = [f"{out / EPISODES_FILE}: episode {t['key']} missing or made from other inputs"
@@ -812,5 +827,5 @@ def check_compare(variants_file, gait, out_dir, *, amount=None, scenarios=1, see
     results = [done[t["key"]] for t in tasks]
     rows = summarise(results, variants)
     files = _summary_files(rows, variants, scns, gait, amount, results, variants_file, thresholds_file, ranges_file,
-                           seed, physics_hz, contact_sampling, trim_turn_deg, level_feet_mm, engine, robot_file)
+                           seed, physics_hz, contact_sampling, trim_turn_deg, level_feet_mm, engine, robot_file, self_collision)
     return [f"{out / n}: differs from its episodes" for n, text in files.items() if is_stale(out / n, text)], rows

@@ -149,7 +149,7 @@ def episode_cost(summary: dict) -> float:
 
 
 def evaluate(params: GaitParams, scenarios: list[dict], gait: str, amount: float, seed: int,
-             physics_hz=None, contact_sampling=None, level_feet_mm=None, engine=None, robot_file=None) -> dict:
+             physics_hz=None, contact_sampling=None, level_feet_mm=None, engine=None, robot_file=None, self_collision=None) -> dict:
     """Run ``params`` on every scenario (each robot's feet leveled first when ``level_feet_mm``, the
     heights' reading error, is given) in ``engine`` (None: pybullet); returns score, per-scenario summaries and pass count."""
     unreachable = unreachable_ticks(params, gait, amount, None if robot_file is None else load_robot(robot_file))
@@ -160,7 +160,8 @@ def evaluate(params: GaitParams, scenarios: list[dict], gait: str, amount: float
     candidate = Variant("candidate", "", params, {})
     results = [run_task(t, th) for t in make_tasks([candidate], scenarios, gait, amount, seed, physics_hz,
                                                    robot_file=robot_file, contact_sampling=contact_sampling,
-                                                   level_feet_mm=level_feet_mm, engine=engine)]
+                                                   level_feet_mm=level_feet_mm, engine=engine,
+                                                   self_collision=self_collision)]
     costs = [episode_cost(r["summary"]) if r["status"] == "ok" else 10.0 for r in results]
     passed = sum(1 for r in results if r["status"] == "ok" and r["summary"]["verdict"] == "pass")
     score = lexicographic_score(costs, results[0]["status"] == "ok" and results[0]["summary"]["verdict"] == "pass")
@@ -171,15 +172,15 @@ class _Objective:
     """Picklable objective for differential evolution's parallel map."""
 
     def __init__(self, base, search, scenarios, gait, amount, seed, physics_hz, contact_sampling=None,
-                 level_feet_mm=None, engine=None, robot_file=None):
+                 level_feet_mm=None, engine=None, robot_file=None, self_collision=None):
         self.args = (base, search, scenarios, gait, amount, seed, physics_hz, contact_sampling, level_feet_mm, engine,
-                     robot_file)
+                     robot_file, self_collision)
 
     def __call__(self, x):
         (base, search, scenarios, gait, amount, seed, physics_hz, contact_sampling, level_feet_mm, engine,
-         robot_file) = self.args
+         robot_file, self_collision) = self.args
         return evaluate(params_from_vector(x, base, search), scenarios, gait, amount, seed, physics_hz,
-                        contact_sampling, level_feet_mm, engine, robot_file)["score"]
+                        contact_sampling, level_feet_mm, engine, robot_file, self_collision)["score"]
 
 
 def generation_size(pop: int, dims: int) -> int:
@@ -212,7 +213,7 @@ def budget_notice(budget: int, dims: int = len(SEARCH_BOUNDS)) -> str | None:
 def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budget: int = 60, scenarios: int = 3,
          seed: int = 0, workers: int = 2, physics_hz=None, params_file=None, progress: bool = True,
          ranges_file=None, variant: str = "thesis", search: dict | None = None, contact_sampling=None,
-         level_feet_mm: float | None = None, engine: str | None = None, robot_file=None) -> dict:
+         level_feet_mm: float | None = None, engine: str | None = None, robot_file=None, self_collision=None) -> dict:
     """Search, then write ``tuned.yaml`` and ``report.md`` to ``out_dir``; returns the tuned record.
     ``ranges_file``: scenario ranges (see :func:`quadsim.model.scenarios.load_ranges`), None for the default ranges.
     The search starts from ``variant`` over ``params_file`` (default: thesis over gaits/default.yaml)
@@ -220,17 +221,21 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
     SEARCH_BOUNDS) inside their boxes. ``contact_sampling``: see :func:`quadsim.sim.episode.run_episode`.
     ``level_feet_mm``: level each robot's feet first, their heights read to +-that many mm, as
     ``quadsim compare --level-feet`` does. ``engine``: the physics engine (None: pybullet). ``robot_file``:
-    the robot the scenarios perturb (None: the packaged robot file)."""
+    the robot the scenarios perturb (None: the packaged robot file).
+    ``self_collision``: see :func:`quadsim.studies.batch.make_tasks` (a record made without it has no key, as
+    every record made before there was link-link contact)."""
     from scipy.optimize import differential_evolution
 
     from quadsim.sim.engine import DEFAULT_ENGINE, check_engine
     from quadsim.studies.batch import normal_contact_sampling
+    from quadsim.sim.episode import self_collision_rule
 
     engine = check_engine(engine, "--engine")
     engine = None if engine == DEFAULT_ENGINE else engine
 
     amount = check_amount(gait, amount)
     contact_sampling = normal_contact_sampling(contact_sampling)
+    self_collision = self_collision_rule(self_collision, "--self-collision")
     if level_feet_mm is not None:
         level_feet_mm = check_level_resolution(level_feet_mm, "--level-feet")
     base = resolve_params(variant, params_file)
@@ -246,7 +251,7 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
     x0 = [min(max(float(start[k]), lo), hi) for k, (lo, hi) in zip(keys, bounds)]
     robot_file = task_robot_file(robot_file)
     objective = _Objective(base, search, scns, gait, amount, seed, physics_hz, contact_sampling, level_feet_mm,
-                           engine, robot_file)
+                           engine, robot_file, self_collision)
     pool = None
     if workers > 1:
         import multiprocessing as mp
@@ -275,7 +280,7 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
         tuned = params_from_vector(res.x, base, search)
         thesis = base
         # The tuned gait and its start, side by side on the pool: the same figures as one after the other.
-        jobs = [(g, scns, gait, amount, seed, physics_hz, contact_sampling, level_feet_mm, engine, robot_file)
+        jobs = [(g, scns, gait, amount, seed, physics_hz, contact_sampling, level_feet_mm, engine, robot_file, self_collision)
                 for g in (tuned, thesis)]
         after, before = pool.starmap(evaluate, jobs) if pool is not None else [evaluate(*j) for j in jobs]
     finally:
@@ -302,6 +307,7 @@ def tune(out_dir: str | Path, *, gait: str = "turn", amount: float = 360.0, budg
         **({"level_feet_mm": level_feet_mm} if level_feet_mm is not None else {}),
         **({"engine": engine} if engine is not None else {}),
         **({"robot_file": repo_relative(robot_file)} if robot_file is not None else {}),
+        **({"self_collision": True} if self_collision else {}),
         "thresholds": tune_thresholds().as_dict(),
         "bounds": {k: list(v) for k, v in search.items()},
         "score": round(float(after["score"]), 4),
@@ -390,7 +396,7 @@ def rerun_commands(record: dict, tuned_file) -> list[str]:
     ranges = "RANGES" if record.get("scenario_ranges") else None
     return [report_command(record["gait"], record["amount"], record["seed"], gait_args, TURN_PASS_FILE, ranges,
                            record.get("physics_hz"), record.get("contact_sampling"), record.get("level_feet_mm"),
-                           record.get("engine"), record.get("robot_file"))
+                           record.get("engine"), record.get("robot_file"), bool(record.get("self_collision", False)))
             for gait_args in (f"--params {repo_relative(tuned_file)}", start)]
 
 
