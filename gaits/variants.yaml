@@ -4,7 +4,7 @@
 # by name and define `grids:` (see quadsim/studies/batch.py).
 # A variant may start from one registered above it (`base: NAME`) and give only what it changes.
 # `quadsim variants` lists them; recommended_turn names the turn the project recommends.
-recommended_turn: sweep_hold
+recommended_turn: sweep_clearance
 variants:
   thesis:
     description: the thesis' WalkScript as written (no body shift, 45 deg per turn cycle, RB RF LF LB)

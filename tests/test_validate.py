@@ -195,3 +195,9 @@ def test_a_stopped_validation_keeps_its_episodes_and_the_same_command_resumes(tm
     done = read_results(jsonl)
     assert sorted(done) == ["sweep_hold@9026#1", "sweep_hold@9028#1"] and all(done[k] == v for k, v in kept.items())
     assert json.loads((out / "summary.json").read_text())["pooled"]["episodes"] == 2
+
+
+def test_the_recipe_runs_the_registry_s_recommended_turn():
+    from quadsim.gait.variants import recommended_turn
+
+    assert load_recipe().variant == recommended_turn()
