@@ -22,12 +22,20 @@ def pytest_configure(config):
     # build directory at the same time (make test has built it already; then this is a no-op).
     if hasattr(config, "workerinput") or not getattr(config.option, "numprocesses", None):
         return
+    if "not slow" in (config.option.markexpr or ""):
+        return  # make test-fast: the tests that need the C build are all marked slow
     from quadsim.firmware.binding import build_library
 
     try:
         build_library()
     except (OSError, subprocess.CalledProcessError):
         pass  # no cmake or a broken build: the firmware tests say so themselves
+    try:  # and the MuJoCo adapter's C loop, for the same reason
+        from quadsim.sim.mujoco_engine import build_tick_library
+
+        build_tick_library()
+    except (ImportError, OSError, RuntimeError):
+        pass  # no mujoco or no compiler: the engine's tests say so themselves
 
 
 def run_cli(*args, cwd=ROOT, timeout=600):

@@ -15,6 +15,8 @@ from quadsim.firmware.binding import FirmwareWalkScript, check_geometry, make_co
 from quadsim.model.robot import DEFAULT_ROBOT_FILE, default_robot, load_robot
 from quadsim.gait.variants import resolve_params
 
+pytestmark = pytest.mark.slow  # episodes with the C firmware in the loop
+
 TOL_RAD = 1e-3
 # float32 vs float64 commands (~1e-6 rad) must not change what the physics does by more than this.
 YAW_TOL_DEG = 1.0
@@ -34,6 +36,18 @@ def test_firmware_episode_commands_the_python_joints(gait, amount):
     assert abs(s_fw["heading_change_deg"] - s_py["heading_change_deg"]) < YAW_TOL_DEG
     if gait == "turn":
         assert s_fw["heading_change_deg"] > 180.0  # it really turned
+
+
+def test_the_same_firmware_in_the_loop_commands_the_same_joints_in_both_engines():
+    """The C firmware's plan is open loop: the same commanded joints, bit for bit, whatever engine runs
+    the physics; in MuJoCo too it turns as the Python controller does."""
+    fw = {e: run_episode(gait="turn", amount=90.0, controller="firmware", engine=e) for e in ("pybullet", "mujoco")}
+    np.testing.assert_array_equal(fw["pybullet"].q_cmd_rad, fw["mujoco"].q_cmd_rad)
+    assert fw["mujoco"].meta["engine"] == "mujoco" and fw["mujoco"].meta["controller"] == "firmware"
+    py = run_episode(gait="turn", amount=90.0, controller="python", engine="mujoco")
+    assert np.abs(fw["mujoco"].q_cmd_rad - py.q_cmd_rad).max() < TOL_RAD
+    yaw = {k: summarize_episode(v)["heading_change_deg"] for k, v in (("fw", fw["mujoco"]), ("py", py))}
+    assert abs(yaw["fw"] - yaw["py"]) < YAW_TOL_DEG and yaw["fw"] > 45.0, yaw
 
 
 # A tuned gait that uses the sag compensation (the brief's example).
@@ -106,7 +120,7 @@ def test_a_leveled_robot_runs_the_same_under_the_c_firmware(cli, tmp_path):
     summaries = []
     for controller in ("python", "firmware"):
         out = tmp_path / controller
-        r = cli("report", "turn", "--variant", "sweep_hold", "--scenario", 1, "--level-feet", 0.1, "--amount", 30,
+        r = cli("report", "--gait", "turn", "--variant", "sweep_hold", "--scenario", 1, "--level-feet", 0.1, "--amount", 30,
                 "--controller", controller, "--out", out)
         assert r.returncode == 0, r.stderr
         summaries.append(json.loads((out / "report.json").read_text())["summary"])

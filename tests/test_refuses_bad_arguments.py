@@ -15,9 +15,9 @@ UNREACHABLE = edited(edited(edited(GAIT_TEXT, "leg_x_pos_mm: 85.0", "leg_x_pos_m
 
 @pytest.mark.parametrize("argv", [
     ["run", "--amount", 10],
-    ["report", "turn", "--amount", 10, "--out", "{tmp}/rep"],
+    ["report", "--gait", "turn", "--amount", 10, "--out", "{tmp}/rep"],
     ["compare", "gaits/robustness.yaml", "--amount", 10, "--out", "{tmp}/cmp", "--no-progress"],
-    ["tune", "turn", "--out", "{tmp}/tune", "--budget", 2],
+    ["tune", "--gait", "turn", "--out", "{tmp}/tune", "--budget", 2],
 ], ids=["run", "report", "compare", "tune"])
 @pytest.mark.parametrize("seed", ["-1", str(2**64)])
 def test_seed_out_of_range(cli, tmp_path, argv, seed):
@@ -58,8 +58,8 @@ def test_client_value_no_frame_can_carry(cli, pty_port, argv):
     (["run", "--amount", 10, "--record", "{bad}/x.gif"], "--record"),
     (["level", "--heights", 0, 0, 0, 0, "--out", "{bad}/robot.yaml"], "--out"),
     (["trim-turn", "--commanded-deg", 360, "--measured-deg", 350, "--out", "{bad}/t.yaml"], "--out"),
-    (["report", "turn", "--amount", 10, "--out", "{file}"], "--out"),
-    (["report", "turn", "--amount", 10, "--out", "{file}/sub"], "--out"),
+    (["report", "--gait", "turn", "--amount", 10, "--out", "{file}"], "--out"),
+    (["report", "--gait", "turn", "--amount", 10, "--out", "{file}/sub"], "--out"),
     (["compare", "gaits/robustness.yaml", "--amount", 10, "--out", "{file}", "--no-progress"], "--out"),
     (["run", "--amount", 10, "--log", "{tmp}"], "--log"),
 ], ids=["run_log", "run_record", "level_out", "trim_out", "report_out_file", "report_out_under_file",
@@ -76,7 +76,7 @@ def test_unwritable_output_refused_before_anything_runs(cli, tmp_path, argv, fla
 
 @pytest.mark.parametrize("argv", [
     ["run", "--params", "{f}", "--amount", 10],
-    ["report", "turn", "--params", "{f}", "--amount", 10, "--out", "{tmp}/rep"],
+    ["report", "--gait", "turn", "--params", "{f}", "--amount", 10, "--out", "{tmp}/rep"],
     ["serve", "--tcp", 0, "--params", "{f}", "--no-realtime"],
     ["level", "--heights", 0, 0, 0, 0, "--params", "{f}", "--out", "{tmp}/robot.yaml"],
 ], ids=["run", "report", "serve", "level"])
@@ -95,7 +95,11 @@ def test_gait_the_robot_cannot_stand_in(cli, tmp_path, argv):
     (["robustness", "gaits/robustness.yaml", "--amount", 10, "--physics-hz", 10, "--scenarios", 1, "--out", "{tmp}/r",
       "--no-progress"], "--physics-hz"),
     (["run", "--amount", 10, "--scenario", 10**20], "--scenario"),
-], ids=["compare_physics_nan", "robustness_physics_10", "run_scenario_1e20"])
+    (["serve", "--tcp", 0, "--physics-hz", "nan", "--no-realtime"], "--physics-hz"),
+    (["tune", "--out", "{tmp}/t", "--physics-hz", 30, "--budget", 1, "--no-progress"], "--physics-hz"),
+    (["report", "turn", "--gait", "straight", "--out", "{tmp}/rep"], "--gait"),
+], ids=["compare_physics_nan", "robustness_physics_10", "run_scenario_1e20", "serve_physics_nan", "tune_physics_30",
+        "report_gait_given_twice"])
 def test_batch_or_scenario_argument_no_episode_can_take(cli, tmp_path, argv, flag):
     """Refused at once, not recorded as failed episodes or drawn for hours."""
     args = [str(a).format(tmp=tmp_path) for a in argv]

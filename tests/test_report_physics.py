@@ -1,19 +1,21 @@
-"""The report on real (pybullet) episodes: short runs, checked against what the geometry predicts."""
+"""The report on real episodes (both engines): short runs, checked against what the geometry predicts."""
 import pytest
 
 from analysis.report import PLOT_FILES, build_report
 
+pytestmark = pytest.mark.slow  # full episodes in pybullet
+
 episode = pytest.importorskip("quadsim.sim.episode")
 
 
-@pytest.fixture(scope="module")
-def standing():
-    return build_report(episode.run_episode(gait="turn", amount=0.0))
+@pytest.fixture(scope="module", params=("pybullet", "mujoco"))
+def standing(request):
+    return build_report(episode.run_episode(gait="turn", amount=0.0, engine=request.param))
 
 
-@pytest.fixture(scope="module")
-def thesis_turn_45():
-    return build_report(episode.run_episode(gait="turn", amount=45.0, variant="thesis"))
+@pytest.fixture(scope="module", params=("pybullet", "mujoco"))
+def thesis_turn_45(request):
+    return build_report(episode.run_episode(gait="turn", amount=45.0, variant="thesis", engine=request.param))
 
 
 def test_a_standing_robot_has_a_margin_and_no_slip(standing):
@@ -44,7 +46,7 @@ def test_thesis_turn_reports_the_margin_at_each_lift(thesis_turn_45):
 def test_the_same_command_twice_gives_identical_files(tmp_path, cli):
     outs = []
     for name in ("a", "b"):
-        r = cli("report", "turn", "--amount", "45", "--out", tmp_path / name)
+        r = cli("report", "--gait", "turn", "--amount", "45", "--out", tmp_path / name)
         assert r.returncode == 0, r.stderr
         outs.append(tmp_path / name)
     for f in ("report.json", "report.md", *PLOT_FILES):

@@ -29,6 +29,8 @@ from quadsim.gait.variants import resolve_params
 
 from .conftest import ROOT
 
+pytestmark = pytest.mark.slow  # the simulated robot and the C firmware behind a pty
+
 STARTUP_LIMIT_S = 60.0  # a hung server fails the test instead of hanging it
 FRAME_TIMEOUT_WAIT_S = 0.15  # the protocol drops a partial frame after 100 ms; wait past that
 ROBOT = default_robot()
@@ -228,8 +230,9 @@ def test_serve_bad_arguments_one_line(cli, argv):
 
 
 # ---- over TCP: a turn turns the simulated robot ----------------------------------------------------------
-def test_turn_over_tcp_turns_the_simulated_robot(tmp_path):
-    proc, url, status = _start_server(tmp_path, "--tcp", "0")
+@pytest.mark.parametrize("engine", ["pybullet", "mujoco"])
+def test_turn_over_tcp_turns_the_simulated_robot(tmp_path, engine):
+    proc, url, status = _start_server(tmp_path, "--tcp", "0", "--engine", engine)
     try:
         assert url.startswith("socket://127.0.0.1:")
         with Client(url, timeout_s=5.0) as c:

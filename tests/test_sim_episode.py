@@ -4,7 +4,7 @@ import pytest
 
 from quadsim.sim.episode import (CONTROL_HZ, EpisodeDiverged, _diverged, make_controller, run_episode,
                              steps_in_tick, summarize_episode)
-from quadsim.sim.log import ARRAY_FIELDS, EpisodeLog
+from quadsim.sim.log import ARRAY_FIELDS, SELF_CONTACT_FIELDS, EpisodeLog
 from quadsim.common.errors import InputError
 from quadsim.model.robot import default_robot
 
@@ -17,6 +17,7 @@ def episodes():
     return {(g, mu): run_episode(gait=g, friction=mu) for g in ("straight", "turn") for mu in (HIGH_MU, None)}
 
 
+@pytest.mark.slow
 def test_high_friction_straight_walks_one_decimetre(episodes):
     s = summarize_episode(episodes[("straight", HIGH_MU)])
     assert 80.0 <= s["achieved"] <= 120.0, s
@@ -24,6 +25,7 @@ def test_high_friction_straight_walks_one_decimetre(episodes):
     assert not s["fell"] and s["body_contact_ticks"] == 0
 
 
+@pytest.mark.slow
 def test_high_friction_turn_achieves_90_deg(episodes):
     s = summarize_episode(episodes[("turn", HIGH_MU)])
     assert 75.0 <= s["achieved"] <= 105.0, s
@@ -33,6 +35,7 @@ def test_high_friction_turn_achieves_90_deg(episodes):
 # Pinned at the default friction (0.4) and rate (1 kHz), so a regression shows. Measured with the
 # compliant servo model with its deadband: straight 103.6 mm; turn 78.8 deg (the feet slip: the thesis' turn
 # under-turns).
+@pytest.mark.slow
 @pytest.mark.parametrize("gait,value,tol", [("straight", 103.6, 3.0), ("turn", 78.8, 3.0)])
 def test_default_friction_results_are_pinned(episodes, gait, value, tol):
     s = summarize_episode(episodes[(gait, None)])
@@ -40,6 +43,7 @@ def test_default_friction_results_are_pinned(episodes, gait, value, tol):
     assert not s["fell"] and s["body_contact_ticks"] == 0
 
 
+@pytest.mark.slow
 def test_log_fills_every_array_of_the_contract(episodes):
     log = episodes[("turn", None)]
     n = len(log.t_s)
@@ -51,7 +55,10 @@ def test_log_fills_every_array_of_the_contract(episodes):
               "foot_touch_point_m": (n, 4, 3), "foot_normal_force_n": (n, 4),
               "foot_floor_gap_m": (n, 4), "foot_friction_n": (n, 4, 3), "body_contact": (n,), "body_contact_links": (n, L), "moving": (n,),
               "step_index": (n,), "planned_stance": (n, 4), "foot_target_mm": (n, 4, 3)}
-    assert set(log.arrays) == set(ARRAY_FIELDS) == set(shapes)
+    # Link-link contact is simulated by default: its two arrays, one column per pair of links.
+    P = len(log.meta["self_contact_pairs"])
+    shapes.update(self_contact=(n, P), self_contact_depth_mm=(n, P))
+    assert set(log.arrays) == set(ARRAY_FIELDS) | set(SELF_CONTACT_FIELDS) == set(shapes)
     for k, shape in shapes.items():
         assert log.arrays[k].shape == shape, k
         assert np.all(np.isfinite(log.arrays[k].astype(float))), k
@@ -84,6 +91,7 @@ def test_same_seed_same_log_bit_for_bit(tmp_path):
     assert c.meta == a.meta and all(np.array_equal(c.arrays[k], a.arrays[k]) for k in ARRAY_FIELDS)
 
 
+@pytest.mark.slow
 def test_scenario_knobs_apply_and_are_deterministic():
     scn = {"friction": 0.6, "mass_scale": 1.2, "com_offset_mm": [3.0, 0.0, 5.0],
            "assembly_error_rad": np.full((4, 3), 0.02).tolist(), "torque_scale": 0.9, "backlash_deg": 1.0,
@@ -123,7 +131,7 @@ def test_bad_arguments_are_input_errors():
 @pytest.mark.parametrize("args, says", [
     (("run", "--gait", "turn", "--amount", "1e9"), "--amount: amount: must be finite and within +-720 deg"),
     (("compare", "gaits/variants.yaml", "--out", "{tmp}/c", "--amount", "nan"), "--amount: amount:"),
-    (("report", "turn", "--amount", "5", "--out", "{tmp}/file/report"), "{tmp}/file/report: --out: cannot write"),
+    (("report", "--gait", "turn", "--amount", "5", "--out", "{tmp}/file/report"), "{tmp}/file/report: --out: cannot write"),
 ])
 def test_cli_bad_amount_or_output_is_one_line(cli, tmp_path, args, says):
     (tmp_path / "file").write_text("a file, not a folder")
@@ -149,6 +157,7 @@ def test_physics_steps_per_tick_add_up():
         assert sum(n) == round(500 * hz / CONTROL_HZ) and max(n) - min(n) <= 1
 
 
+@pytest.mark.slow
 def test_cli_run_prints_summary_and_writes_log_and_gif(cli, tmp_path):
     r = cli("run", "--gait", "turn", "--amount", "30", "--log", tmp_path / "e.npz", "--record", tmp_path / "e.gif")
     assert r.returncode == 0, r.stderr

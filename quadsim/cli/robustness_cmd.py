@@ -10,7 +10,7 @@ from quadsim.cli.compare_cmd import add_yes_arg
 def register(sub) -> None:
     p = sub.add_parser("robustness", help="pass rates with one scenario factor drawn at a time (which imperfection breaks a gait)")
     add_batch_args(p, "results folder, one comparison per factor group; rerunning resumes", 20,
-                   "scenarios per variant and group; 0 is nominal (default 20)")
+                   "scenarios per variant and group; 0 is nominal (default: 20)")
     add_yes_arg(p)
     p.set_defaults(func=run)
 
@@ -26,12 +26,13 @@ def run(args) -> int:
 
 
 def _run(args) -> int:
+    from analysis.passrate import percent_range
     from quadsim.studies.robustness import GROUPS, robustness, stale_robustness
 
     check_batch_inputs(args)
     common = dict(amount=args.amount, scenarios=args.scenarios, seed=args.seed, physics_hz=args.physics_hz,
                   thresholds_file=args.thresholds, ranges_file=args.scenario_ranges,
-                  contact_sampling=args.contact_sampling)
+                  contact_sampling=args.contact_sampling, robot_file=args.robot, engine=args.engine, self_collision=args.self_collision)
     if args.check:
         why = stale_robustness(args.variants_file, args.gait, args.out, **common)
         return report_check(why, args.out, "robustness")
@@ -39,8 +40,8 @@ def _run(args) -> int:
                           progress=not args.no_progress, reuse=args.reuse, **common)
     for row in by_group["all"]:
         v = row["variant"]
-        cells = "  ".join(f"{g} {next(r for r in by_group[g] if r['variant'] == v)['passed']}/{row['episodes']}"
-                          for g in GROUPS)
+        cells = "  ".join(f"{g} {r['passed']}/{r['episodes']} ({percent_range((r['pass_rate_low'], r['pass_rate_high']))})"
+                          for g in GROUPS for r in by_group[g] if r["variant"] == v)
         print(f"{v:<24} {cells}")
     print(f"wrote {args.out}/summary.csv and summary.md", file=sys.stderr)
     return 0

@@ -47,11 +47,12 @@ from quadsim.model.urdfgen import URDF_FILE
 DEFAULT_PHYSICS_HZ = 1000.0
 SUPPORTED_PHYSICS_HZ = (1000.0, 2000.0, 4000.0)  # the explicit servo law needs <= 1 ms steps
 SOLVER_ITERATIONS = 100
-# What slip and belly contact see of a control tick (Sim ``contact_sampling``): its last physics step,
-# or every physics step of its interval (what touched at any of them); support always sees the last.
-# The interval is the default: the slip it reads does not depend on the physics step (timestep study).
-CONTACT_SAMPLING = ("instant", "interval")
-DEFAULT_CONTACT_SAMPLING = "interval"
+# The contact rules, the floor, the contact record and the heightfield are the engines' common ones.
+from quadsim.sim.world import (CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING, HEIGHTFIELD_CELL_M, HEIGHTFIELD_SIZE_M,  # noqa: E402
+                     NO_FLOOR_GAP_M, FloorSpec, FootContacts, heightfield_heights, shift_base_com)
+# Link-link contact (a leg against the body or another leg) is simulated by default; only a link and
+# its parent are never tested (their shapes meet at the joint by construction).
+DEFAULT_SELF_COLLISION = True
 # A closed Sim's DIRECT client waits here for the next Sim, which resets it (resetSimulation) and builds its
 # world in it: a new client and its first body cost 10-30 ms, a used client's reset under 1 ms, and the
 # world is the same bit for bit (tests/test_sim_stand.py). At most this many wait; GUI clients never do.
@@ -59,27 +60,13 @@ MAX_IDLE_CLIENTS = 2
 _idle_clients: list[int] = []
 # A forked child's copies of the parent's idle clients are the parent's to reuse, not the child's.
 os.register_at_fork(after_in_child=_idle_clients.clear)
-# Heightfield floor: grid cell size and extent (m); the bumps are smooth random hills.
-HEIGHTFIELD_CELL_M = 0.01
-HEIGHTFIELD_SIZE_M = 2.0
 
 
-@dataclass(frozen=True)
-class FloorSpec:
-    """The floor: Coulomb friction (lateral, spinning, rolling) and optional bumps (heightfield)."""
-
-    friction: float
-    spinning_friction: float
-    rolling_friction: float
-    bump_height_mm: float = 0.0
-    bump_seed: int = 0
-
-
-# A foot's floor gap (m) when pybullet reports no point for it: it reports them only up to ~0.1 mm away.
-NO_FLOOR_GAP_M = 1e-3
-# The touch rule: a pybullet contact point ``cp`` is contact when it penetrates the floor or carries force,
-# ``cp[8] <= 0.0 or cp[9] > 0.0``; the near points the manifold keeps up to ~0.1 mm above it (positive
-# contactDistance, no force) are not. Sim.contacts tests it inline: it runs on every point of every step.
+def _touches(cp) -> bool:
+    """A pybullet contact point is contact when it penetrates the floor or carries force; the near
+    points the manifold keeps up to ~0.1 mm above it (positive contactDistance, no force) are not.
+    (Sim.contacts tests it inline: it runs on every point of every physics step.)"""
+    return cp[8] <= 0.0 or cp[9] > 0.0
 
 
 def _force_weighted_point(cps) -> list:
@@ -93,52 +80,28 @@ def _force_weighted_point(cps) -> list:
     return [v / fn for v in w] if fn > 0.0 else list(cps[0][6])
 
 
-@dataclass(frozen=True)
-class FootContacts:
-    """Per-foot contact state at one instant, leg order RF RB LF LB."""
-
-    contact: np.ndarray        # (4,) bool
-    point_m: np.ndarray        # (4, 3) normal-force weighted mean contact point on the floor; foot xy, z=0 if none
-    normal_force_n: np.ndarray  # (4,) sum of normal forces
-    friction_n: np.ndarray     # (4, 3) sum of both lateral friction force vectors (force on the foot)
-    floor_gap_m: np.ndarray    # (4,) least contactDistance of its reported points (< 0: in it); NO_FLOOR_GAP_M: none
-    touched: np.ndarray        # (4,) bool: ``contact``, or ("interval" sampling) touched at any physics step of the tick
-    touch_point_m: np.ndarray  # (4, 3) ``point_m``, or the point of its last touching step if only ``touched``
-
-
-def heightfield_heights(bump_height_mm: float, seed: int, n: int) -> np.ndarray:
-    """(n, n) floor heights (m) in [0, bump_height]: smoothed uniform noise from a seeded Generator."""
-    rng = np.random.default_rng(int(seed))
-    raw = rng.random((n, n))
-    # Smooth with a separable box filter (about 5 cm hills), then rescale to [0, h].
-    k = 5
-    ker = np.ones(k) / k
-    for axis in (0, 1):
-        raw = np.apply_along_axis(lambda v: np.convolve(np.pad(v, k, mode="wrap"), ker, mode="same")[k:-k], axis, raw)
-        raw = np.apply_along_axis(lambda v: np.convolve(np.pad(v, k, mode="wrap"), ker, mode="same")[k:-k], axis, raw)
-    lo, hi = raw.min(), raw.max()
-    h = (raw - lo) / (hi - lo if hi > lo else 1.0) * bump_height_mm / 1000.0
-    return h
-
-
 class Sim:
-    """One robot on one floor in a private pybullet client.
+    """One robot on one floor in a private pybullet client (the "pybullet" :class:`quadsim.sim.engine.Engine`).
 
     Parameters: ``robot`` (the robot file), ``urdf_text`` (the URDF of that robot file; None: the
     generated ``urdf/quadruped.urdf``), ``physics_hz``, ``floor``, ``gui``, ``fixed_base`` (legs in
     the air, for servo tests), ``mass_scale`` (every link's mass and inertia), ``com_offset_mm``
-    (base_link CoM shift, thesis frame X right, Y up, Z forward), ``servo`` (motor limits).
+    (base_link CoM shift, thesis frame X right, Y up, Z forward), ``servo`` (motor limits),
+    ``self_collision`` (links collide with each other, except a link with its parent; see
+    :meth:`self_contacts`).
     """
 
     def __init__(self, robot: Robot, *, urdf_text: str | None = None, physics_hz: float = DEFAULT_PHYSICS_HZ,
                  floor: FloorSpec | None = None, gui: bool = False, fixed_base: bool = False,
                  mass_scale: float = 1.0, com_offset_mm=(0.0, 0.0, 0.0), servo: ServoParams | None = None,
                  base_pos_m=(0.0, 0.0, 0.5), solver_iterations: int = SOLVER_ITERATIONS,
-                 contact_sampling: str = DEFAULT_CONTACT_SAMPLING):
+                 contact_sampling: str = DEFAULT_CONTACT_SAMPLING, self_collision: bool = DEFAULT_SELF_COLLISION):
         if contact_sampling not in CONTACT_SAMPLING:
             raise ValueError(f"contact_sampling must be one of {CONTACT_SAMPLING}, got {contact_sampling!r}")
         self.robot = robot
+        self.engine = "pybullet"
         self.contact_sampling = contact_sampling
+        self.self_collision = bool(self_collision)
         self.physics_hz = float(physics_hz)
         self.dt = 1.0 / self.physics_hz
         self.floor = floor or FloorSpec(robot.floor_friction, robot.floor_spinning_friction,
@@ -149,6 +112,10 @@ class Sim:
         if self.cid is None:
             self.cid = pb.connect(pb.GUI if gui else pb.DIRECT)
         if self.cid < 0:
+            if gui:  # no display, or one pybullet cannot draw on: bad input, one line
+                from quadsim.common.errors import InputError
+
+                raise InputError("--gui", "DISPLAY", "pybullet cannot open its GUI on this display")
             raise RuntimeError("pybullet.connect failed")
         c = self.cid
         pb.resetSimulation(physicsClientId=c)
@@ -168,9 +135,11 @@ class Sim:
         self._tau_max = None
         self._last_torque = np.zeros(12)
         self._set_dynamics(mass_scale)
-        # contact_sampling "interval": the contact points of each physics step of the last step() call but
-        # its last (contacts() queries that one itself); None: "instant", or no step yet.
+        # contact_sampling "interval": the floor's and (self_collision) the link-link contact points of each
+        # physics step of the last step() call but its last (contacts() and self_contacts() query that one
+        # themselves); None: "instant", or no step yet.
         self._earlier_points = None
+        self._earlier_self_points = None
 
     # ---- construction --------------------------------------------------------------------------
     def _make_floor(self) -> tuple[int, float]:
@@ -199,6 +168,8 @@ class Sim:
         if np.any(off != 0.0):
             text = shift_base_com(text if text is not None else URDF_FILE.read_text(), off)
         flags = pb.URDF_USE_INERTIA_FROM_FILE
+        if self.self_collision:
+            flags |= pb.URDF_USE_SELF_COLLISION | pb.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT
         kw = dict(basePosition=list(base_pos_m), useFixedBase=bool(fixed_base), flags=flags, physicsClientId=self.cid)
         if text is None:
             return pb.loadURDF(str(URDF_FILE), **kw)
@@ -229,6 +200,13 @@ class Sim:
         self.other_link_names = [names[li] for li in self.other_links]
         self._other_slot = {li: i for i, li in enumerate(self.other_links)}
         self._child_links = list(range(pb.getNumJoints(b, physicsClientId=c)))
+        # Link pairs that may touch: every pair but a link and its parent, in link order (base first).
+        self.link_names = {li: names[li] for li in self.all_links}
+        parent = {j: pb.getJointInfo(b, j, physicsClientId=c)[16] for j in self._child_links}
+        self.self_pairs = [(a, bb) for i, a in enumerate(self.all_links) for bb in self.all_links[i + 1:]
+                           if parent.get(bb) != a and parent.get(a) != bb]
+        self.self_pair_names = [(names[a], names[bb]) for a, bb in self.self_pairs]
+        self._pair_slot = {p: i for i, p in enumerate(self.self_pairs)}
 
     def _set_dynamics(self, mass_scale: float) -> None:
         c, b = self.cid, self.body
@@ -264,14 +242,15 @@ class Sim:
                                      forces=[0.0] * len(self._child_links), physicsClientId=c)
 
     # ---- state setting -------------------------------------------------------------------------
-    def reset_state(self, base_pos_m, base_yaw_rad: float, q) -> None:
-        """Place base_link's origin at ``base_pos_m`` with yaw, zero velocity, joints at ``q`` (4, 3)."""
+    def reset_state(self, base_pos_m, base_yaw_rad: float, q, base_lin_vel_m_s=(0.0, 0.0, 0.0)) -> None:
+        """Place base_link's origin at ``base_pos_m`` with yaw, joints at ``q`` (4, 3) at rest, the base
+        moving at ``base_lin_vel_m_s`` (3,) m/s without turning."""
         quat = pb.getQuaternionFromEuler([0.0, 0.0, float(base_yaw_rad)])
         rot = np.array(pb.getMatrixFromQuaternion(quat)).reshape(3, 3)
         # pybullet's base position is its inertial frame (CoM), not the URDF link origin.
         com = np.asarray(base_pos_m, dtype=float) + rot @ self._base_local_com
         pb.resetBasePositionAndOrientation(self.body, com.tolist(), quat, physicsClientId=self.cid)
-        pb.resetBaseVelocity(self.body, [0, 0, 0], [0, 0, 0], physicsClientId=self.cid)
+        pb.resetBaseVelocity(self.body, [float(v) for v in base_lin_vel_m_s], [0, 0, 0], physicsClientId=self.cid)
         for j, v in zip(self.joint_indices, np.asarray(q, dtype=float).reshape(-1)):
             pb.resetJointState(self.body, j, float(v), 0.0, physicsClientId=self.cid)
 
@@ -292,10 +271,13 @@ class Sim:
         b, c, J = self.body, self.cid, self.joint_indices
         if n <= 0:
             return
-        # "interval" keeps each step's points and leaves the touch rule to contacts(): a physics step pays
-        # for the query alone, and a tick's last step, which contacts() reads anyway, not even for that.
-        earlier = [] if self.contact_sampling == "interval" else None
-        self._earlier_points = earlier
+        # "interval" keeps each step's points and leaves the touch rule to contacts() and self_contacts():
+        # a physics step pays for the queries alone, and a tick's last step, which those read anyway, not
+        # even for them.
+        interval = self.contact_sampling == "interval"
+        earlier = [] if interval else None
+        earlier_self = [] if interval and self.self_collision else None
+        self._earlier_points, self._earlier_self_points = earlier, earlier_self
         last, floor = n - 1, self.floor_id
         step_sim, points_of = pb.stepSimulation, pb.getContactPoints
         if self._target is None:
@@ -303,6 +285,8 @@ class Sim:
                 step_sim(physicsClientId=c)
                 if earlier is not None and i < last:
                     earlier.append(points_of(bodyA=b, bodyB=floor, physicsClientId=c))
+                    if earlier_self is not None:
+                        earlier_self.append(points_of(bodyA=b, bodyB=b, physicsClientId=c))
             return
         # servo_torque_nm, inlined in plain Python (twelve floats: cheaper than numpy's call overhead)
         # because it runs at every physics step; tests check that both agree.
@@ -320,7 +304,26 @@ class Sim:
             step_sim(physicsClientId=c)
             if earlier is not None and i < last:
                 earlier.append(points_of(bodyA=b, bodyB=floor, physicsClientId=c))
+                if earlier_self is not None:
+                    earlier_self.append(points_of(bodyA=b, bodyB=b, physicsClientId=c))
         self._last_torque = np.array(tau)
+
+    def _self_touches(self, points=None) -> dict:
+        """{(link a, link b) in self_pairs order: deepest penetration (m, >= 0)} of the touching
+        link-link points ``points`` (one physics step's; None: now), contact rule of :meth:`contacts`:
+        penetrating or carrying force."""
+        out = {}
+        if points is None:
+            points = pb.getContactPoints(bodyA=self.body, bodyB=self.body, physicsClientId=self.cid)
+        for cp in points:
+            if not _touches(cp):
+                continue
+            a, b = cp[3], cp[4]
+            pair = (a, b) if (a, b) in self._pair_slot else (b, a)
+            depth = max(0.0, -cp[8])
+            if depth > out.get(pair, -1.0):
+                out[pair] = depth
+        return out
 
     # ---- named quantities ----------------------------------------------------------------------
     def base_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -422,6 +425,55 @@ class Sim:
                           np.array(seen), np.array(seen_point))
         return fc, np.array(other)
 
+    def self_contacts(self) -> list[tuple[str, str, float]]:
+        """Link-link contacts: [(link_a, link_b, depth_mm)], one per touching pair, in ``self_pair_names``
+        order, depth the deepest penetration (mm, >= 0; 0 for a touch that only carries force). With
+        ``contact_sampling`` "interval", a pair that touched at any physics step of the last :meth:`step`
+        call, at its deepest; with "instant", at the last physics step. Empty without ``self_collision``."""
+        if not self.self_collision:
+            return []
+        touch = self._self_touches()
+        if self.contact_sampling == "interval" and self._earlier_self_points:
+            # The deepest over the tick's steps (max is exact: the order of the steps does not matter).
+            for points in self._earlier_self_points:
+                for pair, depth in self._self_touches(points).items():
+                    touch[pair] = max(depth, touch.get(pair, -1.0))
+        order = sorted(touch, key=self._pair_slot.__getitem__)
+        return [(self.link_names[a], self.link_names[b], 1000.0 * touch[(a, b)]) for a, b in order]
+
+    def self_clearance_mm(self, within_mm: float = 20.0) -> np.ndarray:
+        """(P,) least distance (mm) between the collision shapes of each pair of ``self_pair_names`` at
+        the current state (< 0: penetration depth), ``within_mm`` where they are farther apart than
+        that. A geometric query: it works whether or not ``self_collision`` simulates the contacts."""
+        c, b, d = self.cid, self.body, float(within_mm) / 1000.0
+        out = np.full(len(self.self_pairs), float(within_mm))
+        for i, (la, lb) in enumerate(self.self_pairs):
+            pts = pb.getClosestPoints(b, b, d, linkIndexA=la, linkIndexB=lb, physicsClientId=c)
+            if pts:
+                out[i] = 1000.0 * min(p[8] for p in pts)
+        return out
+
+    def floor_clearance_mm(self, within_mm: float = 20.0) -> np.ndarray:
+        """(L,) least distance (mm) of each link of ``other_link_names`` (the non-foot links) to the
+        floor at the current state (< 0: in it), ``within_mm`` where farther."""
+        c, b, d = self.cid, self.body, float(within_mm) / 1000.0
+        out = np.full(len(self.other_links), float(within_mm))
+        for i, li in enumerate(self.other_links):
+            pts = pb.getClosestPoints(b, self.floor_id, d, linkIndexA=li, physicsClientId=c)
+            if pts:
+                out[i] = 1000.0 * min(p[8] for p in pts)
+        return out
+
+    def set_pose(self, base_pos_m, base_quat_xyzw, q) -> None:
+        """Put the robot in a pose without stepping: base_link origin (3,) m, orientation (4,) xyzw,
+        joints ``q`` (4, 3) rad (URDF joint positions), for geometric queries of a logged state."""
+        rot = np.array(pb.getMatrixFromQuaternion(list(base_quat_xyzw))).reshape(3, 3)
+        com = np.asarray(base_pos_m, dtype=float) + rot @ self._base_local_com
+        pb.resetBasePositionAndOrientation(self.body, com.tolist(), list(base_quat_xyzw), physicsClientId=self.cid)
+        for j, v in zip(self.joint_indices, np.asarray(q, dtype=float).reshape(-1)):
+            pb.resetJointState(self.body, j, float(v), 0.0, physicsClientId=self.cid)
+        pb.performCollisionDetection(physicsClientId=self.cid)
+
     def render_rgb(self, width: int = 320, height: int = 240, target_m=None) -> np.ndarray:
         """(H, W, 3) uint8 frame from pybullet's TinyRenderer, camera looking at ``target_m``."""
         target = list(target_m) if target_m is not None else [0.0, 0.0, 0.0]
@@ -465,17 +517,5 @@ def quat_to_rpy(quat) -> np.ndarray:
     return np.array(pb.getEulerFromQuaternion(list(quat)))
 
 
-def shift_base_com(urdf_text: str, offset_mm) -> str:
-    """URDF text with base_link's inertial origin moved by ``offset_mm`` (thesis frame X, Y, Z mm)."""
-    X, Y, Z = (float(v) for v in offset_mm)
-    d = np.array([Z, -X, Y]) / 1000.0  # thesis frame to URDF: x = Z, y = -X, z = Y
-    pat = re.compile(r'(<link name="base_link">\s*<inertial>\s*<origin[^>]*xyz=")([^"]*)(")', re.S)
-    m = pat.search(urdf_text)
-    if m is None:
-        raise ValueError("base_link inertial origin not found in the URDF")
-    xyz = np.array([float(v) for v in m.group(2).split()]) + d
-    return urdf_text[:m.start(2)] + " ".join(repr(float(v)) for v in xyz) + urdf_text[m.end(2):]
-
-
-__all__ = ["Sim", "FloorSpec", "FootContacts", "DEFAULT_PHYSICS_HZ", "SUPPORTED_PHYSICS_HZ", "quat_to_rpy",
+__all__ = ["Sim", "FloorSpec", "FootContacts", "DEFAULT_PHYSICS_HZ", "DEFAULT_SELF_COLLISION", "SUPPORTED_PHYSICS_HZ", "quat_to_rpy",
            "shift_base_com", "heightfield_heights", "NO_FLOOR_GAP_M"]

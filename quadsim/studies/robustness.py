@@ -20,8 +20,10 @@ import yaml
 from quadsim.studies.batch import EPISODES_FILE, _fmt, compare, folder_lock, normal_contact_sampling
 from quadsim.common.errors import InputError
 from quadsim.common.fileio import is_stale, write_atomic
-from quadsim.model.robot import default_robot
+from quadsim.model.robot import default_robot, load_robot
 from quadsim.model.scenarios import RANGES, load_ranges
+from quadsim.studies.seeds import load_seed_registry
+from analysis.passrate import CONFIDENCE, percent_range
 
 GENERATOR = "quadsim robustness"
 # Factor group -> the RANGES keys it draws; the others stay nominal.
@@ -42,9 +44,9 @@ def nominal_ranges(robot=None) -> dict:
             "assembly_error_deg": (0.0, 0.0), "torque_scale": (1.0, 1.0), "floor_bump_height_mm": (0.0, 0.0)}
 
 
-def group_ranges(base: dict, group: str) -> dict:
-    """``base`` ranges for the group's factors, nominal for the rest."""
-    out = nominal_ranges()
+def group_ranges(base: dict, group: str, robot=None) -> dict:
+    """``base`` ranges for the group's factors, nominal (of ``robot``, default the packaged one) for the rest."""
+    out = nominal_ranges(robot)
     for key in GROUPS[group]:
         out[key] = tuple(base[key])
     return out
@@ -56,19 +58,22 @@ def ranges_text(ranges: dict, group: str, source: str) -> str:
     return head + yaml.safe_dump({k: [float(v[0]), float(v[1])] for k, v in ranges.items()}, sort_keys=False)
 
 
-def _jobs(out_dir, ranges_file):
+def _jobs(out_dir, ranges_file, robot_file=None):
     base = load_ranges(ranges_file)
     source = f"`{Path(ranges_file).name}`" if ranges_file is not None else "the default ranges"
     out = Path(out_dir)
-    return [(g, out / g, ranges_text(group_ranges(base, g), g, source)) for g in GROUPS]
+    robot = None if robot_file is None else load_robot(robot_file)
+    return [(g, out / g, ranges_text(group_ranges(base, g, robot), g, source)) for g in GROUPS]
 
 
 def robustness(variants_file, gait: str, out_dir, *, amount=None, scenarios: int = 20, seed: int = 0,
                workers: int = 2, scheduler=None, physics_hz=None, progress: bool = True, thresholds_file=None,
-               ranges_file=None, contact_sampling=None, reuse=()) -> dict:
+               ranges_file=None, contact_sampling=None, reuse=(), engine=None, robot_file=None, self_collision=None) -> dict:
     """Run every group's comparison (resumable, like ``quadsim compare``) and write the side-by-side
     summary. Returns {group: ranked summary rows}. ``reuse``: other robustness folders, each group's
-    episodes reused from the same group's folder there (see :func:`quadsim.studies.batch.compare`)."""
+    episodes reused from the same group's folder there (see :func:`quadsim.studies.batch.compare`).
+    ``engine``: the physics engine (None: pybullet); ``robot_file``: the robot the draws perturb (None: the
+    packaged robot file)."""
     # The groups each other study has episodes of; one with none is no robustness folder.
     reuse = {Path(d): {g for g in GROUPS if (Path(d) / g / EPISODES_FILE).is_file()} for d in reuse}
     for d, groups in reuse.items():
@@ -76,62 +81,67 @@ def robustness(variants_file, gait: str, out_dir, *, amount=None, scenarios: int
             raise InputError(str(d), "--reuse", f"no group folder with {EPISODES_FILE} ({', '.join(GROUPS)})")
     with folder_lock(out_dir):  # the whole study: a second robustness run into DIR is refused
         by_group = _run_groups(variants_file, gait, out_dir, amount, scenarios, seed, workers, scheduler,
-                               physics_hz, progress, thresholds_file, ranges_file, contact_sampling, reuse)
+                               physics_hz, progress, thresholds_file, ranges_file, contact_sampling, reuse, engine,
+                               robot_file, self_collision)
         for name, text in summary_files(by_group, gait, scenarios, variants_file, thresholds_file, ranges_file,
-                                        contact_sampling).items():
+                                        contact_sampling, seed).items():
             write_atomic(Path(out_dir) / name, text)
     return by_group
 
 
 def _run_groups(variants_file, gait, out_dir, amount, scenarios, seed, workers, scheduler, physics_hz, progress,
-                thresholds_file, ranges_file, contact_sampling, reuse) -> dict:
+                thresholds_file, ranges_file, contact_sampling, reuse, engine=None, robot_file=None, self_collision=None) -> dict:
     """Every factor group's comparison, each in its own folder: {group: ranked summary rows}."""
     by_group = {}
-    for group, sub, text in _jobs(out_dir, ranges_file):
+    for group, sub, text in _jobs(out_dir, ranges_file, robot_file):
         write_atomic(sub / "ranges.yaml", text)
         by_group[group] = compare(variants_file, gait, sub, amount=amount, scenarios=scenarios, seed=seed,
                                   workers=workers, scheduler=scheduler, physics_hz=physics_hz, progress=progress,
                                   thresholds_file=thresholds_file, ranges_file=sub / "ranges.yaml",
-                                  contact_sampling=contact_sampling,
+                                  contact_sampling=contact_sampling, engine=engine, robot_file=robot_file, self_collision=self_collision,
                                   reuse=[d / group for d, groups in reuse.items() if group in groups])
     return by_group
 
 
 def stale_robustness(variants_file, gait: str, out_dir, *, amount=None, scenarios: int = 20, seed: int = 0,
-                     physics_hz=None, thresholds_file=None, ranges_file=None, contact_sampling=None) -> list[str]:
+                     physics_hz=None, thresholds_file=None, ranges_file=None, contact_sampling=None,
+                     engine=None, robot_file=None, self_collision=None) -> list[str]:
     """Why a committed robustness study is stale, without running anything (empty when current)."""
     from quadsim.studies.batch import check_compare
 
     why = []
     by_group = {}
-    for group, sub, text in _jobs(out_dir, ranges_file):
+    for group, sub, text in _jobs(out_dir, ranges_file, robot_file):
         if is_stale(sub / "ranges.yaml", text):
             why.append(f"{sub / 'ranges.yaml'}: missing or made from other ranges")
             continue
         stale, rows = check_compare(variants_file, gait, sub, amount=amount, scenarios=scenarios, seed=seed,
                                     physics_hz=physics_hz, thresholds_file=thresholds_file,
-                                    ranges_file=sub / "ranges.yaml", contact_sampling=contact_sampling)
+                                    ranges_file=sub / "ranges.yaml", contact_sampling=contact_sampling,
+                                    engine=engine, robot_file=robot_file, self_collision=self_collision)
         why += stale
         by_group[group] = rows
     if why:
         return why
-    files = summary_files(by_group, gait, scenarios, variants_file, thresholds_file, ranges_file, contact_sampling)
+    files = summary_files(by_group, gait, scenarios, variants_file, thresholds_file, ranges_file, contact_sampling,
+                          seed)
     return [f"{Path(out_dir) / n}: differs from its groups' episodes" for n, t in files.items()
             if is_stale(Path(out_dir) / n, t)]
 
 
 def summary_files(by_group: dict, gait: str, scenarios: int, variants_file, thresholds_file, ranges_file,
-                  contact_sampling=None) -> dict:
+                  contact_sampling=None, seed: int = 0) -> dict:
     names = [r["variant"] for r in by_group["all"]]
     cell = {(g, r["variant"]): r for g, rows in by_group.items() for r in rows}
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["variant", "group", "passed", "episodes", "worst_margin_mm", "worst_slip_per_phase_mm",
-                "median_slip_per_phase_mm", "worst_goal_error"])
+    w.writerow(["variant", "group", "passed", "episodes", "pass_rate_low", "pass_rate_high", "worst_margin_mm",
+                "worst_slip_per_phase_mm", "median_slip_per_phase_mm", "worst_goal_error"])
     for v in names:
         for g in GROUPS:
             r = cell[(g, v)]
-            w.writerow([v, g, r["passed"], r["episodes"], _fmt(r["worst_margin_mm"], 2),
+            w.writerow([v, g, r["passed"], r["episodes"], _fmt(r["pass_rate_low"], 3), _fmt(r["pass_rate_high"], 3),
+                        _fmt(r["worst_margin_mm"], 2),
                         _fmt(r["worst_slip_per_phase_mm"], 2), _fmt(r["median_slip_per_phase_mm"], 2),
                         _fmt(r["worst_goal_error"], 2)])
     crit = f"`{Path(thresholds_file).name}`" if thresholds_file is not None else "the report's defaults"
@@ -140,16 +150,19 @@ def summary_files(by_group: dict, gait: str, scenarios: int, variants_file, thre
              f"# Robustness of the {gait} gait: one scenario factor at a time", "",
              f"Pass rate over {scenarios} scenarios (scenario 0 nominal) when only that factor group is drawn "
              f"(within {src}) and every other factor is nominal; `all` draws every factor. Pass criteria: {crit}. "
-             "Each cell: passed/episodes, then worst slip per stance phase (mm) and worst stability margin (mm)."
+             f"Each cell: passed/episodes and its {100 * CONFIDENCE:g} % Wilson interval, then worst slip per stance "
+             "phase (mm) and worst stability margin (mm)."
              + (f" Slip and belly contact read with the `{rule}` contact rule (`--contact-sampling {rule}`)."
-                if (rule := normal_contact_sampling(contact_sampling)) else ""),
+                if (rule := normal_contact_sampling(contact_sampling)) else "")
+             + " " + load_seed_registry().development_note(seed, scenarios),
              "", "| variant | " + " | ".join(f"`{g}`" for g in GROUPS) + " |",
              "|---|" + "---:|" * len(GROUPS)]
     for v in names:
         cells = []
         for g in GROUPS:
             r = cell[(g, v)]
-            cells.append(f"{r['passed']}/{r['episodes']} ({_fmt(r['worst_slip_per_phase_mm'], 1)}, "
+            cells.append(f"{r['passed']}/{r['episodes']} [{percent_range((r['pass_rate_low'], r['pass_rate_high']))}] "
+                         f"({_fmt(r['worst_slip_per_phase_mm'], 1)}, "
                          f"{_fmt(r['worst_margin_mm'], 1)})")
         lines.append(f"| `{v}` | " + " | ".join(cells) + " |")
     lines += ["", "Groups: " + "; ".join(f"`{g}` = {', '.join(keys)}" for g, keys in GROUPS.items() if g != "all")
