@@ -5,7 +5,7 @@ physics at ``physics_hz`` (default :data:`quadsim.sim.pybullet_engine.DEFAULT_PH
 end of every control tick, from the spawn on: ``meta['command_tick']`` is the first tick after the
 command was queued (the settling before it is part of the log, marked idle).
 
-Same inputs -> the same log, bit for bit: a fresh pybullet client per episode, fixed solver settings,
+Same inputs -> the same log, bit for bit: a reset pybullet world per episode, fixed solver settings,
 and a seeded numpy Generator for anything random.
 
 ``scenario`` (dict, all keys optional; the batch runner draws them):
@@ -400,8 +400,9 @@ def run_episode(robot_file=None, gait="turn", amount=None, variant="thesis", par
         meta["command_tick"] = plan.command_tick
         frame_every = max(1, int(round(CONTROL_HZ / GIF_FPS)))
         q_meas = sim.joint_state()[0]
+        want = bank.joint_from_command(q_cmd)  # elementwise: tick by tick, the same bits
         for tick in range(len(plan.moving)):
-            target, force = bank.update(q_cmd[tick], q_meas)
+            target, force = bank.hold(want[tick], q_meas)
             sim.command_servos(target, force)
             sim.step(steps_in_tick(tick, physics_hz))
             _sample(sim, rec, tick, q_cmd[tick], plan)
