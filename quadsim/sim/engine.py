@@ -31,7 +31,8 @@ MUJOCO_EXTRA_HINT = "pip install 'quadsim[mujoco]'"
 class Engine(Protocol):
     """One robot on one floor in one engine: what the episode, the link server, the benchmarks and
     the tests use. Construction: ``make_sim(engine, robot, urdf_text=, physics_hz=, floor=, gui=,
-    fixed_base=, mass_scale=, com_offset_mm=, servo=, base_pos_m=, contact_sampling=)``."""
+    fixed_base=, mass_scale=, com_offset_mm=, servo=, base_pos_m=, contact_sampling=, self_collision=)``
+    (``self_collision``: links collide with each other, a link and its parent excepted; default on)."""
 
     engine: str               # "pybullet" or "mujoco"
     physics_hz: float
