@@ -13,6 +13,8 @@ from .conftest import ROOT, compare_runs, run_cli
 
 AMOUNT = 30.0  # two sweep cycles (20 deg at most each) either side of the trim, a few seconds an episode
 SMALL = {"include": ["sweep_rest"]}
+# sweep_rest's femurs rub the body; the trim is what these tests are about, so without link-link contact.
+OFF = ("--self-collision", "off")
 
 
 def test_trim_turn_writes_a_gait_file_the_firmware_generator_reads(tmp_path):
@@ -43,9 +45,9 @@ def test_a_bad_measurement_is_one_line_exit_2_and_writes_nothing(tmp_path, measu
 
 @pytest.fixture(scope="module")
 def trimmed_and_not(tmp_path_factory):
-    """sweep_rest on 2 scenarios, without and with the trim, through the real CLI."""
+    """sweep_rest on 2 scenarios, without and with the trim, through the real CLI (``OFF``)."""
     return compare_runs(tmp_path_factory.mktemp("trim"), SMALL, AMOUNT,
-                        {"plain": (), "trimmed": ("--trim-turn", AMOUNT)})
+                        {"plain": OFF, "trimmed": ("--trim-turn", AMOUNT, *OFF)})
 
 
 def test_compare_trims_each_robot_from_its_own_calibration_turn(trimmed_and_not):
@@ -67,10 +69,10 @@ def test_compare_trims_each_robot_from_its_own_calibration_turn(trimmed_and_not)
 
 def test_a_trimmed_comparison_checks_as_such(trimmed_and_not):
     f, common, plain_dir, trim_dir = trimmed_and_not
-    assert run_cli(*common, "--out", trim_dir, "--trim-turn", AMOUNT, "--check").returncode == 0
-    stale = run_cli(*common, "--out", trim_dir, "--check")
+    assert run_cli(*common, *OFF, "--out", trim_dir, "--trim-turn", AMOUNT, "--check").returncode == 0
+    stale = run_cli(*common, *OFF, "--out", trim_dir, "--check")
     assert stale.returncode == 1 and "made from other inputs" in stale.stderr
-    assert run_cli(*common, "--out", plain_dir, "--trim-turn", AMOUNT, "--check").returncode == 1
+    assert run_cli(*common, *OFF, "--out", plain_dir, "--trim-turn", AMOUNT, "--check").returncode == 1
 
 
 def test_the_summary_s_recipe_reproduces_a_trimmed_episode(trimmed_and_not, tmp_path):
@@ -80,7 +82,7 @@ def test_the_summary_s_recipe_reproduces_a_trimmed_episode(trimmed_and_not, tmp_
     r = run_cli("trim-turn", "--variants", f, "--variant", "sweep_rest", "--commanded-deg", AMOUNT,
                 "--measured-deg", episode["trim"]["achieved_deg"], "--out", gait_file)
     assert r.returncode == 0, r.stderr
-    r = run_cli("report", "turn", "--params", gait_file, "--scenario", 1, "--amount", AMOUNT, "--seed", 0,
+    r = run_cli("report", "turn", "--params", gait_file, "--scenario", 1, "--amount", AMOUNT, "--seed", 0, *OFF,
                 "--out", tmp_path / "rep")
     assert r.returncode == 0, r.stderr
     summary = json.loads((tmp_path / "rep" / "report.json").read_text())["summary"]

@@ -117,13 +117,16 @@ def test_rerun_commands_carry_the_start_and_the_physics_rate_of_the_record():
     rec = {"gait": "turn", "amount": 360.0, "seed": 3, "start_variant": "wave_turn",
            "start_params_file": "gaits/default.yaml", "physics_hz": 480.0, "scenario_ranges": {"friction": [0.2, 0.3]}}
     tuned, start = rerun_commands(rec, "results/x/tuned.yaml")
+    # A record without "self_collision" was made before link-link contact was simulated.
     tail = ("--scenario K --amount 360 --seed 3 --thresholds gaits/turn_pass.yaml --scenario-ranges RANGES "
-            "--physics-hz 480 --out DIR")
+            "--physics-hz 480 --self-collision off --out DIR")
     assert tuned.endswith(tail) and start.endswith(tail)
     assert "--params results/x/tuned.yaml " in tuned
     assert start.startswith("quadsim report turn --variant wave_turn --params gaits/default.yaml --scenario K")
     ruled = rerun_commands({**rec, "contact_sampling": "instant"}, "results/x/tuned.yaml")[0]
-    assert ruled.endswith("--physics-hz 480 --contact-sampling instant --out DIR")
+    assert ruled.endswith("--physics-hz 480 --contact-sampling instant --self-collision off --out DIR")
+    on = rerun_commands({**rec, "self_collision": True}, "results/x/tuned.yaml")[0]
+    assert on.endswith("--physics-hz 480 --out DIR")
     plain = rerun_commands({"gait": "turn", "amount": 90.0, "seed": 0}, "t.yaml")[1]
     assert plain.startswith("quadsim report turn --variant thesis --scenario K --amount 90 --seed 0 ")
 
