@@ -95,7 +95,8 @@ results: setup report
 # 35 minutes on 2 cores. Not part of `results`: run it once, with the final recipe.
 .PHONY: validate friction-bands
 VALIDATION_SEEDS := 5101 5102 5103
-validate: $(CORE_STAMP)
+validate: $(STAMP)
+	$(BIN)/quadsim validate --seeds $(VALIDATION_SEEDS) --scenarios 20 --engine mujoco --out results/validate-turn-mujoco
 	$(BIN)/quadsim validate --seeds $(VALIDATION_SEEDS) --scenarios 20 --out results/validate-turn
 
 # The recipe across bands of floor friction (docs/on-the-robot.md, the tilt test): the same 20 robots of

@@ -161,26 +161,18 @@ def test_committed_tuned_gait_is_current_and_passes_on_the_nominal_robot(cli):
 
 
 def _validation_runs():
-    """The Makefile's `validate` and `friction-bands` runs: (folder, the arguments after `quadsim validate`)."""
+    """The committed runs of the Makefile's `validate` target: (folder, the arguments after `quadsim validate`).
+    The PyBullet run (results/validate-turn) and `make friction-bands` are not committed yet, so nothing
+    here claims them."""
     import re
 
-    make = (ROOT / "Makefile").read_text()
-    seeds = re.search(r"VALIDATION_SEEDS := ([\d ]+)", make).group(1).split()
-    runs = [("validate-turn", ("--seeds", *seeds, "--scenarios", 20))]
-    friction_seed = re.search(r"FRICTION_SEED := (\d+)", make).group(1)
-    for band in re.search(r"FRICTION_BANDS := ([\d. -]+)", make).group(1).split():
-        lo, hi = band.split("-")
-        runs.append((f"friction-{band}", ("--seeds", friction_seed, "--scenarios", 20, "--friction-range", lo, hi)))
-    return runs
+    seeds = re.search(r"VALIDATION_SEEDS := ([\d ]+)", (ROOT / "Makefile").read_text()).group(1).split()
+    return [("validate-turn-mujoco", ("--seeds", *seeds, "--scenarios", 20, "--engine", "mujoco"))]
 
 
 @pytest.mark.parametrize("folder,args", _validation_runs(), ids=[f for f, _ in _validation_runs()])
 def test_committed_validations_match_their_inputs(cli, folder, args):
-    """results/validate-turn and results/friction-*: the recipe on fresh draws, once `make validate` and
-    `make friction-bands` have run (the lead runs them with the final recipe; until then there is nothing
-    to check)."""
+    """results/validate-turn-mujoco: the recipe on 60 fresh robots in MuJoCo, link-link contact checked."""
     out = ROOT / "results" / folder
-    if not out.exists():
-        pytest.skip(f"results/{folder} not made yet (make validate / make friction-bands)")
     r = cli("validate", *args, "--out", out, "--check")
     assert r.returncode == 0, r.stderr

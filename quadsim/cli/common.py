@@ -268,6 +268,21 @@ def report_check(why: list[str], out, command: str) -> int:
     return 1 if why else 0
 
 
+def add_episode_args(p) -> None:
+    """What one simulated episode takes (report, run): the gait's amount and variant, the robot, the draw's
+    scenario, the floor, the physics and the seed."""
+    add_amount_arg(p)
+    add_variant_args(p, variants_file=True)
+    add_robot_arg(p)
+    add_episode_source_args(p)
+    add_friction_arg(p)
+    add_physics_hz_arg(p)
+    add_contact_sampling_arg(p)
+    add_self_collision_arg(p)
+    add_engine_arg(p)
+    add_seed_arg(p)
+
+
 def add_episode_source_args(p) -> None:
     """Which robot of a compare's draw one episode runs on (report, run); --variants comes with
     :func:`add_variant_args`."""

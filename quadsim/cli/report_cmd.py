@@ -6,25 +6,14 @@ import sys
 from pathlib import Path
 
 from quadsim.common.errors import InputError
-from quadsim.cli.common import (add_amount_arg, add_contact_sampling_arg, add_episode_source_args, add_friction_arg,
-                                add_engine_arg, add_self_collision_arg, add_gait_arg, add_log_arg, add_physics_hz_arg, add_robot_arg, add_seed_arg,
-                                add_thresholds_arg, add_variant_args, check_output_dir, check_source_stance,
-                                episode_source, resolve_gait)
+from quadsim.cli.common import (add_episode_args, add_gait_arg, add_log_arg, add_thresholds_arg, check_output_dir,
+                                check_source_stance, episode_source, resolve_gait)
 
 
 def register(sub) -> None:
     p = sub.add_parser("report", help="simulate a gait and write its balance/slip report (json, md, plots)")
     add_gait_arg(p, old_positional=True)
-    add_amount_arg(p)
-    add_variant_args(p, variants_file=True)
-    add_robot_arg(p)
-    add_episode_source_args(p)
-    add_friction_arg(p)
-    add_physics_hz_arg(p)
-    add_contact_sampling_arg(p)
-    add_self_collision_arg(p)
-    add_engine_arg(p)
-    add_seed_arg(p)
+    add_episode_args(p)
     p.add_argument("--controller", choices=("python", "firmware"), default="python",
                    help="python: the WalkScript port; firmware: the C firmware (host build)")
     p.add_argument("--out", metavar="DIR", required=True, help="output folder")

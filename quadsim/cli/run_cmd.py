@@ -3,10 +3,8 @@ from __future__ import annotations
 
 import sys
 
-from quadsim.cli.common import (add_amount_arg, add_contact_sampling_arg, add_episode_source_args, add_friction_arg,
-                                add_engine_arg, add_self_collision_arg, add_gait_arg, add_gui_arg, add_log_arg, add_physics_hz_arg, add_robot_arg, add_seed_arg,
-                                add_variant_args, check_gui, check_output_file, check_source_stance, episode_source,
-                                resolve_gait)
+from quadsim.cli.common import (add_episode_args, add_gait_arg, add_gui_arg, add_log_arg, check_gui,
+                                check_output_file, check_source_stance, episode_source, resolve_gait)
 
 
 # What the one-screen summary says of the episode's contact rule (quadsim.sim.pybullet_engine.CONTACT_SAMPLING).
@@ -16,16 +14,7 @@ CONTACT_WORDS = {"interval": ", contacts over each control interval", "instant":
 def register(sub) -> None:
     p = sub.add_parser("run", help="simulate one walk or turn (pybullet or mujoco) and print what it achieved")
     add_gait_arg(p)
-    add_amount_arg(p)
-    add_variant_args(p, variants_file=True)
-    add_robot_arg(p)
-    add_episode_source_args(p)
-    add_friction_arg(p)
-    add_physics_hz_arg(p)
-    add_contact_sampling_arg(p)
-    add_self_collision_arg(p)
-    add_engine_arg(p)
-    add_seed_arg(p)
+    add_episode_args(p)
     p.add_argument("--controller", choices=("python", "firmware", "image", "image_pwm"), default="python",
                    help="python: the WalkScript port; firmware: the C firmware (host build); image: the ARM "
                         "image on the emulated STM32L476, built with the gait parameters; image_pwm: the same, "
