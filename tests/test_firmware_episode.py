@@ -15,6 +15,8 @@ from quadsim.firmware.binding import FirmwareWalkScript, check_geometry, make_co
 from quadsim.model.robot import DEFAULT_ROBOT_FILE, default_robot, load_robot
 from quadsim.gait.variants import resolve_params
 
+pytestmark = pytest.mark.slow  # episodes with the C firmware in the loop
+
 TOL_RAD = 1e-3
 # float32 vs float64 commands (~1e-6 rad) must not change what the physics does by more than this.
 YAW_TOL_DEG = 1.0
@@ -118,7 +120,7 @@ def test_a_leveled_robot_runs_the_same_under_the_c_firmware(cli, tmp_path):
     summaries = []
     for controller in ("python", "firmware"):
         out = tmp_path / controller
-        r = cli("report", "turn", "--variant", "sweep_hold", "--scenario", 1, "--level-feet", 0.1, "--amount", 30,
+        r = cli("report", "--gait", "turn", "--variant", "sweep_hold", "--scenario", 1, "--level-feet", 0.1, "--amount", 30,
                 "--controller", controller, "--out", out)
         assert r.returncode == 0, r.stderr
         summaries.append(json.loads((out / "report.json").read_text())["summary"])

@@ -50,6 +50,7 @@ def trimmed_and_not(tmp_path_factory):
                         {"plain": OFF, "trimmed": ("--trim-turn", AMOUNT, *OFF)})
 
 
+@pytest.mark.slow
 def test_compare_trims_each_robot_from_its_own_calibration_turn(trimmed_and_not):
     f, common, plain_dir, trim_dir = trimmed_and_not
     plain, trimmed = read_results(plain_dir / EPISODES_FILE), read_results(trim_dir / EPISODES_FILE)
@@ -67,6 +68,7 @@ def test_compare_trims_each_robot_from_its_own_calibration_turn(trimmed_and_not)
     assert "## Per-robot turn trim" not in (plain_dir / "summary.md").read_text()
 
 
+@pytest.mark.slow
 def test_a_trimmed_comparison_checks_as_such(trimmed_and_not):
     f, common, plain_dir, trim_dir = trimmed_and_not
     assert run_cli(*common, *OFF, "--out", trim_dir, "--trim-turn", AMOUNT, "--check").returncode == 0
@@ -75,6 +77,7 @@ def test_a_trimmed_comparison_checks_as_such(trimmed_and_not):
     assert run_cli(*common, *OFF, "--out", plain_dir, "--trim-turn", AMOUNT, "--check").returncode == 1
 
 
+@pytest.mark.slow
 def test_the_summary_s_recipe_reproduces_a_trimmed_episode(trimmed_and_not, tmp_path):
     f, common, plain_dir, trim_dir = trimmed_and_not
     episode = read_results(trim_dir / EPISODES_FILE)["sweep_rest#1"]
@@ -82,7 +85,7 @@ def test_the_summary_s_recipe_reproduces_a_trimmed_episode(trimmed_and_not, tmp_
     r = run_cli("trim-turn", "--variants", f, "--variant", "sweep_rest", "--commanded-deg", AMOUNT,
                 "--measured-deg", episode["trim"]["achieved_deg"], "--out", gait_file)
     assert r.returncode == 0, r.stderr
-    r = run_cli("report", "turn", "--params", gait_file, "--scenario", 1, "--amount", AMOUNT, "--seed", 0, *OFF,
+    r = run_cli("report", "--gait", "turn", "--params", gait_file, "--scenario", 1, "--amount", AMOUNT, "--seed", 0, *OFF,
                 "--out", tmp_path / "rep")
     assert r.returncode == 0, r.stderr
     summary = json.loads((tmp_path / "rep" / "report.json").read_text())["summary"]

@@ -3,7 +3,9 @@ from __future__ import annotations
 
 import sys
 
-from quadsim.cli.common import add_contact_sampling_arg, check_output_dir, check_physics_hz, report_check, seed_arg
+from quadsim.cli.common import (add_contact_sampling_arg, add_engine_arg, add_physics_hz_arg, add_progress_arg, add_robot_arg,
+                                add_scenario_ranges_arg, add_workers_arg, check_output_dir,
+                                check_physics_hz, check_robot_file, report_check, seed_arg)
 
 
 def register(sub) -> None:
@@ -19,23 +21,25 @@ def register(sub) -> None:
     p.add_argument("--variant", default=None, help="run this variant instead of the recipe's")
     p.add_argument("--variants", metavar="FILE", default=None,
                    help="look the variant up in this variants file (default: the registry, gaits/variants.yaml)")
-    p.add_argument("--amount", metavar="DEG", type=float, default=None, help="the turn, deg, instead of the recipe's")
+    p.add_argument("--amount", metavar="DEG", type=float, default=None, help="the turn, deg (default: the recipe's)")
     p.add_argument("--level-feet", metavar="MM", type=float, default=None, dest="level_feet",
                    help="the leveling's resolution, mm, instead of the recipe's (see `quadsim compare --level-feet`)")
     p.add_argument("--trim-turn", metavar="DEG", type=float, default=None, dest="trim_turn",
                    help="the calibration turn, deg, instead of the recipe's (see `quadsim compare --trim-turn`)")
-    p.add_argument("--thresholds", metavar="FILE", default=None, help="pass criteria instead of the recipe's")
-    p.add_argument("--scenario-ranges", metavar="FILE", default=None, dest="scenario_ranges",
-                   help="YAML of factor: [low, high] for the draws (default: the default ranges)")
+    p.add_argument("--thresholds", metavar="FILE", default=None,
+                   help="pass criteria (default: the recipe's)")
+    add_scenario_ranges_arg(p)
+    add_robot_arg(p)
+    add_engine_arg(p)
     p.add_argument("--friction-range", metavar=("LO", "HI"), type=float, nargs=2, default=None, dest="friction_range",
                    help="draw the floor friction within [LO, HI] (after --scenario-ranges): one band of floors")
-    p.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
+    add_workers_arg(p)
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
                    help="send the episodes to a Dask distributed scheduler (extra quadsim[cluster])")
-    p.add_argument("--physics-hz", type=float, default=None)
+    add_physics_hz_arg(p)
     add_contact_sampling_arg(p)
     p.add_argument("--yes", action="store_true", help="run more than 5000 episodes")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_progress_arg(p)
     p.add_argument("--check", action="store_true",
                    help="run nothing; exit 1 if DIR's episodes or summaries are not what these inputs give")
     p.set_defaults(func=run)
@@ -51,6 +55,7 @@ def _plan(args):
     if args.workers < 1:
         raise InputError("--workers", "workers", f"must be >= 1, got {args.workers}")
     check_physics_hz(args.physics_hz)
+    check_robot_file(args.robot)
     recipe = load_recipe(args.recipe)
     overrides = {"variant": args.variant, "turn_deg": args.amount, "level_feet_mm": args.level_feet,
                  "trim_turn_deg": args.trim_turn,
@@ -58,7 +63,9 @@ def _plan(args):
     recipe = replace(recipe, **{k: v for k, v in overrides.items() if v is not None})
     return plan(recipe, args.seeds, args.scenarios, variants_file=args.variants, ranges_file=args.scenario_ranges,
                 friction_range=args.friction_range, physics_hz=args.physics_hz,
-                contact_sampling=args.contact_sampling, yes=args.yes)
+                contact_sampling=args.contact_sampling, yes=args.yes,
+                **({"robot_file": args.robot} if args.robot is not None else {}),
+                **({"engine": args.engine} if args.engine is not None else {}))
 
 
 def run(args) -> int:
