@@ -34,6 +34,7 @@ THESIS, HOLD = _summary("turn-thesis"), _summary("turn-sweep-clearance")
 BAR_MM = yaml.safe_load((ROOT / "gaits" / "turn_pass.yaml").read_text())["min_stability_margin_mm"]
 AS_DRAWN, DRAWN = _passed("compare-turn", "sweep_hold")
 LEVELED, _ = _passed("compare-turn-leveled-trimmed", "sweep_hold")
+VALIDATION = json.loads((RESULTS / "validate-turn-mujoco" / "summary.json").read_text())["pooled"]
 TRIM_DEG = float(re.search(r"TRIM_ARGS := .*--trim-turn (\d+)", (ROOT / "Makefile").read_text()).group(1))
 
 # (the phrase as README words it, each {} one figure, and the committed values it must show)
@@ -48,6 +49,9 @@ FIGURES = [
     ("`sweep_hold`: on {} robots drawn with the\nreal robot's imperfections it passes {} as they are, and {} once",
      [DRAWN, AS_DRAWN, LEVELED]),
     ("command {} deg, measure the yaw", [TRIM_DEG]),
+    ("passes {} of {} robots nothing was chosen on (Wilson 95 %: {} to\n{} %)",
+     [VALIDATION["passed"], VALIDATION["episodes"], round(100 * VALIDATION["wilson95_low"]),
+      round(100 * VALIDATION["wilson95_high"])]),
 ]
 # Numbers in the prose that are no result: the thesis' year, the command line's exit statuses.
 NOT_FIGURES = ["of the 2018 thesis", "exit status 2", "exits 1"]
