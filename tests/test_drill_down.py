@@ -102,7 +102,7 @@ def test_committed_summaries_print_a_command_that_names_their_inputs():
     md = (ROOT / "results" / "compare-turn-calibrated" / "summary.md").read_text()
     assert ("`quadsim report turn --variants gaits/variants.yaml --variant VARIANT --scenario K --amount 360 "
             "--seed 0 --thresholds gaits/turn_pass.yaml --scenario-ranges gaits/scenarios_calibrated.yaml "
-            "--out DIR`") in md
+            "--self-collision off --out DIR`") in md
 
 
 def test_tune_from_a_variant_prints_commands_that_reproduce_its_episodes(cli, tmp_path):

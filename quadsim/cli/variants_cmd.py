@@ -31,7 +31,7 @@ def listing(path=None) -> list[str]:
     width = max(len(n) for n in variants)
     lines = [f"{'*' if name == best else ' '} {name:<{width}}  {first_sentence(v['description'])}"
              for name, v in variants.items()]
-    return lines + [f"* the recommended turn ({best}); `--variant NAME` picks one in run, report, tune, serve, panel"]
+    return lines + [f"* the recommended turn ({best}); run, report, tune, serve and panel take `--variant NAME`"]
 
 
 def run(args) -> int:
