@@ -39,8 +39,10 @@ from quadsim.model.servo import ServoBank  # noqa: E402
 from quadsim.sim import mujoco_engine as mj  # noqa: E402
 from quadsim.sim.engine import FloorSpec, make_sim  # noqa: E402
 from quadsim.sim.episode import EpisodeDiverged, run_episode, steps_in_tick, summarize_episode  # noqa: E402
+# The same acceptance rule and slip measure as PyBullet's study, so the two studies read alike.
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from timestep_study import TOLERANCE, foot_slip_mm, pick  # noqa: E402
 
-TOLERANCE = 0.05
 STUDY_HZ = (500.0, 1000.0, 2000.0, 4000.0)
 SLIDE_MU = (0.4, 0.8)
 SLIDE_SPEED_M_S = 0.8
@@ -52,14 +54,6 @@ VARIATIONS = (
     ("noslip_iterations", (10,)),
 )
 OUT = ROOT / "results" / "mujoco_timestep_study.md"
-
-
-def foot_slip_mm(log) -> float:
-    """Sum over feet of |contact point motion| (ground plane) between ticks both in contact (``foot_touched``)."""
-    p = log.foot_touch_point_m[:, :, :2] * 1000.0
-    c = log.foot_touched
-    both = c[1:] & c[:-1]
-    return float(np.linalg.norm(np.diff(p, axis=0), axis=-1)[both].sum())
 
 
 def slide_ratio(mu: float, engine: str = "mujoco", hz: float = 1000.0, **options) -> float:
@@ -121,15 +115,6 @@ def measure(hz: float, **options) -> dict:
           f"{r['standing_slip_mm']:.2f} mm, slide "
           + ", ".join(f"{r[f'slide_{mu:g}']:.3f}" for mu in SLIDE_MU) + f" ({wall:.1f} s wall)", flush=True)
     return r
-
-
-def pick(rows: list[dict]) -> float:
-    """Mark each row ``within`` 5 % of the finest rate's figures; the lowest such rate."""
-    ref = rows[-1]
-    keys = ("yaw_deg", "slip_mm", "p995_torque_nm")
-    for r in rows:
-        r["within"] = "diverged" not in r and all(abs(r[k] - ref[k]) <= TOLERANCE * abs(ref[k]) for k in keys)
-    return next(r["hz"] for r in rows if r["within"])
 
 
 def _setting(options: dict) -> str:
