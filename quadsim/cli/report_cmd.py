@@ -2,12 +2,11 @@
 from __future__ import annotations
 
 import math
-import sys
 from pathlib import Path
 
 from quadsim.common.errors import InputError
 from quadsim.cli.common import (add_episode_args, add_gait_arg, add_log_arg, add_thresholds_arg, check_output_dir,
-                                check_source_stance, episode_source, resolve_gait)
+                                check_source_stance, episode_source, report_check, resolve_gait)
 
 
 def register(sub) -> None:
@@ -77,13 +76,8 @@ def run(args) -> int:
     report = build_report(log, th)
     out = Path(args.out)
     if args.check:
-        stale = stale_report_files(report, log, out)
-        for p in stale:
-            print(f"{p}: stale; regenerate with `quadsim report --gait {args.gait} --out {args.out}` and the same "
-                  "other arguments", file=sys.stderr)
-        if not stale:
-            print(f"{out}: up to date")
-        return 1 if stale else 0
+        return report_check([f"{p}: stale" for p in stale_report_files(report, log, out)], out,
+                            f"report --gait {args.gait} --out {args.out}")
     # A log read from the folder is this report's episode: it stays (the new folder replaces the old whole).
     from_here = args.from_log is not None and Path(args.from_log).resolve() == (out / "episode.npz").resolve()
     paths = write_report(report, log, out, save_log=args.log or from_here)  # all at once: old or new

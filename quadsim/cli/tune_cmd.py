@@ -5,7 +5,7 @@ from quadsim.common.errors import InputError
 from quadsim.cli.common import (MAX_SCENARIO_INDEX, add_amount_arg, add_contact_sampling_arg, add_engine_arg, add_self_collision_arg, add_gait_arg,
                                 add_level_feet_arg, add_physics_hz_arg, add_progress_arg, add_robot_arg,
                                 add_scenario_ranges_arg, add_seed_arg, add_variant_args, add_workers_arg,
-                                check_output_dir, check_physics_hz, check_reachable_stance, check_robot_file,
+                                check_output_dir, check_physics_hz, check_reachable_stance, check_robot_file, report_check,
                                 resolve_gait)
 
 
@@ -47,13 +47,8 @@ def run(args) -> int:
 
     resolve_gait(args)
     if args.check:
-        stale = stale_tuned_files(args.out)
-        for p in stale:
-            print(f"{p}: stale; regenerate with `quadsim tune --gait {args.gait} --out {args.out}` and the same "
-                  "other arguments", file=sys.stderr)
-        if not stale:
-            print(f"{args.out}: up to date")
-        return 1 if stale else 0
+        return report_check([f"{p}: stale" for p in stale_tuned_files(args.out)], args.out,
+                            f"tune --gait {args.gait} --out {args.out}")
 
     for name in ("budget", "scenarios", "workers"):
         if getattr(args, name) < 1:
