@@ -9,6 +9,8 @@ anchor; integers that do not fit 64 bits.
 """
 from __future__ import annotations
 
+import copy
+import functools
 import os
 import re
 import reprlib
@@ -208,7 +210,15 @@ def read_limited(path: Path) -> bytes:
 
 
 def load_yaml_text(raw: bytes, source: str):
-    """Parse the bytes of an input file strictly; raises InputError naming ``source``."""
+    """Parse the bytes of an input file strictly; raises InputError naming ``source``.
+
+    A batch worker reads the same gait files for every episode: the parse of the same bytes is cached,
+    and each caller gets its own deep copy (a problem is never cached: it raises anew)."""
+    return copy.deepcopy(_parse_cached(raw, source))
+
+
+@functools.lru_cache(maxsize=64)
+def _parse_cached(raw: bytes, source: str):
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:

@@ -276,17 +276,18 @@ class Sim:
         # even for them.
         interval = self.contact_sampling == "interval"
         earlier = [] if interval else None
-        earlier_self = [] if interval and self.self_collision else None
-        self._earlier_points, self._earlier_self_points = earlier, earlier_self
-        last, floor = n - 1, self.floor_id
+        # With link-link contact, one query a step gets the robot's points with the floor and with itself
+        # (pybullet puts the robot first in both), and the readers tell them apart by the other body.
+        self._earlier_points, self._earlier_self_points = earlier, earlier if self.self_collision else None
+        last = n - 1
+        with_other = {"bodyA": b, "physicsClientId": c} if self.self_collision else \
+            {"bodyA": b, "bodyB": self.floor_id, "physicsClientId": c}
         step_sim, points_of = pb.stepSimulation, pb.getContactPoints
         if self._target is None:
             for i in range(n):
                 step_sim(physicsClientId=c)
                 if earlier is not None and i < last:
-                    earlier.append(points_of(bodyA=b, bodyB=floor, physicsClientId=c))
-                    if earlier_self is not None:
-                        earlier_self.append(points_of(bodyA=b, bodyB=b, physicsClientId=c))
+                    earlier.append(points_of(**with_other))
             return
         # servo_torque_nm, inlined in plain Python (twelve floats: cheaper than numpy's call overhead)
         # because it runs at every physics step; tests check that both agree.
@@ -303,9 +304,7 @@ class Sim:
             set_motors(b, J, torque_control, forces=tau, physicsClientId=c)
             step_sim(physicsClientId=c)
             if earlier is not None and i < last:
-                earlier.append(points_of(bodyA=b, bodyB=floor, physicsClientId=c))
-                if earlier_self is not None:
-                    earlier_self.append(points_of(bodyA=b, bodyB=b, physicsClientId=c))
+                earlier.append(points_of(**with_other))
         self._last_torque = np.array(tau)
 
     def _self_touches(self, points=None) -> dict:
@@ -315,8 +314,9 @@ class Sim:
         out = {}
         if points is None:
             points = pb.getContactPoints(bodyA=self.body, bodyB=self.body, physicsClientId=self.cid)
+        body = self.body
         for cp in points:
-            if not _touches(cp):
+            if cp[2] != body or not _touches(cp):
                 continue
             a, b = cp[3], cp[4]
             pair = (a, b) if (a, b) in self._pair_slot else (b, a)
@@ -406,11 +406,12 @@ class Sim:
             # Latest step first: a foot's point is that of its last touching step; other links, any step.
             # The feet read already (at the last step, or a later one) are skipped first: most points are theirs.
             done = {li for li, k in slot_of.items() if touched[k]}
+            floor = self.floor_id
             for pts in reversed(self._earlier_points):
                 found = {}
                 for cp in pts:
                     li = cp[3]
-                    if li in done or not (cp[8] <= 0.0 or cp[9] > 0.0):
+                    if li in done or cp[2] != floor or not (cp[8] <= 0.0 or cp[9] > 0.0):
                         continue
                     k = slot_of.get(li)
                     if k is None:
