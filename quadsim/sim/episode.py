@@ -455,7 +455,9 @@ def _sample(sim: Sim, rec: dict, tick: int, q_cmd, plan: "ControllerPlan") -> No
     rec["body_contact"].append(bool(other.any()))
     rec["body_contact_links"].append(other)
     if "self_contact" in rec:
-        slot = {p: i for i, p in enumerate(sim.self_pair_names)}
+        slot = rec.get("_self_slot")
+        if slot is None:  # built once an episode: the pairs do not change
+            slot = rec["_self_slot"] = {p: i for i, p in enumerate(sim.self_pair_names)}
         hit = np.zeros(len(slot), dtype=bool)
         depth = np.zeros(len(slot))
         for a, b, d in sim.self_contacts():
