@@ -18,16 +18,28 @@ development:
       - the servo calibration a turn needs (results/compare-turn-1deg*, results/compare-turn-2deg; benchmarks/calibration_tolerance.py)
       - leveling the feet, read to +-0.1 mm, and +-0.3 mm being as good (results/compare-turn-leveled*; benchmarks/leveling.py)
       - the experiments tried and not kept (docs/results.md), measured on its scenarios
-validation:
   - seed: 5101
     scenarios: 20
-    use: the validation of the recipe, gaits/recipe.yaml (make validate)
+    chose:
+      - "the recommended turn, sweep_wide, over sweep_clearance: sweep_clearance's validation on 5101-5103 (results/validate-turn-mujoco at commit a27ef42, docs/results.md) failed on margin, falling with the CoM offset, and sweep_wide's wider stance was picked for it"
   - seed: 5102
     scenarios: 20
-    use: the validation of the recipe, gaits/recipe.yaml (make validate)
+    chose:
+      - the same choice, on the same validation (results/validate-turn-mujoco at commit a27ef42, docs/results.md)
   - seed: 5103
     scenarios: 20
-    use: the validation of the recipe, gaits/recipe.yaml (make validate)
+    chose:
+      - the same choice, on the same validation (results/validate-turn-mujoco at commit a27ef42, docs/results.md)
+validation:
+  - seed: 5201
+    scenarios: 20
+    use: the validation of the recipe, gaits/recipe.yaml, on floors the tilt test passes (make validate)
+  - seed: 5202
+    scenarios: 20
+    use: the validation of the recipe, gaits/recipe.yaml, on floors the tilt test passes (make validate)
+  - seed: 5203
+    scenarios: 20
+    use: the validation of the recipe, gaits/recipe.yaml, on floors the tilt test passes (make validate)
   - seed: 5104
     scenarios: 20
-    use: the recipe across bands of floor friction (make friction-bands)
+    use: the recipe across bands of floor friction, where the tilt test's boundary lies (make friction-bands)

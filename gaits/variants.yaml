@@ -4,7 +4,7 @@
 # by name and define `grids:` (see quadsim/studies/batch.py).
 # A variant may start from one registered above it (`base: NAME`) and give only what it changes.
 # `quadsim variants` lists them; recommended_turn names the turn the project recommends.
-recommended_turn: sweep_clearance
+recommended_turn: sweep_wide
 variants:
   thesis:
     description: the thesis' WalkScript as written (no body shift, 45 deg per turn cycle, RB RF LF LB)
@@ -115,3 +115,13 @@ variants:
       clearance is 2.1 mm (RB femur and body). Its turns take a quarter longer
     base: sweep_hold
     params: {turn_sweep_margin_mm: 20.0, max_turn_at_once_deg: 15.0}
+  sweep_wide:
+    description: >-
+      sweep_hold on a 95 x 70 mm stance (feet 95 mm out, front feet 70 mm forward when retracted,
+      instead of 85 x 60) with 15 deg a cycle instead of 20 (max_turn_at_once_deg), its 25 mm stagger
+      kept: the right femurs stay 1.8 mm clear of the body, as in sweep_clearance, but the centre stays
+      21.3 mm inside every support triangle on the nominal robot (sweep_clearance: 16.7), so a robot
+      whose CoM is up to 10 mm off still keeps 15 (least margins of 60 MuJoCo robots with sweep_clearance:
+      7.6-16.7 mm, falling with the CoM offset). Its turns take a quarter longer than sweep_hold's
+    base: sweep_hold
+    params: {leg_x_pos_mm: 95.0, leg_z_retracted_mm: 70.0, max_turn_at_once_deg: 15.0}
