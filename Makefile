@@ -71,6 +71,7 @@ results: setup report
 	$(BIN)/quadsim report --gait straight --variant thesis --out results/straight-thesis
 	$(BIN)/quadsim report --gait turn --variant sweep_hold --amount 90 --thresholds gaits/turn_pass.yaml --out results/turn-sweep-hold
 	$(BIN)/quadsim report --gait turn --variant sweep_clearance --amount 90 --thresholds gaits/turn_pass.yaml --out results/turn-sweep-clearance
+	$(BIN)/quadsim report --gait turn --variant sweep_wide --amount 90 --thresholds gaits/turn_pass.yaml --out results/turn-sweep-wide
 	$(BIN)/python benchmarks/readme_figure.py
 	$(BIN)/quadsim tune --gait turn --out results/tuned-turn --budget 28 --scenarios 3 --amount 360 --self-collision off
 	$(BIN)/quadsim compare $(COMPARE_ARGS)
@@ -99,7 +100,7 @@ VALIDATION_SEEDS := 5201 5202 5203
 RECIPE_FLOORS := 0.3 0.8
 validate: $(STAMP)
 	$(BIN)/quadsim validate --seeds $(VALIDATION_SEEDS) --scenarios 20 --friction-range $(RECIPE_FLOORS) --engine mujoco --out results/validate-recipe-mujoco
-	$(BIN)/quadsim validate --seeds $(VALIDATION_SEEDS) --scenarios 20 --friction-range $(RECIPE_FLOORS) --out results/validate-recipe-pybullet
+	$(BIN)/quadsim validate --seeds $(VALIDATION_SEEDS) --scenarios 20 --friction-range $(RECIPE_FLOORS) --engine pybullet --out results/validate-recipe-pybullet
 
 # The recipe across bands of floor friction, where the tilt test's boundary lies (docs/on-the-robot.md):
 # the same 20 robots of one fresh seed in every band, only their floor's friction redrawn within it.

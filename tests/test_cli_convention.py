@@ -163,8 +163,8 @@ def test_variants_command_lists_every_registered_variant_and_marks_the_recommend
     lines = r.stdout.splitlines()
     registered = list(load_variants())
     assert [line[2:].split()[0] for line in lines[:-1]] == registered
-    assert [line.split()[1] for line in lines[:-1] if line.startswith("*")] == [recommended_turn()] == ["sweep_clearance"]
-    assert lines[-1].startswith("* the recommended turn (sweep_clearance)")
+    assert [line.split()[1] for line in lines[:-1] if line.startswith("*")] == [recommended_turn()] == ["sweep_wide"]
+    assert lines[-1].startswith("* the recommended turn (sweep_wide)")
     assert all(len(line) <= 100 for line in lines)
 
 
@@ -182,7 +182,7 @@ def test_the_recommended_turn_is_stored_once_and_checked(tmp_path):
     text = (ROOT / "gaits" / "variants.yaml").read_text()
     assert len(re.findall(r"^recommended_turn: ", text, re.M)) == 1
     assert load_variants_file(ROOT / "gaits" / "variants.yaml")  # a compare reads the registry too
-    f = write(tmp_path, "v.yaml", edited(text, "recommended_turn: sweep_clearance", "recommended_turn: nosuch"))
+    f = write(tmp_path, "v.yaml", edited(text, "recommended_turn: sweep_wide", "recommended_turn: nosuch"))
     with pytest.raises(InputError, match="recommended_turn.*nosuch"):
         load_variants(f)
 

@@ -19,7 +19,7 @@ def test_committed_thesis_report_is_current(cli, gait):
 
 
 def test_committed_recommended_turn_report_is_current(cli):
-    """results/turn-sweep-hold: the recommended turn, 90 deg under the turn's pass criteria."""
+    """results/turn-sweep-hold: the turn recommended before link-link contact was simulated, 90 deg."""
     out = ROOT / "results" / "turn-sweep-hold"
     r = cli("report", "--gait", "turn", "--variant", "sweep_hold", "--amount", 90, "--thresholds", "gaits/turn_pass.yaml",
             "--out", out, "--check")
@@ -27,7 +27,7 @@ def test_committed_recommended_turn_report_is_current(cli):
 
 
 def test_committed_clearance_turn_report_is_current_and_passes(cli):
-    """results/turn-sweep-clearance: the recommended turn, 90 deg, its legs clear of the body."""
+    """results/turn-sweep-clearance: the first turn that kept its legs clear of the body, 90 deg."""
     import json
 
     out = ROOT / "results" / "turn-sweep-clearance"
@@ -36,6 +36,18 @@ def test_committed_clearance_turn_report_is_current_and_passes(cli):
     assert r.returncode == 0, r.stderr
     s = json.loads((out / "report.json").read_text())["summary"]
     assert s["verdict"] == "pass" and s["self_collision_ticks"] == 0
+
+
+def test_committed_recommended_wide_turn_report_is_current_and_passes(cli):
+    """results/turn-sweep-wide: the recommended turn, 90 deg, its legs clear of the body and its margin kept."""
+    import json
+
+    out = ROOT / "results" / "turn-sweep-wide"
+    r = cli("report", "--gait", "turn", "--variant", "sweep_wide", "--amount", 90, "--thresholds", "gaits/turn_pass.yaml",
+            "--out", out, "--check")
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "report.json").read_text())["summary"]
+    assert s["verdict"] == "pass" and s["self_collision_ticks"] == 0 and s["min_stability_margin_mm"] >= 20.0
 
 
 def test_committed_self_collision_study_matches_its_inputs(cli):
@@ -124,7 +136,7 @@ def test_committed_leveled_comparisons_match_their_inputs(cli, folder, args):
 def test_the_leveled_and_trimmed_turn_passes_90_percent_of_the_development_draw():
     """The turn's bar (90 % of the default draw), on that draw (+-3 deg servo errors and the rest), for robots
     leveled and trimmed. The development draw chose this recipe, so this is no estimate for a fresh robot:
-    that is `quadsim validate`'s (results/validate-turn, the Makefile's `validate` target)."""
+    that is `quadsim validate`'s (results/validate-recipe-*, the Makefile's `validate` target)."""
     import json
 
     rows = (ROOT / "results" / "compare-turn-leveled-trimmed" / "summary.csv").read_text().splitlines()
@@ -161,18 +173,37 @@ def test_committed_tuned_gait_is_current_and_passes_on_the_nominal_robot(cli):
 
 
 def _validation_runs():
-    """The committed runs of the Makefile's `validate` target: (folder, the arguments after `quadsim validate`).
-    The PyBullet run (results/validate-turn) and `make friction-bands` are not committed yet, so nothing
-    here claims them."""
+    """The committed runs of the Makefile's `validate` and `friction-bands` targets: (folder, the arguments
+    after `quadsim validate`), read from the Makefile so that the two cannot drift apart. A folder not
+    committed is left out here; the README and the docs quote only committed ones."""
     import re
 
-    seeds = re.search(r"VALIDATION_SEEDS := ([\d ]+)", (ROOT / "Makefile").read_text()).group(1).split()
-    return [("validate-turn-mujoco", ("--seeds", *seeds, "--scenarios", 20, "--engine", "mujoco"))]
+    make = (ROOT / "Makefile").read_text()
+    seeds = re.search(r"VALIDATION_SEEDS := ([\d ]+)", make).group(1).split()
+    floors = re.search(r"RECIPE_FLOORS := ([\d. ]+)", make).group(1).split()
+    runs = [(f"validate-recipe-{engine}", ("--seeds", *seeds, "--scenarios", 20, "--friction-range", *floors,
+                                           "--engine", engine)) for engine in ("mujoco", "pybullet")]
+    band_seed = re.search(r"FRICTION_SEED := (\d+)", make).group(1)
+    for band in re.search(r"FRICTION_BANDS := ([\d. -]+)", make).group(1).split():
+        lo, hi = band.split("-")
+        for engine in ("mujoco", "pybullet"):
+            runs.append((f"friction-{engine}-{band}", ("--seeds", band_seed, "--scenarios", 20, "--friction-range",
+                                                       lo, hi, "--engine", engine)))
+    return [(f, a) for f, a in runs if (ROOT / "results" / f).is_dir()]
 
 
 @pytest.mark.parametrize("folder,args", _validation_runs(), ids=[f for f, _ in _validation_runs()])
 def test_committed_validations_match_their_inputs(cli, folder, args):
-    """results/validate-turn-mujoco: the recipe on 60 fresh robots in MuJoCo, link-link contact checked."""
+    """results/validate-recipe-ENGINE and results/friction-ENGINE-BAND: the recipe on fresh robots, link-link
+    contact checked, each folder current with its inputs."""
     out = ROOT / "results" / folder
     r = cli("validate", *args, "--out", out, "--check")
     assert r.returncode == 0, r.stderr
+
+
+def test_the_recipe_is_validated_in_both_engines():
+    """The validate target writes one folder per engine, and both are committed."""
+    make = (ROOT / "Makefile").read_text()
+    for engine in ("mujoco", "pybullet"):
+        assert f"--out results/validate-recipe-{engine}" in make
+        assert (ROOT / "results" / f"validate-recipe-{engine}" / "summary.json").is_file()

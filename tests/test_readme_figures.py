@@ -84,7 +84,7 @@ def test_the_readme_picture_is_current():
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert "docs/turn.png" in README and "benchmarks/readme_figure.py" in README
-    assert r.stdout.splitlines()[-1].startswith("slip_ratio_thesis_over_sweep_clearance: ")
+    assert r.stdout.splitlines()[-1].startswith("slip_ratio_thesis_over_sweep_wide: ")
 
 
 @pytest.mark.slow

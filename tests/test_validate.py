@@ -61,7 +61,7 @@ def test_every_seed_a_committed_study_used_is_a_development_seed():
 
 def test_the_recipe_file_is_the_readme_s_recipe():
     r = load_recipe()
-    assert (r.variant, r.turn_deg, r.level_feet_mm, r.trim_turn_deg) == ("sweep_clearance", 360.0, 0.1, 360.0)
+    assert (r.variant, r.turn_deg, r.level_feet_mm, r.trim_turn_deg) == ("sweep_wide", 360.0, 0.1, 360.0)
     assert r.thresholds_file.name == "turn_pass.yaml"
     for page in ("README.md", "docs/on-the-robot.md", "docs/studies.md"):
         assert "gaits/recipe.yaml" in (ROOT / page).read_text(), page
@@ -95,7 +95,7 @@ def test_a_friction_band_redraws_only_the_friction():
     for t, s in zip(band.tasks, plain):
         assert 0.2 <= t["scenario"]["friction"] <= 0.3
         assert {k: v for k, v in t["scenario"].items() if k != "friction"} == {k: v for k, v in s.items() if k != "friction"}
-    assert [t["key"] for t in band.tasks] == [f"sweep_clearance@9026#{i}" for i in range(1, 7)]
+    assert [t["key"] for t in band.tasks] == [f"sweep_wide@9026#{i}" for i in range(1, 7)]
 
 
 BAD_RECIPE = "variant: sweep_hold\nturn_deg: 360\nlevel_feet_mm: 0.1\ntrim_turn_deg: 0\nthresholds: null\n"
@@ -130,7 +130,7 @@ def test_a_tiny_validation_end_to_end(cli, tmp_path):
     r = cli(*args)
     assert r.returncode == 0, r.stderr
     episodes = read_results(out / EPISODES_FILE)
-    assert sorted(episodes) == ["sweep_clearance@9027#1", "sweep_clearance@9027#2"]
+    assert sorted(episodes) == ["sweep_wide@9027#1", "sweep_wide@9027#2"]
     assert all(e["status"] == "ok" and "trim" in e and "level" in e for e in episodes.values())
     passed = sum(e["summary"]["verdict"] == "pass" for e in episodes.values())
     s = json.loads((out / "summary.json").read_text())
@@ -151,7 +151,7 @@ def test_a_tiny_validation_end_to_end(cli, tmp_path):
     r = cli(*args, "--check")
     assert r.returncode == 1 and "summary.md: differs from its episodes" in r.stderr
     r = cli(*args[:-2], "--scenarios", 3, "--out", out, "--check")
-    assert r.returncode == 1 and "sweep_clearance@9027#3 missing" in r.stderr
+    assert r.returncode == 1 and "sweep_wide@9027#3 missing" in r.stderr
 
 
 def test_the_ranking_says_which_neighbours_the_draw_does_not_tell_apart():
@@ -193,7 +193,7 @@ def test_a_stopped_validation_keeps_its_episodes_and_the_same_command_resumes(tm
     r = subprocess.run([sys.executable, "-m", "quadsim", *args], cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
     done = read_results(jsonl)
-    assert sorted(done) == ["sweep_clearance@9026#1", "sweep_clearance@9028#1"] and all(done[k] == v for k, v in kept.items())
+    assert sorted(done) == ["sweep_wide@9026#1", "sweep_wide@9028#1"] and all(done[k] == v for k, v in kept.items())
     assert json.loads((out / "summary.json").read_text())["pooled"]["episodes"] == 2
 
 

@@ -78,4 +78,4 @@ def test_the_installed_validation_reads_its_recipe_and_seed_registry(installed):
     assert r.returncode == 2 and "seed 0 is a development seed (gaits/seeds.yaml" in r.stderr, r.stderr
     r = subprocess.run([venv / "bin" / "quadsim", "validate", "--seeds", "2026", "--out", "v", "--check"], cwd=tmp,
                        capture_output=True, text=True, timeout=120)
-    assert r.returncode == 1 and "episode sweep_clearance@2026#1 missing" in r.stderr, r.stderr
+    assert r.returncode == 1 and "episode sweep_wide@2026#1 missing" in r.stderr, r.stderr
