@@ -91,19 +91,20 @@ results: setup report
 	$(BIN)/quadsim compare gaits/self_collision_study.yaml --gait turn --amount 360 --scenarios 4 --thresholds gaits/turn_pass.yaml --out results/compare-turn-self-collision
 	$(BIN)/python benchmarks/timestep_study.py
 
-# The recipe (gaits/recipe.yaml) on fresh draws, seeds nothing was chosen on (gaits/seeds.yaml), on the
-# floors the tilt test passes (friction 0.3-0.8, docs/on-the-robot.md): 20 robots each, 60 episodes in
+# The recipe (gaits/recipe.yaml) on fresh draws, seeds nothing was chosen on (gaits/seeds.yaml), of the
+# robots and floors its bench checks admit (gaits/scenarios_recipe.yaml, docs/on-the-robot.md: floors
+# of friction 0.3-0.8, the CoM within 3 mm of the body's centre): 20 robots each, 60 episodes in
 # each engine (leveled, a 360 deg calibration turn, then the turn), about 1 CPU minute each in PyBullet
 # and 18 s in MuJoCo: about 40 minutes on 2 cores. Not part of `results`: run it once, with the final recipe.
 .PHONY: validate friction-bands
-VALIDATION_SEEDS := 5201 5202 5203
-RECIPE_FLOORS := 0.3 0.8
+VALIDATION_SEEDS := 5301 5302 5303
+RECIPE_RANGES := gaits/scenarios_recipe.yaml
 validate: $(STAMP)
-	$(BIN)/quadsim validate --seeds $(VALIDATION_SEEDS) --scenarios 20 --friction-range $(RECIPE_FLOORS) --engine mujoco --out results/validate-recipe-mujoco
-	$(BIN)/quadsim validate --seeds $(VALIDATION_SEEDS) --scenarios 20 --friction-range $(RECIPE_FLOORS) --engine pybullet --out results/validate-recipe-pybullet
+	$(BIN)/quadsim validate --seeds $(VALIDATION_SEEDS) --scenarios 20 --scenario-ranges $(RECIPE_RANGES) --engine mujoco --out results/validate-recipe-mujoco
+	$(BIN)/quadsim validate --seeds $(VALIDATION_SEEDS) --scenarios 20 --scenario-ranges $(RECIPE_RANGES) --engine pybullet --out results/validate-recipe-pybullet
 
 # The recipe across bands of floor friction, where the tilt test's boundary lies (docs/on-the-robot.md):
-# the same 20 robots of one fresh seed in every band, only their floor's friction redrawn within it.
+# the same 20 balanced robots of one fresh seed in every band, only their floor's friction redrawn within it.
 # ENGINE=pybullet for the other engine (about 20 minutes a band on 2 cores; MuJoCo: 3).
 FRICTION_SEED := 5104
 FRICTION_BANDS := 0.2-0.25 0.25-0.3 0.3-0.4
@@ -111,7 +112,7 @@ ENGINE ?= mujoco
 friction-bands: $(STAMP)
 	@for band in $(FRICTION_BANDS); do \
 	  echo "friction $$band"; \
-	  $(BIN)/quadsim validate --seeds $(FRICTION_SEED) --scenarios 20 --friction-range $${band%-*} $${band#*-} \
+	  $(BIN)/quadsim validate --seeds $(FRICTION_SEED) --scenarios 20 --scenario-ranges $(RECIPE_RANGES) --friction-range $${band%-*} $${band#*-} \
 	    --engine $(ENGINE) --out results/friction-$(ENGINE)-$$band || exit $$?; \
 	done
 

@@ -30,16 +30,28 @@ development:
     scenarios: 20
     chose:
       - the same choice, on the same validation (results/validate-turn-mujoco at commit a27ef42, docs/results.md)
-validation:
   - seed: 5201
     scenarios: 20
-    use: the validation of the recipe, gaits/recipe.yaml, on floors the tilt test passes (make validate)
+    chose:
+      - "the recipe's balance test, the centre of mass within 3 mm of the body's centre: sweep_wide's run on floors of friction 0.3-0.8 failed on margin where the CoM was 6-12 mm off (results/study-com-offset-mujoco)"
   - seed: 5202
     scenarios: 20
-    use: the validation of the recipe, gaits/recipe.yaml, on floors the tilt test passes (make validate)
+    chose:
+      - the same choice, on the same run (results/study-com-offset-mujoco)
   - seed: 5203
     scenarios: 20
-    use: the validation of the recipe, gaits/recipe.yaml, on floors the tilt test passes (make validate)
+    chose:
+      - the same choice, on the same run (results/study-com-offset-mujoco)
+validation:
+  - seed: 5301
+    scenarios: 20
+    use: the validation of the recipe, gaits/recipe.yaml, on the robots and floors of gaits/scenarios_recipe.yaml (make validate)
+  - seed: 5302
+    scenarios: 20
+    use: the validation of the recipe, gaits/recipe.yaml, on the robots and floors of gaits/scenarios_recipe.yaml (make validate)
+  - seed: 5303
+    scenarios: 20
+    use: the validation of the recipe, gaits/recipe.yaml, on the robots and floors of gaits/scenarios_recipe.yaml (make validate)
   - seed: 5104
     scenarios: 20
     use: the recipe across bands of floor friction, where the tilt test's boundary lies (make friction-bands)

@@ -2,6 +2,8 @@
 made before link-link contact was simulated, so they are checked with --self-collision off; the single
 reports simulate it."""
 import shutil
+import subprocess
+import sys
 
 import pytest
 
@@ -180,15 +182,15 @@ def _validation_runs():
 
     make = (ROOT / "Makefile").read_text()
     seeds = re.search(r"VALIDATION_SEEDS := ([\d ]+)", make).group(1).split()
-    floors = re.search(r"RECIPE_FLOORS := ([\d. ]+)", make).group(1).split()
-    runs = [(f"validate-recipe-{engine}", ("--seeds", *seeds, "--scenarios", 20, "--friction-range", *floors,
+    ranges = re.search(r"RECIPE_RANGES := (\S+)", make).group(1)
+    runs = [(f"validate-recipe-{engine}", ("--seeds", *seeds, "--scenarios", 20, "--scenario-ranges", ranges,
                                            "--engine", engine)) for engine in ("mujoco", "pybullet")]
     band_seed = re.search(r"FRICTION_SEED := (\d+)", make).group(1)
     for band in re.search(r"FRICTION_BANDS := ([\d. -]+)", make).group(1).split():
         lo, hi = band.split("-")
         for engine in ("mujoco", "pybullet"):
-            runs.append((f"friction-{engine}-{band}", ("--seeds", band_seed, "--scenarios", 20, "--friction-range",
-                                                       lo, hi, "--engine", engine)))
+            runs.append((f"friction-{engine}-{band}", ("--seeds", band_seed, "--scenarios", 20, "--scenario-ranges",
+                                                       ranges, "--friction-range", lo, hi, "--engine", engine)))
     return [(f, a) for f, a in runs if (ROOT / "results" / f).is_dir()]
 
 
@@ -207,3 +209,12 @@ def test_the_recipe_is_validated_in_both_engines():
     for engine in ("mujoco", "pybullet"):
         assert f"--out results/validate-recipe-{engine}" in make
         assert (ROOT / "results" / f"validate-recipe-{engine}" / "summary.json").is_file()
+
+
+def test_committed_com_offset_study_is_current():
+    """results/study-com-offset-mujoco: the run that chose the balance test, its episodes current and its
+    table what they give (benchmarks/com_offset_study.py --check)."""
+    r = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "com_offset_study.py"), "--check"],
+                       capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.splitlines()[-1] == "margin_failures_within_3mm: 0"
