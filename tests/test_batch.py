@@ -373,11 +373,13 @@ def test_a_change_to_a_plan_makes_only_that_variants_episodes_stale(monkeypatch)
     `sag_compensated` turn plans differently (the thesis' square stance puts the centre on a diagonal)
     and its hashes change; `thesis` (no sag compensation) and `wave_turn` plan as before."""
     from quadsim.model import sag
+    from quadsim.sim import episode
 
     scns = draw_scenarios(2, seed=0)
     vs = [v for v in load_variants_file(batch.VARIANTS_FILE) if v.name in ("thesis", "sag_compensated", "wave_turn")]
     before = {t["key"]: t["hash"] for t in batch.make_tasks(vs, scns, "turn", 45.0, 0)}
     monkeypatch.setattr(sag, "LOAD_FLOOR_FRACTION", 0.0)
+    episode.clear_plan_cache()  # the plans cached in this process were made before the change
     after = {t["key"]: t["hash"] for t in batch.make_tasks(vs, scns, "turn", 45.0, 0)}
     assert sorted(k for k in before if before[k] != after[k]) == ["sag_compensated#0", "sag_compensated#1"]
 

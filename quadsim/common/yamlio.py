@@ -214,11 +214,11 @@ def load_yaml_text(raw: bytes, source: str):
 
     A batch worker reads the same gait files for every episode: the parse of the same bytes is cached,
     and each caller gets its own deep copy (a problem is never cached: it raises anew)."""
-    return copy.deepcopy(_parse_cached(raw, source))
+    return copy.deepcopy(_parse_cached(raw, source, LOADER))
 
 
 @functools.lru_cache(maxsize=64)
-def _parse_cached(raw: bytes, source: str):
+def _parse_cached(raw: bytes, source: str, loader):
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -226,7 +226,7 @@ def _parse_cached(raw: bytes, source: str):
         raise InputError(source, f"line {line}", f"not UTF-8 text (byte {raw[exc.start]:#04x} at offset "
                                                  f"{exc.start}); save the file as UTF-8") from None
     try:
-        return yaml.load(text, Loader=LOADER)
+        return yaml.load(text, Loader=loader)
     except FieldProblem as exc:
         raise InputError(source, exc.field, exc.problem) from None
     except yaml.YAMLError as exc:

@@ -28,6 +28,7 @@ from __future__ import annotations
 import hashlib
 import importlib
 import math
+from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -235,10 +236,42 @@ class ControllerCommands:
     stand_z_m: float        # spawn height of the base, m
 
 
+# The last few commands planned in this process: a batch worker's episodes of one variant (and the
+# calibration turn before each) plan the same command again and again, and the plan is open loop.
+_COMMANDS_CACHE: "OrderedDict[tuple, tuple]" = OrderedDict()
+_COMMANDS_CACHE_SIZE = 8
+
+
 def controller_commands(robot, params, gait: str, amount: float, controller: str = "python") -> ControllerCommands:
     """Plan one command with the named controller and turn it into servo commands, as run_episode does.
+    A repeated command returns the same plan, its arrays read-only.
 
     Raises EpisodeDiverged if the controller never gets idle."""
+    try:
+        key = (id(robot), params, gait, float(amount), controller)
+        hash(key)
+    except TypeError:  # a parameter set that cannot be a key is planned every time
+        return _plan_commands(robot, params, gait, amount, controller)
+    hit = _COMMANDS_CACHE.get(key)
+    if hit is not None and hit[0] is robot:
+        _COMMANDS_CACHE.move_to_end(key)
+        return hit[1]
+    cmd = _plan_commands(robot, params, gait, amount, controller)
+    for a in (cmd.q_cmd_rad, cmd.q_home_rad, *vars(cmd.plan).values()):
+        if isinstance(a, np.ndarray):
+            a.setflags(write=False)
+    _COMMANDS_CACHE[key] = (robot, cmd)  # the robot is held, so its id is not reused while cached
+    while len(_COMMANDS_CACHE) > _COMMANDS_CACHE_SIZE:
+        _COMMANDS_CACHE.popitem(last=False)
+    return cmd
+
+
+def clear_plan_cache() -> None:
+    """Forget the cached plans (a test that patches the planner in process calls this)."""
+    _COMMANDS_CACHE.clear()
+
+
+def _plan_commands(robot, params, gait: str, amount: float, controller: str) -> ControllerCommands:
     ctrl = make_controller(controller, params, robot)
     q_home, stand_z_m = home_stance(robot, ctrl.feet_mm)
     plan = plan_controller(ctrl, gait, amount)
