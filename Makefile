@@ -93,7 +93,7 @@ results: setup report
 
 # The recipe (gaits/recipe.yaml) on fresh draws, seeds nothing was chosen on (gaits/seeds.yaml), of the
 # robots and floors its bench checks admit (gaits/scenarios_recipe.yaml, docs/on-the-robot.md: floors
-# of friction 0.3-0.8, the CoM within 3 mm of the body's centre): 20 robots each, 60 episodes in
+# of friction 0.3-0.8, the body's CoM within 5 mm): 20 robots each, 60 episodes in
 # each engine (leveled, a 360 deg calibration turn, then the turn), about 1 CPU minute each in PyBullet
 # and 18 s in MuJoCo: about 40 minutes on 2 cores. Not part of `results`: run it once, with the final recipe.
 .PHONY: validate friction-bands

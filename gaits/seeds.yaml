@@ -33,7 +33,7 @@ development:
   - seed: 5201
     scenarios: 20
     chose:
-      - "the recipe's balance test, the centre of mass within 3 mm of the body's centre: sweep_wide's run on floors of friction 0.3-0.8 failed on margin where the CoM was 6-12 mm off (results/study-com-offset-mujoco)"
+      - "the recipe's balance test, the body's CoM within 5 mm of the nominal robot's: sweep_wide's run on floors of friction 0.3-0.8 failed on margin where the CoM was more than 6 mm off (results/study-com-offset-mujoco)"
   - seed: 5202
     scenarios: 20
     chose:

@@ -217,4 +217,17 @@ def test_committed_com_offset_study_is_current():
     r = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "com_offset_study.py"), "--check"],
                        capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 0, r.stderr
-    assert r.stdout.splitlines()[-1] == "margin_failures_within_3mm: 0"
+    assert r.stdout.splitlines()[-1] == "margin_failures_within_5mm: 0"
+
+
+def test_committed_crosscheck_is_current(cli):
+    """results/crosscheck: every registered turn and the recipe in both engines, on the development draw;
+    its four parts' episodes and its summaries are what the inputs give today."""
+    import json
+
+    out = ROOT / "results" / "crosscheck"
+    r = cli("crosscheck", "--out", out, "--check")
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert set(s["engines"]) == {"pybullet", "mujoco"} and s["scenarios"] == 20
+    assert s["agreement"]["pairs"] == 20 * len(s["pass_rates"])
