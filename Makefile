@@ -107,7 +107,7 @@ validate: $(STAMP)
 # the same 20 balanced robots of one fresh seed in every band, only their floor's friction redrawn within it.
 # ENGINE=pybullet for the other engine (about 20 minutes a band on 2 cores; MuJoCo: 3).
 FRICTION_SEED := 5104
-FRICTION_BANDS := 0.2-0.25 0.25-0.3 0.3-0.4
+FRICTION_BANDS := 0.2-0.25 0.25-0.3
 ENGINE ?= mujoco
 friction-bands: $(STAMP)
 	@for band in $(FRICTION_BANDS); do \
