@@ -2,6 +2,7 @@
 no other number stands in its prose, its picture is current and its Python example runs."""
 import csv
 import json
+import math
 import re
 import subprocess
 import sys
@@ -30,28 +31,48 @@ def _prose(text):
     return re.sub(r"`[^`]*`", " ", text)
 
 
-THESIS, HOLD = _summary("turn-thesis"), _summary("turn-sweep-clearance")
+THESIS, HOLD = _summary("turn-thesis"), _summary("turn-sweep-wide")
 BAR_MM = yaml.safe_load((ROOT / "gaits" / "turn_pass.yaml").read_text())["min_stability_margin_mm"]
-AS_DRAWN, DRAWN = _passed("compare-turn", "sweep_hold")
-LEVELED, _ = _passed("compare-turn-leveled-trimmed", "sweep_hold")
-VALIDATION = json.loads((RESULTS / "validate-turn-mujoco" / "summary.json").read_text())["pooled"]
-TRIM_DEG = float(re.search(r"TRIM_ARGS := .*--trim-turn (\d+)", (ROOT / "Makefile").read_text()).group(1))
+MAKEFILE = (ROOT / "Makefile").read_text()
+RECIPE_RANGES = yaml.safe_load((ROOT / re.search(r"RECIPE_RANGES := (\S+)", MAKEFILE).group(1)).read_text())
+FLOOR_MU = RECIPE_RANGES["friction"][0]
+SEEDS = re.search(r"VALIDATION_SEEDS := ([\d ]+)", MAKEFILE).group(1).split()
+CROSS = json.loads((RESULTS / "crosscheck" / "summary.json").read_text())
+DEV = CROSS["recipe"]
+VALID = {e: json.loads((RESULTS / f"validate-recipe-{e}" / "summary.json").read_text())["pooled"]
+         for e in ("pybullet", "mujoco")}
+BANDS = {band: json.loads((RESULTS / f"friction-mujoco-{band}" / "summary.json").read_text())["pooled"]
+         for band in re.search(r"FRICTION_BANDS := ([\d. -]+)", MAKEFILE).group(1).split()
+         if (RESULTS / f"friction-mujoco-{band}").is_dir()}
+MU = f"{FLOOR_MU:g}"
+
+
+def _pct(x):
+    return round(100 * x)
+
 
 # (the phrase as README words it, each {} one figure, and the committed values it must show)
 FIGURES = [
     ("the thesis' turn, {} deg: its feet drag", [THESIS["commanded"]]),
-    ("`sweep_clearance`, the recommended turn, {} deg", [HOLD["commanded"]]),
+    ("`sweep_wide`, the recommended turn, {} deg", [HOLD["commanded"]]),
     ("the margin stays above the {} mm bar", [BAR_MM]),
     ("it turns {} deg of {} and its feet slide\n{} mm", [THESIS["achieved"], THESIS["commanded"],
                                                      THESIS["total_slip_mm"]]),
     ("no leg touches the body: it turns\n{} deg, its margin never falls\nbelow {} mm and no foot slides more than {} mm in a stance phase",
      [HOLD["achieved"], HOLD["min_stability_margin_mm"], HOLD["max_slip_mm_per_stance_phase"]]),
-    ("`sweep_hold`: on {} robots drawn with the\nreal robot's imperfections it passes {} as they are, and {} once",
-     [DRAWN, AS_DRAWN, LEVELED]),
-    ("command {} deg, measure the yaw", [TRIM_DEG]),
-    ("passes {} of {} robots nothing was chosen on (Wilson 95 %: {} to\n{} %)",
-     [VALIDATION["passed"], VALIDATION["episodes"], round(100 * VALIDATION["wilson95_low"]),
-      round(100 * VALIDATION["wilson95_high"])]),
+    ("(seed {}, every\nrobot and floor", [CROSS["seed"]]),
+    ("it passes {} of {} robots in PyBullet\nand {} of {} in MuJoCo, every failure a foot sliding on a floor below friction {}.",
+     [DEV["pybullet"]["passed"], DEV["pybullet"]["episodes"], DEV["mujoco"]["passed"], DEV["mujoco"]["episodes"], MU]),
+    ("(seeds {} to {})", [int(SEEDS[0]), int(SEEDS[-1])]),
+    ("passes\n{} of {} in PyBullet (Wilson 95 %: {} to {} %) and {} of {} in MuJoCo ({} to {} %)",
+     [VALID["pybullet"]["passed"], VALID["pybullet"]["episodes"], _pct(VALID["pybullet"]["wilson95_low"]),
+      _pct(VALID["pybullet"]["wilson95_high"]), VALID["mujoco"]["passed"], VALID["mujoco"]["episodes"],
+      _pct(VALID["mujoco"]["wilson95_low"]), _pct(VALID["mujoco"]["wilson95_high"])]),
+    ("same verdict in {} of {} episodes", [CROSS["agreement"]["agree"], CROSS["agreement"]["pairs"]]),
+    ("within {} mm of the nominal robot's", [f"{RECIPE_RANGES['com_offset_mm'][1] / 2:g}"]),
+    ("at {} deg or more (friction {})", [f"{math.degrees(math.atan(FLOOR_MU)):.1f}", MU]),
+    ("on friction {} to {} it passes {} of {} balanced robots, on {} to {} {} of {} (MuJoCo)",
+     [v for band, r in BANDS.items() for v in (*band.split("-"), r["passed"], r["episodes"])]),
 ]
 # Numbers in the prose that are no result: the thesis' year, the command line's exit statuses.
 NOT_FIGURES = ["of the 2018 thesis", "exit status 2", "exits 1"]
@@ -59,6 +80,8 @@ NUMBER = re.compile(r"(?<![\w.\-/])\d+(?:\.\d+)?(?![\w\-])")
 
 
 def _shown(value):
+    if isinstance(value, str):  # formatted where it is read, e.g. an angle to a tenth of a degree
+        return value
     return f"{value:g}" if float(value) == int(value) else f"{value:.2f}"
 
 
