@@ -16,7 +16,6 @@ Last line: ``margin_failures_within_5mm: N`` (robots with the CoM within 5 mm th
 """
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
@@ -24,7 +23,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from analysis.passrate import percent_range, wilson_interval  # noqa: E402
-from quadsim.common.fileio import is_stale, write_atomic  # noqa: E402
+from quadsim.common.fileio import check_or_write  # noqa: E402
+from quadsim.studies.batch import EPISODES_FILE, read_results  # noqa: E402
 from quadsim.studies.seeds import SeedRegistry  # noqa: E402
 from quadsim.studies.validate import load_recipe, plan  # noqa: E402
 
@@ -85,23 +85,17 @@ def summary_md(table: list[dict]) -> str:
 def main(argv: list[str]) -> int:
     check = "--check" in argv
     p = study_plan()
-    episodes = OUT / "episodes.jsonl"
-    done = {}
-    for line in episodes.read_text().splitlines():
-        r = json.loads(line)
-        done[r["key"]] = r
+    episodes = OUT / EPISODES_FILE
+    done = read_results(episodes)
     stale = [t["key"] for t in p.tasks if done.get(t["key"], {}).get("hash") != t["hash"]]
     if stale:
         print(f"{episodes}: {len(stale)} episodes missing or made from other inputs (first: {stale[0]})", file=sys.stderr)
         return 1
     table = rows(p, done)
     text = summary_md(table)
-    if check:
-        if is_stale(OUT / "summary.md", text):
-            print(f"{OUT / 'summary.md'}: differs from its episodes; rerun benchmarks/com_offset_study.py", file=sys.stderr)
-            return 1
-    else:
-        write_atomic(OUT / "summary.md", text)
+    if check_or_write(OUT / "summary.md", text, check, str((OUT / "summary.md").relative_to(ROOT)),
+                      ".venv/bin/python benchmarks/com_offset_study.py"):
+        return 1
     print(next(line for line in text.splitlines() if line.startswith("All: ")).split(". ")[0])
     print(f"margin_failures_within_5mm: {sum(r['margin_failed'] for r in table if r['com_mm'] <= 5.0)}")
     return 0

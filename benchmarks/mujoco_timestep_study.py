@@ -30,7 +30,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from analysis.report import build_report  # noqa: E402
-from quadsim.common.fileio import is_stale, write_atomic  # noqa: E402
+from quadsim.common.fileio import check_or_write  # noqa: E402
 from quadsim.gait.variants import resolve_params  # noqa: E402
 from quadsim.gait.walk import home_stance  # noqa: E402
 from quadsim.model import kinematics  # noqa: E402
@@ -176,14 +176,8 @@ def main(argv: list[str] | None = None) -> int:
     lines += [_row(_setting({k: v}), r) for k, v, r in variations]
     lines.append("")
     text = "\n".join(lines)
-    status = 0
-    if "--check" in args:
-        status = int(is_stale(OUT, text))
-        print(f"{OUT.relative_to(ROOT)}: " + ("stale; regenerate with `.venv/bin/python benchmarks/mujoco_timestep_study.py`"
-                                               if status else "up to date"), file=sys.stderr if status else sys.stdout)
-    else:
-        write_atomic(OUT, text)
-        print(f"wrote {OUT.relative_to(ROOT)}")
+    status = check_or_write(OUT, text, "--check" in args, str(OUT.relative_to(ROOT)),
+                            ".venv/bin/python benchmarks/mujoco_timestep_study.py")
     print(f"lowest_mujoco_physics_hz_within_5pct: {chosen:.0f}")
     return status
 

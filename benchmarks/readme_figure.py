@@ -23,7 +23,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from quadsim.common.fileio import is_stale, write_atomic  # noqa: E402
+from quadsim.common.fileio import check_or_write  # noqa: E402
 
 OUT = ROOT / "docs" / "turn.png"
 REPORTS = (("thesis", ROOT / "results" / "turn-thesis" / "report.json"),
@@ -98,14 +98,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{path}: report.json: cannot be read ({exc})", file=sys.stderr)
             return 2
     png = render(reports)
-    if "--check" in args:
-        if is_stale(OUT, png):
-            print(f"{OUT}: stale; rerun benchmarks/readme_figure.py", file=sys.stderr)
-            return 1
-        print(f"{OUT}: up to date")
-    else:
-        write_atomic(OUT, png)
-        print(f"wrote {OUT}")
+    if check_or_write(OUT, png, "--check" in args, str(OUT), ".venv/bin/python benchmarks/readme_figure.py"):
+        return 1
     slip = [rep["summary"]["total_slip_mm"] for _, rep in reports]
     print(f"slip_ratio_thesis_over_sweep_wide: {slip[0] / slip[1]:.1f}")
     return 0

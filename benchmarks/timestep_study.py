@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from quadsim.sim.episode import EpisodeDiverged, run_episode, summarize_episode  # noqa: E402
-from quadsim.common.fileio import is_stale, write_atomic  # noqa: E402
+from quadsim.common.fileio import check_or_write  # noqa: E402
 from analysis.report import build_report  # noqa: E402
 from quadsim.sim.pybullet_engine import CONTACT_SAMPLING, DEFAULT_CONTACT_SAMPLING, DEFAULT_PHYSICS_HZ  # noqa: E402
 
@@ -121,14 +121,8 @@ def main(argv: list[str] | None = None) -> int:
     lines += ["", f"The default in use, `quadsim.sim.pybullet_engine.DEFAULT_PHYSICS_HZ`, is {DEFAULT_PHYSICS_HZ:.0f} Hz with "
               f"`{DEFAULT_CONTACT_SAMPLING}` contacts ({same}).", ""]
     text = "\n".join(lines)
-    status = 0
-    if "--check" in args:
-        status = int(is_stale(OUT, text))
-        print(f"{OUT.relative_to(ROOT)}: " + ("stale; regenerate with `.venv/bin/python benchmarks/timestep_study.py`"
-                                               if status else "up to date"), file=sys.stderr if status else sys.stdout)
-    else:
-        write_atomic(OUT, text)
-        print(f"wrote {OUT.relative_to(ROOT)}")
+    status = check_or_write(OUT, text, "--check" in args, str(OUT.relative_to(ROOT)),
+                            ".venv/bin/python benchmarks/timestep_study.py")
     for s in CONTACT_SAMPLING:
         if s != DEFAULT_CONTACT_SAMPLING:
             print(f"lowest_physics_hz_within_5pct_{s}_contacts: {chosen[s]:.0f}")

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import sys
 import tempfile
 from pathlib import Path
 
@@ -43,6 +44,21 @@ def is_stale(path: str | Path, expected: str | bytes) -> bool:
         return path.read_bytes() != raw
     except FileNotFoundError:
         return True
+
+
+def check_or_write(path: str | Path, expected: str | bytes, check: bool, shown: str, regenerate: str) -> int:
+    """A generator's last step: with ``check``, compare ``path`` with ``expected`` and write nothing; else
+    write it atomically. Prints one line naming ``shown`` (stale: on stderr, with the ``regenerate``
+    command). Returns the exit status: 1 when stale, else 0."""
+    if not check:
+        write_atomic(path, expected)
+        print(f"wrote {shown}")
+        return 0
+    if is_stale(path, expected):
+        print(f"{shown}: stale; regenerate with `{regenerate}`", file=sys.stderr)
+        return 1
+    print(f"{shown}: up to date")
+    return 0
 
 
 def repo_relative(path: str | Path) -> str:
