@@ -50,6 +50,16 @@ def cli():
     return run_cli
 
 
+def load_benchmark(name: str):
+    """The module of ``benchmarks/NAME.py``, loaded afresh (its globals may be patched by the test)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(name, ROOT / "benchmarks" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
 def compare_runs(folder: Path, variants: dict, amount: float, runs: dict) -> tuple:
     """A small 2-scenario turn comparison of ``variants`` (a variants-file mapping) through the real CLI,
     once per ``runs`` entry ({name: extra args}), each into ``folder / name``. Returns (the variants

@@ -1,18 +1,14 @@
 """benchmarks/mujoco_timestep_study.py --check: the committed MuJoCo study is what the study gives now."""
-import importlib.util
 import subprocess
 import sys
 
 import pytest
 
-from .conftest import ROOT
+from .conftest import ROOT, load_benchmark
 
 
 def _study():
-    spec = importlib.util.spec_from_file_location("mujoco_timestep_study", ROOT / "benchmarks" / "mujoco_timestep_study.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_benchmark("mujoco_timestep_study")
 
 
 @pytest.mark.slow

@@ -1,18 +1,14 @@
 """benchmarks/timestep_study.py --check: the committed study is what the study gives now."""
-import importlib.util
 import subprocess
 import sys
 
 import pytest
 
-from .conftest import ROOT
+from .conftest import ROOT, load_benchmark
 
 
 def _study():
-    spec = importlib.util.spec_from_file_location("timestep_study", ROOT / "benchmarks" / "timestep_study.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_benchmark("timestep_study")
 
 
 @pytest.mark.slow
